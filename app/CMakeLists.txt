@@ -1,0 +1,1 @@
+# app/: filled by a later change

@@ -1,0 +1,209 @@
+#include "core/controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace rt {
+
+std::string ControllerName(ControllerKind kind) {
+  return kind == ControllerKind::kProposed ? "proposed" : "conventional";
+}
+
+ControllerKind ParseControllerKind(const std::string& name) {
+  if (name == "proposed") return ControllerKind::kProposed;
+  if (name == "conventional") return ControllerKind::kConventional;
+  throw std::invalid_argument("controller must be 'proposed' or 'conventional', not '" + name +
+                              "'");
+}
+
+void ValidateControllerModel(const ControllerModel& model) {
+  if (model.dim != 2 && model.dim != 3) throw std::invalid_argument("dim must be 2 or 3");
+  if (model.region.dim != model.dim) throw std::invalid_argument("region dim must equal dim");
+  if (model.motion.dim != model.dim) throw std::invalid_argument("motion dim must equal dim");
+  ValidateRegion(model.region);
+  ValidateMotion(model.motion);
+  if (!std::isfinite(model.gravity) || model.gravity < 0.0)
+    throw std::invalid_argument("gravity must be finite and >= 0");
+  if (model.dim == 2 && model.gravity != 0.0)
+    throw std::invalid_argument("gravity must be 0 in 2D scenes");
+  for (size_t i = 0; i < model.gains.size(); ++i) {
+    const RobotGains& g = model.gains[i];
+    const std::string robot = " (robot " + std::to_string(i) + ")";
+    auto positive = [&](double value, const char* name) {
+      if (!(value > 0.0) || !std::isfinite(value))
+        throw std::invalid_argument(std::string(name) + " must be positive and finite" + robot);
+    };
+    positive(g.k_g, "k_g");
+    positive(g.alpha, "alpha");
+    positive(g.k_p, "k_p");
+    positive(g.r, "r");
+    positive(g.R, "R");
+    positive(g.k_s, "k_s");
+    positive(g.k_beta, "k_beta");
+    positive(g.k_delta, "k_delta");
+    positive(g.k_theta, "k_theta");
+    positive(g.delta0, "delta0");
+    if (!(g.r < g.R)) throw std::invalid_argument("r must be smaller than R" + robot);
+    if (!(g.beta_hat0 >= 0.0) || !std::isfinite(g.beta_hat0))
+      throw std::invalid_argument("beta_hat0 must be >= 0 and finite" + robot);
+    if (!g.theta_hat0.allFinite()) throw std::invalid_argument("theta_hat0 must be finite" + robot);
+  }
+}
+
+ControllerData MakeControllerData(const ControllerModel& model) {
+  const size_t n = model.gains.size();
+  ControllerData data;
+  data.theta_hat.resize(n);
+  data.beta_hat.resize(n);
+  data.delta.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    data.theta_hat[i] = model.gains[i].theta_hat0;
+    data.beta_hat[i] = model.gains[i].beta_hat0;
+    data.delta[i] = model.gains[i].delta0;
+  }
+  for (auto* v : {&data.dx, &data.T, &data.T_dot, &data.dxi, &data.drho, &data.dzeta,
+                  &data.dzeta_dot, &data.xdot_r, &data.xddot_r, &data.s, &data.v_robust, &data.tau})
+    v->assign(n, Vec3::Zero());
+  data.region_potential.assign(n, 0.0);
+  data.collision_potential.assign(n, 0.0);
+  data.max_row.assign(n, 0.0);
+  return data;
+}
+
+void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<const Vec3> x,
+                          std::span<const Vec3> v, ControllerData& data) {
+  const int n = static_cast<int>(model.gains.size());
+  const int dim = model.dim;
+  const RegionPotentialKind potential_kind = model.kind == ControllerKind::kProposed
+                                                 ? RegionPotentialKind::kLnCosh
+                                                 : RegionPotentialKind::kQuadratic;
+
+  // region motion and the matrices of the reference velocity
+  data.frame = EvaluateMotion(model.motion, t);
+  const RegionFrame& fr = data.frame;
+  const Mat3& A_inv = fr.A_bar;                   // A^-1
+  const Mat3 B = A_inv * fr.A_dot;                // A^-1 Adot
+  const Mat3 B_dot = -B * B + A_inv * fr.A_ddot;  // d/dt (A^-1 Adot)
+  const Mat3 C = B * A_inv;                       // A^-1 Adot A^-1 = -d(A^-1)/dt
+
+  // normalised coordinates and their rates
+  for (int i = 0; i < n; ++i) {
+    data.dx[i] = x[i] - fr.origin;
+    data.T[i] = fr.A * data.dx[i];
+    data.T_dot[i] = fr.A_dot * data.dx[i] + fr.A * (v[i] - fr.origin_dot);
+  }
+
+  // neighbours within the largest sensing radius
+  double max_R = 0.0;
+  for (const RobotGains& g : model.gains) max_R = std::max(max_R, g.R);
+  data.grid.Find(data.T, max_R, dim, data.neighbors);
+
+  data.min_sep_T = std::numeric_limits<double>::infinity();
+  data.min_sep_pair[0] = data.min_sep_pair[1] = -1;
+  data.safety_violated = false;
+
+  for (int i = 0; i < n; ++i) {
+    const RobotGains& g = model.gains[i];
+
+    // region force dxi and its rate H_P Tdot
+    const RegionPotentialEval region =
+        EvaluateRegionPotential(model.region, potential_kind, g.k_g, data.T[i]);
+    data.dxi[i] = region.force;
+    data.max_row[i] = region.max_row;
+    data.region_potential[i] = g.alpha * region.potential;
+
+    // collision force drho and its rate
+    const CollisionGains cg{g.k_p, g.R, g.r};
+    const double R2 = g.R * g.R, r2 = g.r * g.r;
+    Vec3 drho = Vec3::Zero(), drho_dot = Vec3::Zero();
+    double collision = 0.0;
+    for (const int j : data.neighbors.Of(i)) {
+      const Vec3 u = data.T[i] - data.T[j];
+      const double q = u.squaredNorm();
+      if (j > i && q < data.min_sep_T * data.min_sep_T) {
+        data.min_sep_T = std::sqrt(q);
+        data.min_sep_pair[0] = i;
+        data.min_sep_pair[1] = j;
+      }
+      if (q >= R2) continue;
+      if (q <= r2) {  // outside the potential's domain: a safety violation, never integrated
+        data.safety_violated = true;
+        continue;
+      }
+      const double phi = CollisionPhi(cg, q);
+      const double phi_prime = CollisionPhiDerivative(cg, q);
+      const Vec3 du = data.T_dot[i] - data.T_dot[j];
+      drho += phi * u;
+      drho_dot += phi * du + (2.0 * phi_prime * u.dot(du)) * u;  // Hess_u U (Tdot_i - Tdot_j)
+      collision += CollisionPotential(cg, q);
+    }
+    data.drho[i] = drho;
+    data.collision_potential[i] = collision;
+
+    // tracking index, reference velocity and acceleration, sliding variable
+    const Vec3 dzeta = g.alpha * region.force + drho;
+    const Vec3 dzeta_dot = g.alpha * (region.hessian * data.T_dot[i]) + drho_dot;
+    const Vec3 rel_v = v[i] - fr.origin_dot;
+    data.dzeta[i] = dzeta;
+    data.dzeta_dot[i] = dzeta_dot;
+    data.xdot_r[i] = fr.origin_dot - B * data.dx[i] - A_inv * dzeta;
+    data.xddot_r[i] =
+        fr.origin_ddot - B_dot * data.dx[i] - B * rel_v + C * dzeta - A_inv * dzeta_dot;
+    data.s[i] = v[i] - data.xdot_r[i];
+  }
+}
+
+Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,
+                                      int i) {
+  Eigen::Matrix<double, 3, 2> Y;
+  Y.col(0) = data.xddot_r[i];
+  Y(2, 0) += model.gravity;
+  Y.col(1) = data.xdot_r[i];
+  return Y;
+}
+
+void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerData& data) {
+  const int n = static_cast<int>(model.gains.size());
+  for (int i = 0; i < n; ++i) {
+    const RobotGains& g = model.gains[i];
+    const Eigen::Matrix<double, 3, 2> Y = Regressor(model, data, i);
+    data.theta_hat[i] -= dt * g.k_theta * (Y.transpose() * data.s[i]);
+    data.beta_hat[i] += dt * g.k_beta * data.s[i].norm();
+    data.delta[i] *= std::exp(-g.k_delta * dt);
+  }
+}
+
+void ComputeControlInput(const ControllerModel& model, ControllerData& data) {
+  const int n = static_cast<int>(model.gains.size());
+  const Mat3 A_T = data.frame.A.transpose();
+  for (int i = 0; i < n; ++i) {
+    const RobotGains& g = model.gains[i];
+    const Vec3& s = data.s[i];
+    const double beta_hat = data.beta_hat[i];
+    const double denominator = beta_hat * s.norm() + data.delta[i];
+    data.v_robust[i] =
+        denominator > 0.0 ? Vec3(-(beta_hat * beta_hat / denominator) * s) : Vec3::Zero();
+    data.tau[i] = -g.k_s * s - A_T * data.dzeta[i] + Regressor(model, data, i) * data.theta_hat[i] +
+                  data.v_robust[i];
+  }
+}
+
+double LyapunovFunction(const ControllerModel& model, const ControllerData& data,
+                        std::span<const double> mass, std::span<const double> damping,
+                        std::span<const double> beta) {
+  double V = 0.0;
+  const int n = static_cast<int>(model.gains.size());
+  for (int i = 0; i < n; ++i) {
+    const RobotGains& g = model.gains[i];
+    const Vec2 theta_error = data.theta_hat[i] - Vec2(mass[i], damping[i]);
+    const double beta_error = data.beta_hat[i] - beta[i];
+    V += 0.5 * mass[i] * data.s[i].squaredNorm() + data.region_potential[i] +
+         0.5 * data.collision_potential[i] + theta_error.squaredNorm() / (2.0 * g.k_theta) +
+         beta_error * beta_error / (2.0 * g.k_beta) + data.delta[i] / g.k_delta;
+  }
+  return V;
+}
+
+}  // namespace rt

@@ -1,0 +1,102 @@
+#include "core/neighbors.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rt {
+namespace {
+
+constexpr int kBits = 21;
+constexpr int64_t kMask = (int64_t{1} << kBits) - 1;
+
+/// Packs three cell coordinates into one key. Coordinates wrap modulo 2^21: two far cells may
+/// share a key, which only adds candidates (every candidate is checked by distance).
+uint64_t PackCell(int64_t cx, int64_t cy, int64_t cz) {
+  return (static_cast<uint64_t>(cx & kMask) << (2 * kBits)) |
+         (static_cast<uint64_t>(cy & kMask) << kBits) | static_cast<uint64_t>(cz & kMask);
+}
+
+uint64_t Hash(uint64_t key) {
+  // SplitMix64 finaliser
+  key ^= key >> 30;
+  key *= 0xbf58476d1ce4e5b9ULL;
+  key ^= key >> 27;
+  key *= 0x94d049bb133111ebULL;
+  key ^= key >> 31;
+  return key;
+}
+
+}  // namespace
+
+int NeighborGrid::Lookup(uint64_t key) const {
+  const size_t mask = table_.size() - 1;
+  for (size_t slot = Hash(key) & mask;; slot = (slot + 1) & mask) {
+    const Slot& s = table_[slot];
+    if (s.begin < 0) return -1;
+    if (s.key == key) return static_cast<int>(slot);
+  }
+}
+
+void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out) {
+  const int n = static_cast<int>(points.size());
+  out.offsets.assign(n + 1, 0);
+  out.indices.clear();
+  if (n == 0) return;
+  const double inv_cell = 1.0 / radius;
+  const double radius2 = radius * radius;
+
+  // cell of every point, then the points sorted by cell (ties by index: deterministic)
+  point_key_.resize(n);
+  sorted_.resize(n);
+  cells_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    std::array<int64_t, 3> c{0, 0, 0};
+    for (int k = 0; k < dim; ++k) c[k] = static_cast<int64_t>(std::floor(points[i][k] * inv_cell));
+    cells_[i] = c;
+    point_key_[i] = PackCell(c[0], c[1], c[2]);
+    sorted_[i] = {point_key_[i], i};
+  }
+  std::sort(sorted_.begin(), sorted_.end());
+
+  // hash table from cell key to its run in sorted_ (load factor <= 1/2)
+  size_t capacity = 16;
+  while (capacity < 2 * static_cast<size_t>(n)) capacity *= 2;
+  table_.assign(capacity, Slot{});
+  const size_t mask = capacity - 1;
+  for (int b = 0; b < n;) {
+    int e = b + 1;
+    while (e < n && sorted_[e].first == sorted_[b].first) ++e;
+    size_t slot = Hash(sorted_[b].first) & mask;
+    while (table_[slot].begin >= 0) slot = (slot + 1) & mask;
+    table_[slot] = Slot{sorted_[b].first, b, e};
+    b = e;
+  }
+
+  // scan the 3^dim cells around each point
+  const int zr = dim == 3 ? 1 : 0;
+  for (int i = 0; i < n; ++i) {
+    scratch_.clear();
+    const auto& c = cells_[i];
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -zr; dz <= zr; ++dz) {
+          const int slot = Lookup(PackCell(c[0] + dx, c[1] + dy, c[2] + dz));
+          if (slot < 0) continue;
+          for (int e = table_[slot].begin; e < table_[slot].end; ++e) {
+            const int j = sorted_[e].second;
+            if (j == i) continue;
+            double d2 = 0.0;
+            for (int k = 0; k < dim; ++k)
+              d2 += (points[j][k] - points[i][k]) * (points[j][k] - points[i][k]);
+            if (d2 <= radius2) scratch_.push_back(j);
+          }
+        }
+    std::sort(scratch_.begin(), scratch_.end());
+    // a wrapped key can list one cell twice: drop repeats
+    scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+    out.indices.insert(out.indices.end(), scratch_.begin(), scratch_.end());
+    out.offsets[i + 1] = static_cast<int>(out.indices.size());
+  }
+}
+
+}  // namespace rt

@@ -1,0 +1,47 @@
+#pragma once
+/// Fixed-radius neighbour search N_i = { j != i : |p_j - p_i| <= radius } in O(N).
+///
+/// A uniform grid with cell size `radius`, hashed (open addressing) so that its memory is
+/// O(N) however far apart the points are, rebuilt each step into storage that is reused.
+/// Why not nanoflann (the Debian library the brief names for this): core/ links Eigen only,
+/// and for a fixed radius with points at least r apart a grid visits O(1) candidates per
+/// point, with no O(N log N) tree build.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/types.h"
+
+namespace rt {
+
+/// Neighbour lists in compressed-row form; each row is sorted by ascending index.
+struct NeighborList {
+  std::vector<int> offsets;  ///< size N + 1
+  std::vector<int> indices;  ///< neighbours of i are indices[offsets[i] .. offsets[i+1])
+  std::span<const int> Of(int i) const {
+    return {indices.data() + offsets[i], static_cast<size_t>(offsets[i + 1] - offsets[i])};
+  }
+  int size() const { return offsets.empty() ? 0 : static_cast<int>(offsets.size()) - 1; }
+};
+
+class NeighborGrid {
+ public:
+  /// Fills `out` for `points` (only the first `dim` components are used). radius > 0.
+  void Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out);
+
+ private:
+  struct Slot {
+    uint64_t key = 0;
+    int begin = -1;  ///< first entry of the cell in sorted_, -1 when empty
+    int end = -1;
+  };
+  int Lookup(uint64_t key) const;
+  std::vector<uint64_t> point_key_;
+  std::vector<std::array<int64_t, 3>> cells_;
+  std::vector<std::pair<uint64_t, int>> sorted_;  // (cell key, point index)
+  std::vector<Slot> table_;
+  std::vector<int> scratch_;
+};
+
+}  // namespace rt

@@ -1,0 +1,1 @@
+# physics/: filled by a later change

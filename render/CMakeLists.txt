@@ -1,0 +1,1 @@
+# render/: filled by a later change

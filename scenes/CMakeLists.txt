@@ -1,0 +1,1 @@
+# scenes/: filled by a later change

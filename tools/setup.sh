@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Set up regiontrack on Debian 12: install the Debian packages it needs (only when one is
+# missing), configure and build a Release build in build/, then run the main job: the
+# 49-robot paper scene. Idempotent. `tools/setup.sh --no-run` stops after the build.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libbullet-dev libfcl-dev libyaml-cpp-dev libosmesa6-dev libpng-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
+  libfmt-dev libnanoflann-dev libopenmpi-dev openmpi-bin ffmpeg python3 python3-matplotlib
+  python3-numpy
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DREGIONTRACK_WARNINGS_AS_ERRORS=ON >/dev/null
+cmake --build build -j "$jobs"
+
+if [ "${1:-}" != "--no-run" ]; then
+  # The main job: the paper's 49-robot 2D scene with the proposed controller.
+  build/app/regiontrack run --out runs/paper2d-proposed
+fi
