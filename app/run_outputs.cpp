@@ -1,0 +1,230 @@
+#include "app/run_outputs.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace rt {
+namespace {
+
+namespace fs = std::filesystem;
+
+double NowSeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+void SyncAndClose(std::FILE* f, const fs::path& path) {
+  if (std::fflush(f) != 0 || ::fsync(::fileno(f)) != 0) {
+    std::fclose(f);
+    throw std::runtime_error("cannot write " + path.string());
+  }
+  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path.string());
+}
+
+fs::path TempName(const fs::path& final) {
+  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "." + std::string at -O2
+  std::string name = ".";
+  name += final.filename().string();
+  name += ".tmp";
+  return final.parent_path() / name;
+}
+
+/// JSON number, or null for a non-finite value (JSON has no infinity).
+nlohmann::json Number(double value) {
+  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+}
+
+}  // namespace
+
+void WriteFileAtomically(const fs::path& path, const std::string& text) {
+  const fs::path temp = TempName(path);
+  std::FILE* f = std::fopen(temp.c_str(), "wb");
+  if (!f) throw std::runtime_error("cannot create " + temp.string());
+  if (std::fwrite(text.data(), 1, text.size(), f) != text.size()) {
+    std::fclose(f);
+    throw std::runtime_error("cannot write " + temp.string());
+  }
+  SyncAndClose(f, temp);
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) throw std::runtime_error("cannot rename " + temp.string() + " to " + path.string());
+}
+
+std::string SummaryJson(const RunSummary& s) {
+  nlohmann::ordered_json j;
+  j["scene"] = s.scene;
+  j["controller"] = s.controller;
+  j["dim"] = s.dim;
+  j["n_robots"] = s.n_robots;
+  j["duration"] = s.duration;
+  j["dt"] = s.dt;
+  j["steps"] = s.steps;
+  j["seed"] = s.seed;
+  j["wall_seconds"] = s.wall_seconds;
+  j["realtime_factor"] = s.realtime_factor;
+  j["peak_tau_norm"] = s.peak_tau_norm;
+  j["peak_tau_time"] = s.peak_tau_time;
+  j["time_all_inside"] = s.time_all_inside ? nlohmann::json(*s.time_all_inside) : nullptr;
+  j["time_all_inside_strict"] =
+      s.time_all_inside_strict ? nlohmann::json(*s.time_all_inside_strict) : nullptr;
+  j["inside_tolerance"] = s.inside_tolerance;
+  j["final_max_violation"] = s.final_max_violation;
+  j["final_max_row"] = s.final_max_row;
+  j["final_n_inside"] = s.final_n_inside;
+  j["final_n_inside_strict"] = s.final_n_inside_strict;
+  j["min_sep_T"] = Number(s.min_sep_T);
+  j["min_sep_T_controller"] = Number(s.min_sep_T_controller);
+  j["safe_distance_r"] = s.safe_distance_r;
+  j["min_clearance_world"] = Number(s.min_clearance_world);
+  j["min_clearance_exact"] = s.min_clearance_exact;
+  j["collision_steps"] = s.collision_steps;
+  j["final_max_s"] = s.final_max_s;
+  j["final_max_dzeta"] = s.final_max_dzeta;
+  j["max_adaptation_step_ratio"] = s.max_adaptation_step_ratio;
+  j["completed"] = s.completed;
+  j["success"] = s.success;
+  j["failure_reason"] = s.failure_reason ? nlohmann::json(*s.failure_reason) : nullptr;
+  j["warnings"] = s.warnings;
+  return j.dump(2) + "\n";
+}
+
+RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_robots)
+    : dir_(dir), scene_(scene), write_robots_(write_robots) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw std::runtime_error("cannot create the output directory " + dir_.string());
+  Open(timeseries_, "timeseries.csv");
+  std::fputs(
+      "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
+      "min_clearance_world,max_s,max_dzeta\n",
+      timeseries_.handle);
+  if (write_robots_) {
+    Open(robots_, "robots.csv");
+    const bool d3 = scene.dim == 3;
+    std::fputs(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z,"
+                  : "t,id,x,y,vx,vy,tau_x,tau_y,",
+               robots_.handle);
+    std::fputs("s_norm,violation,beta_hat,theta_hat_M,theta_hat_eta\n", robots_.handle);
+  }
+}
+
+RunRecorder::~RunRecorder() {
+  // an unfinished recorder (exception) leaves no file under a final name
+  Close(timeseries_, false);
+  Close(robots_, false);
+}
+
+void RunRecorder::Open(File& f, const std::string& name) {
+  f.final = dir_ / name;
+  f.temp = TempName(f.final);
+  f.handle = std::fopen(f.temp.c_str(), "wb");
+  if (!f.handle) throw std::runtime_error("cannot create " + f.temp.string());
+}
+
+void RunRecorder::Close(File& f, bool keep) {
+  if (!f.handle) return;
+  std::FILE* handle = f.handle;
+  f.handle = nullptr;
+  if (!keep) {
+    std::fclose(handle);
+    std::error_code ec;
+    fs::remove(f.temp, ec);
+    return;
+  }
+  SyncAndClose(handle, f.temp);
+  std::error_code ec;
+  fs::rename(f.temp, f.final, ec);
+  if (ec) throw std::runtime_error("cannot rename " + f.temp.string());
+}
+
+void RunRecorder::OnStep(const Simulation& sim) {
+  const StepMetrics& m = sim.metrics();
+  const long k = static_cast<long>(std::llround(m.time / scene_.dt));
+  if (k % scene_.output.record_every != 0) return;
+  // shortest round-trip formatting: deterministic and exact
+  fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
+             m.mean_tau, m.max_violation, m.max_row, m.n_inside, m.n_inside_strict, m.min_sep_T,
+             m.min_clearance_world, m.max_s, m.max_dzeta);
+  if (!write_robots_) return;
+  const ControllerData& c = sim.controller();
+  const auto& x = sim.positions();
+  const auto& v = sim.velocities();
+  const int dim = scene_.dim;
+  buffer_.clear();
+  for (int i = 0; i < scene_.n_robots(); ++i) {
+    auto out = std::back_inserter(buffer_);
+    fmt::format_to(out, "{},{}", m.time, i);
+    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", x[i][k2]);
+    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", v[i][k2]);
+    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", c.tau[i][k2]);
+    fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i],
+                   c.beta_hat[i], c.theta_hat[i][0], c.theta_hat[i][1]);
+  }
+  std::fwrite(buffer_.data(), 1, buffer_.size(), robots_.handle);
+}
+
+void RunRecorder::Finish(const RunSummary& summary) {
+  Close(timeseries_, true);
+  Close(robots_, true);
+  WriteFileAtomically(dir_ / "scene.resolved.yaml", scene_.resolved_yaml);
+  WriteFileAtomically(dir_ / "summary.json", SummaryJson(summary));
+}
+
+ProgressLine::ProgressLine(const Scene& scene, bool enabled)
+    : scene_(scene), enabled_(enabled && ::isatty(STDERR_FILENO)) {
+  start_ = last_ = NowSeconds();
+}
+
+ProgressLine::~ProgressLine() {
+  if (enabled_) std::fputs("\r\033[K", stderr);
+}
+
+void ProgressLine::OnStep(const Simulation& sim) {
+  if (!enabled_) return;
+  const double now = NowSeconds();
+  if (now - last_ < 0.2) return;
+  last_ = now;
+  const double t = sim.time();
+  const double fraction = t / scene_.duration;
+  const double wall = now - start_;
+  const double rtf = wall > 0.0 ? t / wall : 0.0;
+  const double eta = fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0;
+  std::fprintf(stderr, "\r\033[K%5.1f%%  t = %.2f / %.2f s  %.1fx real time  ETA %.1f s",
+               100.0 * fraction, t, scene_.duration, rtf, eta);
+  std::fflush(stderr);
+}
+
+std::string Verdict(const RunSummary& s, const std::string& out_dir) {
+  std::string text = fmt::format("{} ({}, {} robots, {}D): {}\n", s.scene, s.controller,
+                                 s.n_robots, s.dim, s.success ? "success" : "FAILURE");
+  if (s.failure_reason) text += fmt::format("  reason: {}\n", *s.failure_reason);
+  if (s.time_all_inside)
+    text += fmt::format("  all robots inside from t = {:.3f} s (tolerance {} m)\n",
+                        *s.time_all_inside, s.inside_tolerance);
+  else
+    text += fmt::format("  robots inside at the end: {} of {} (tolerance {} m)\n",
+                        s.final_n_inside, s.n_robots, s.inside_tolerance);
+  text += fmt::format("  strictly inside (every f <= 0) at the end: {} of {}, max f = {:.4g}\n",
+                      s.final_n_inside_strict, s.n_robots, s.final_max_row);
+  text += fmt::format("  peak |tau| = {:.4g} N at t = {:.3f} s\n", s.peak_tau_norm,
+                      s.peak_tau_time);
+  text += fmt::format("  min separation: T space {:.4g} (r = {:.4g}), world clearance {}{:.4g} m "
+                      "(FCL); collision steps: {}\n",
+                      s.min_sep_T, s.safe_distance_r, s.min_clearance_exact ? "" : ">= ",
+                      s.min_clearance_world, s.collision_steps);
+  text += fmt::format("  final max |s| = {:.3g} m/s, max |dzeta| = {:.3g}\n", s.final_max_s,
+                      s.final_max_dzeta);
+  text += fmt::format("  {} steps in {:.3f} s wall ({:.1f}x real time)\n", s.steps,
+                      s.wall_seconds, s.realtime_factor);
+  for (const std::string& w : s.warnings) text += "  warning: " + w + "\n";
+  if (!out_dir.empty()) text += "  outputs: " + out_dir + "/\n";
+  return text;
+}
+
+}  // namespace rt

@@ -1,0 +1,79 @@
+#include "app/scene_checks.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "core/controller.h"
+
+namespace rt {
+
+std::vector<std::string> SceneWarnings(const Scene& scene) {
+  std::vector<std::string> warnings;
+  const int n = scene.n_robots();
+  std::vector<Vec3> x(n), v(n);
+  for (int i = 0; i < n; ++i) {
+    x[i] = scene.robots[i].position;
+    v[i] = scene.robots[i].velocity;
+  }
+  ControllerData data = MakeControllerData(scene.controller);
+  ComputeTrackingTerms(scene.controller, 0.0, x, v, data);
+  double worst_step = 0.0, worst_ratio = 0.0;
+  int worst_robot = 0, worst_ratio_robot = 0;
+  for (int i = 0; i < n; ++i) {
+    const RobotGains& g = scene.controller.gains[i];
+    // with s = 0 the T-space velocity is -dzeta: its step against the barrier band
+    const double step = data.dzeta[i].norm() * scene.dt / (g.R - g.r);
+    if (step > worst_step) {
+      worst_step = step;
+      worst_robot = i;
+    }
+    const auto Y = Regressor(scene.controller, data, i);
+    const double ratio = g.k_theta * Y.squaredNorm() * scene.dt * scene.dt / scene.robots[i].mass;
+    if (ratio > worst_ratio) {
+      worst_ratio = ratio;
+      worst_ratio_robot = i;
+    }
+  }
+  if (worst_step > 0.05)
+    warnings.push_back(fmt::format(
+        "robot {}: initial reference speed in T space times dt is {:.1f}% of the barrier band "
+        "R - r; above a few percent a robot can jump the collision potential in one step "
+        "(reduce dt or k_g/alpha, or start closer to the region)",
+        worst_robot, 100.0 * worst_step));
+  if (worst_ratio > 1.0)
+    warnings.push_back(fmt::format(
+        "robot {}: initial adaptation step ratio k_theta |Y|^2 dt^2 / M = {:.3g}; the discrete "
+        "adaptive law is stable below about 4 (reduce k_theta or dt)",
+        worst_ratio_robot, worst_ratio));
+  return warnings;
+}
+
+std::string DescribeScene(const Scene& s) {
+  const RobotGains& g = s.controller.gains.front();
+  double m_lo = 1e300, m_hi = 0, e_lo = 1e300, e_hi = 0;
+  for (const RobotSpec& r : s.robots) {
+    m_lo = std::min(m_lo, r.mass);
+    m_hi = std::max(m_hi, r.mass);
+    e_lo = std::min(e_lo, r.damping);
+    e_hi = std::max(e_hi, r.damping);
+  }
+  std::string text = fmt::format("scene {} ({}): {}D, {} robots, {} s at dt = {} s ({} steps), seed {}\n",
+                                 s.name, s.source, s.dim, s.n_robots(), s.duration, s.dt,
+                                 s.steps(), s.seed);
+  text += fmt::format("  true mass {:.3g}..{:.3g} kg, damping {:.3g}..{:.3g} N s/m, radius {} m\n",
+                      m_lo, m_hi, e_lo, e_hi, s.robots.front().radius);
+  text += fmt::format("  region: {} row(s); origin x(t) = {}, rotation(t) = {}\n",
+                      s.controller.region.rows.size(), s.controller.motion.origin[0].Describe(),
+                      s.controller.motion.rotation_angle.Describe());
+  text += fmt::format(
+      "  controller {}: k_g {} alpha {} k_p {} R {} r {} k_s {} k_beta {} k_delta {} k_theta {}\n",
+      ControllerName(s.controller.kind), g.k_g, g.alpha, g.k_p, g.R, g.r, g.k_s, g.k_beta,
+      g.k_delta, g.k_theta);
+  text += fmt::format("  disturbance {} with bound {} N; inside tolerance {} m\n",
+                      DisturbanceName(s.disturbance.kind), s.disturbance.bound,
+                      s.inside_tolerance);
+  return text;
+}
+
+}  // namespace rt

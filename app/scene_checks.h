@@ -1,0 +1,18 @@
+#pragma once
+/// Static checks and a description of a scene, for `regiontrack validate` and before a run.
+#include <string>
+#include <vector>
+
+#include "scenes/scene.h"
+
+namespace rt {
+
+/// Warnings about numerical soundness at t = 0: the largest reference speed in T space times
+/// dt against the barrier band R - r (a robot that moves a sizeable fraction of it in one step
+/// can jump the collision potential), and the adaptation step ratio k_theta |Y|^2 dt^2 / M.
+std::vector<std::string> SceneWarnings(const Scene& scene);
+
+/// A human description of what the scene simulates.
+std::string DescribeScene(const Scene& scene);
+
+}  // namespace rt

@@ -1,0 +1,299 @@
+#include "app/simulation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/random.h"
+#include "core/region_metrics.h"
+
+namespace rt {
+namespace {
+
+std::string Format(double value) {
+  std::ostringstream out;
+  out.precision(6);
+  out << value;
+  return out.str();
+}
+
+double MaxRadius(const Scene& scene) {
+  double r = 0.0;
+  for (const RobotSpec& robot : scene.robots) r = std::max(r, robot.radius);
+  return r;
+}
+
+double MaxSensingRadius(const Scene& scene) {
+  double R = 0.0;
+  for (const RobotGains& g : scene.controller.gains) R = std::max(R, g.R);
+  return R;
+}
+
+double MinSafeDistance(const Scene& scene) {
+  double r = std::numeric_limits<double>::infinity();
+  for (const RobotGains& g : scene.controller.gains) r = std::min(r, g.r);
+  return r;
+}
+
+}  // namespace
+
+Simulation::Simulation(const Scene& scene) : scene_(scene) {
+  const int n = scene.n_robots();
+  std::vector<PhysicsRobot> bodies(n);
+  std::vector<double> radii(n);
+  for (int i = 0; i < n; ++i) {
+    const RobotSpec& r = scene.robots[i];
+    bodies[i] = PhysicsRobot{r.position, r.velocity, r.radius, r.mass};
+    radii[i] = r.radius;
+  }
+  BulletWorldOptions options;
+  options.dim = scene.dim;
+  options.dt = scene.dt;
+  options.gravity = scene.physics.gravity;
+  options.contacts = scene.physics.contacts;
+  world_ = std::make_unique<BulletWorld>(options, bodies);
+
+  // the world monitor finds every pair closer than a few radii exactly; the T-space monitor
+  // every pair closer than R (> r), so neither can miss a violation
+  world_monitor_ = std::make_unique<SeparationMonitor>(radii, std::max(4.0 * MaxRadius(scene), 1e-3));
+  t_monitor_ = std::make_unique<SeparationMonitor>(std::vector<double>(n, 0.0),
+                                                   MaxSensingRadius(scene));
+  disturbance_ = MakeDisturbances(scene.disturbance, n, scene.dim, DeriveSeed(scene.seed, 0xd157));
+  ctrl_ = MakeControllerData(scene.controller);
+  x_.resize(n);
+  v_.resize(n);
+  tau_d_.assign(n, Vec3::Zero());
+  force_.assign(n, Vec3::Zero());
+  T_after_.resize(n);
+  violation_.assign(n, 0.0);
+
+  ReadState();
+  x_step_ = x_;
+  v_step_ = v_;
+  CheckSeparation();
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::ReadState() { world_->ReadState(x_, v_); }
+
+void Simulation::CheckSeparation() {
+  // separation of the current state x(time_), independent of the controller and of Bullet
+  const bool due = step_ % scene_.monitor.check_every == 0;
+  if (!due) return;
+  const SeparationReport world = world_monitor_->Check(x_);
+  separation_.min_clearance_world = world.min_clearance;
+  separation_.clearance_exact = world.exact;
+  separation_.penetrating_pairs = world.penetrating_pairs;
+  RegionFrame frame;
+  try {
+    frame = EvaluateMotion(scene_.controller.motion, time_);
+  } catch (const SingularTransformError& e) {
+    stop_reason_ = e.what();
+    return;
+  }
+  for (size_t i = 0; i < x_.size(); ++i) T_after_[i] = frame.A * (x_[i] - frame.origin);
+  const SeparationReport t_space = t_monitor_->Check(T_after_);
+  separation_.min_sep_T = t_space.min_clearance;
+  const double r = MinSafeDistance(scene_);
+  if (t_space.exact && t_space.min_clearance <= r)
+    stop_reason_ = "robots " + std::to_string(t_space.pair_i) + " and " +
+                   std::to_string(t_space.pair_j) + " came within the safe distance r = " +
+                   Format(r) + " in T space (distance " + Format(t_space.min_clearance) +
+                   ") at t = " + Format(time_) + " s";
+}
+
+bool Simulation::Step() {
+  metrics_fresh_ = false;
+  if (stop_reason_) return false;
+  const double t = time_;
+  const ControllerModel& model = scene_.controller;
+  const int n = scene_.n_robots();
+
+  // compute control: tracking terms at (t, x, v), adaptive laws, input
+  try {
+    ComputeTrackingTerms(model, t, x_, v_, ctrl_);
+  } catch (const SingularTransformError& e) {
+    stop_reason_ = e.what();
+    return false;
+  }
+  if (ctrl_.safety_violated) {
+    stop_reason_ = "the controller saw robots " + std::to_string(ctrl_.min_sep_pair[0]) + " and " +
+                   std::to_string(ctrl_.min_sep_pair[1]) + " within the safe distance in T space (" +
+                   Format(ctrl_.min_sep_T) + ") at t = " + Format(t) + " s";
+    return false;
+  }
+  IntegrateAdaptiveLaws(model, scene_.dt, ctrl_);
+  ComputeControlInput(model, ctrl_);
+
+  // apply forces: the paper's model M xdd + eta xd + tau_d = tau
+  for (int i = 0; i < n; ++i) {
+    if (!ctrl_.tau[i].allFinite()) {
+      stop_reason_ = "non-finite control input at robot " + std::to_string(i) + " at t = " +
+                     Format(t) + " s";
+      return false;
+    }
+    tau_d_[i] = disturbance_[i].Eval(t);
+    force_[i] = ctrl_.tau[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
+  }
+  x_step_ = x_;
+  v_step_ = v_;
+  UpdateMetrics();
+
+  // step Bullet, read the new state, check separation
+  world_->ApplyForces(force_);
+  world_->Step();
+  ++step_;
+  time_ = static_cast<double>(step_) * scene_.dt;
+  ReadState();
+  for (int i = 0; i < n; ++i) {
+    if (!x_[i].allFinite() || !v_[i].allFinite()) {
+      stop_reason_ = "non-finite state of robot " + std::to_string(i) + " at t = " +
+                     Format(time_) + " s";
+      return false;
+    }
+    if (x_[i].norm() > scene_.monitor.bounds) {
+      stop_reason_ = "robot " + std::to_string(i) + " left the bounds (" +
+                     Format(scene_.monitor.bounds) + " m from the origin) at t = " +
+                     Format(time_) + " s";
+      return false;
+    }
+  }
+  CheckSeparation();
+  return !stop_reason_;
+}
+
+void Simulation::UpdateMetrics() {
+  // metrics of the state at the step's start time and the input held over the step
+  const int n = scene_.n_robots();
+  StepMetrics m;
+  m.time = time_;
+  m.max_row = -std::numeric_limits<double>::infinity();
+  double sum_tau = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double tau = ctrl_.tau[i].norm();
+    m.max_tau = std::max(m.max_tau, tau);
+    sum_tau += tau;
+    m.max_row = std::max(m.max_row, ctrl_.max_row[i]);
+    violation_[i] = ctrl_.max_row[i] > 0.0
+                        ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
+                        : 0.0;
+    m.max_violation = std::max(m.max_violation, violation_[i]);
+    m.n_inside += violation_[i] <= scene_.inside_tolerance;
+    m.n_inside_strict += ctrl_.max_row[i] <= 0.0;
+    m.max_s = std::max(m.max_s, ctrl_.s[i].norm());
+    m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
+    const auto Y = Regressor(scene_.controller, ctrl_, i);
+    const double dt = scene_.dt;
+    m.adaptation_step_ratio = std::max(
+        m.adaptation_step_ratio,
+        scene_.controller.gains[i].k_theta * Y.squaredNorm() * dt * dt / scene_.robots[i].mass);
+  }
+  m.mean_tau = n > 0 ? sum_tau / n : 0.0;
+  m.min_sep_T = separation_.min_sep_T;
+  m.min_clearance_world = separation_.min_clearance_world;
+  m.clearance_exact = separation_.clearance_exact;
+  m.penetrating_pairs = separation_.penetrating_pairs;
+  metrics_ = m;
+  metrics_fresh_ = true;
+}
+
+RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers) {
+  const auto start = std::chrono::steady_clock::now();
+  RunSummary summary;
+  summary.scene = scene.name;
+  summary.controller = ControllerName(scene.controller.kind);
+  summary.dim = scene.dim;
+  summary.n_robots = scene.n_robots();
+  summary.duration = scene.duration;
+  summary.dt = scene.dt;
+  summary.seed = scene.seed;
+  summary.inside_tolerance = scene.inside_tolerance;
+  summary.safe_distance_r = MinSafeDistance(scene);
+  summary.min_sep_T = std::numeric_limits<double>::infinity();
+  summary.min_sep_T_controller = std::numeric_limits<double>::infinity();
+  summary.min_clearance_world = std::numeric_limits<double>::infinity();
+
+  Simulation sim(scene);
+  const long total = scene.steps();
+  std::optional<double> last_not_inside, last_not_inside_strict;
+  bool warned_adaptation = false;
+  StepMetrics last;
+  last.max_row = 0.0;
+  while (sim.step_index() < total) {
+    const bool ok = sim.Step();
+    if (sim.step_metrics_fresh()) {
+      const StepMetrics& m = sim.metrics();
+      last = m;
+      if (m.max_tau > summary.peak_tau_norm) {
+        summary.peak_tau_norm = m.max_tau;
+        summary.peak_tau_time = m.time;
+      }
+      if (m.n_inside < summary.n_robots) last_not_inside = m.time;
+      if (m.n_inside_strict < summary.n_robots) last_not_inside_strict = m.time;
+      summary.min_sep_T = std::min(summary.min_sep_T, m.min_sep_T);
+      summary.min_sep_T_controller =
+          std::min(summary.min_sep_T_controller, sim.controller().min_sep_T);
+      if (m.min_clearance_world < summary.min_clearance_world) {
+        summary.min_clearance_world = m.min_clearance_world;
+        summary.min_clearance_exact = m.clearance_exact;
+      }
+      summary.collision_steps += m.penetrating_pairs > 0;
+      summary.max_adaptation_step_ratio =
+          std::max(summary.max_adaptation_step_ratio, m.adaptation_step_ratio);
+      if (!warned_adaptation && m.adaptation_step_ratio > 2.0) {
+        warned_adaptation = true;
+        summary.warnings.push_back("adaptation step ratio k_theta |Y|^2 dt^2 / M reached " +
+                                   Format(m.adaptation_step_ratio) + " at t = " + Format(m.time) +
+                                   " s (the discrete adaptive law is stable below about 4)");
+      }
+      for (RunObserver* o : observers) o->OnStep(sim);
+    }
+    if (!ok) break;
+  }
+  const auto end = std::chrono::steady_clock::now();
+
+  summary.steps = sim.step_index();
+  summary.wall_seconds = std::chrono::duration<double>(end - start).count();
+  summary.realtime_factor = summary.wall_seconds > 0.0 ? sim.time() / summary.wall_seconds : 0.0;
+  summary.completed = !sim.stop_reason() && sim.step_index() >= total;
+  // the separation of the final state, measured after the last step
+  const Simulation::Separation& final_sep = sim.separation();
+  summary.min_sep_T = std::min(summary.min_sep_T, final_sep.min_sep_T);
+  if (final_sep.min_clearance_world < summary.min_clearance_world) {
+    summary.min_clearance_world = final_sep.min_clearance_world;
+    summary.min_clearance_exact = final_sep.clearance_exact;
+  }
+  summary.final_max_violation = last.max_violation;
+  summary.final_max_row = last.max_row;
+  summary.final_n_inside = last.n_inside;
+  summary.final_n_inside_strict = last.n_inside_strict;
+  summary.final_max_s = last.max_s;
+  summary.final_max_dzeta = last.max_dzeta;
+  if (summary.completed && last.n_inside == summary.n_robots)
+    summary.time_all_inside = last_not_inside ? *last_not_inside + scene.dt : 0.0;
+  if (summary.completed && last.n_inside_strict == summary.n_robots)
+    summary.time_all_inside_strict =
+        last_not_inside_strict ? *last_not_inside_strict + scene.dt : 0.0;
+
+  // verdict
+  if (sim.stop_reason()) {
+    summary.failure_reason = "stopped: " + *sim.stop_reason();
+  } else if (!summary.time_all_inside) {
+    summary.failure_reason = std::to_string(summary.n_robots - last.n_inside) + " of " +
+                             std::to_string(summary.n_robots) +
+                             " robots outside the region (beyond the inside tolerance) at the end";
+  } else if (summary.collision_steps > 0) {
+    summary.failure_reason = "robots physically collided in " +
+                             std::to_string(summary.collision_steps) + " steps (FCL)";
+  } else if (!(summary.min_sep_T > summary.safe_distance_r)) {
+    summary.failure_reason = "minimum T-space separation " + Format(summary.min_sep_T) +
+                             " not above the safe distance r";
+  }
+  summary.success = !summary.failure_reason;
+  return summary;
+}
+
+}  // namespace rt

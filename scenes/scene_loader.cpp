@@ -1,0 +1,1073 @@
+#include "scenes/scene_loader.h"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+#include <utility>
+
+#include "core/neighbors.h"
+#include "core/random.h"
+#include "core/region.h"
+#include "core/region_motion.h"
+#include "core/time_function.h"
+#include "scenes/yaml_reader.h"
+#include "scenes/yaml_tree.h"
+
+namespace rt {
+namespace {
+
+using yaml::ChildPath;
+using yaml::Location;
+using yaml::MapReader;
+using yaml::Node;
+using yaml::Ref;
+
+// Random streams of a scene, DeriveSeed(seed, stream): one per purpose, so that changing one
+// draw (the layout jitter, say) leaves the others (the masses) as they were. The values are
+// ASCII tags, far from the small integers other code uses as streams (robot and run indices).
+constexpr uint64_t kJitterStream = 0x7363656e656a6974ULL;        // "scenejit"
+constexpr uint64_t kRandomLayoutStream = 0x7363656e656c6179ULL;  // "scenelay"
+constexpr uint64_t kMassStream = 0x7363656e656d6173ULL;          // "scenemas"
+constexpr uint64_t kDampingStream = 0x7363656e6564616dULL;       // "scenedam"
+
+constexpr int64_t kMaxRobots = 10'000'000;
+constexpr int kPlacementTries = 10'000;  // per robot, random layout
+constexpr double kMaxSteps = 1.0e9;
+
+std::string FormatWhat(const std::string& file, int line, int column, const std::string& key_path,
+                       const std::string& rule) {
+  std::string what = file;
+  if (line > 0) {
+    what += ":" + std::to_string(line);
+    if (column > 0) what += ":" + std::to_string(column);
+  }
+  if (!key_path.empty()) what += ": " + key_path;
+  return what + ": " + rule;
+}
+
+std::string Num(double value) { return yaml::FormatNumber(value); }
+
+std::string AxisName(int k) { return k == 0 ? "x" : k == 1 ? "y" : "z"; }
+
+/// Removes a trailing " (robot N)" from a core message: the loader's gains are shared.
+std::string StripRobotSuffix(std::string message) {
+  const size_t at = message.rfind(" (robot ");
+  if (at != std::string::npos && message.back() == ')') message.erase(at);
+  return message;
+}
+
+std::string FirstWord(const std::string& message) { return message.substr(0, message.find(' ')); }
+
+/// The first pair (i < j, smallest i, then j) of points within `radius` for which `close`
+/// holds. Uses core's O(N) grid; falls back to all pairs when the coordinates in cells would
+/// not fit the grid's integer keys (absurd radius-to-extent ratios).
+std::optional<std::pair<int, int>> FirstClosePair(const std::vector<Vec3>& points, double radius,
+                                                  int dim,
+                                                  const std::function<bool(int, int)>& close) {
+  const int n = static_cast<int>(points.size());
+  double extent = 0.0;
+  for (const Vec3& p : points) extent = std::max(extent, p.cwiseAbs().maxCoeff());
+  const double search = radius * (1.0 + 1e-9);  // keep boundary pairs, `close` decides
+  if (extent / search < 1.0e15) {
+    NeighborGrid grid;
+    NeighborList list;
+    grid.Find(points, search, dim, list);
+    for (int i = 0; i < n; ++i)
+      for (int j : list.Of(i))
+        if (j > i && close(i, j)) return std::pair{i, j};
+    return std::nullopt;
+  }
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (close(i, j)) return std::pair{i, j};
+  return std::nullopt;
+}
+
+/// Sets every location of an override's value to the override text (no line, no column).
+void Relocate(Node& node, const Location& where) {
+  node.where = where;
+  for (Node& item : node.items) Relocate(item, where);
+  for (yaml::Entry& entry : node.entries) {
+    entry.key_where = where;
+    Relocate(entry.value, where);
+  }
+}
+
+/// Applies "key.path=value" to the tree: creates missing maps on the way, replaces the value
+/// at the end (a list entry by index; index == size appends).
+void ApplyOverride(Node& root, const std::string& text) {
+  const std::string label = "--set " + text;
+  const Location where{label, 0, 0};
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw SceneError(label, 0, 0, "", "an override reads key.path=value");
+  const std::string key = text.substr(0, eq);
+  std::vector<std::string> segments;
+  for (size_t begin = 0;;) {
+    const size_t dot = key.find('.', begin);
+    segments.push_back(key.substr(begin, dot - begin));
+    if (segments.back().empty())
+      throw SceneError(label, 0, 0, key, "an override key has no empty parts (key.path=value)");
+    if (dot == std::string::npos) break;
+    begin = dot + 1;
+  }
+
+  Node value;
+  try {
+    value = yaml::Parse(text.substr(eq + 1), label);
+  } catch (const SceneError& e) {
+    throw SceneError(label, 0, 0, key, "the value is not valid YAML: " + e.rule);
+  }
+  Relocate(value, where);
+
+  if (root.kind == Node::Kind::kNull) root = Node::Map();
+  Node* current = &root;
+  std::string path;
+  for (size_t s = 0; s < segments.size(); ++s) {
+    const std::string& segment = segments[s];
+    const bool last = s + 1 == segments.size();
+    const std::string parent_path = path;
+    path = ChildPath(path, segment);
+    if (current->kind == Node::Kind::kNull) *current = Node::Map();
+    Node* child = nullptr;
+    if (current->kind == Node::Kind::kMap) {
+      child = current->Find(segment);
+      if (!child) {
+        Node fresh = last ? value : Node::Map();
+        fresh.where = where;
+        child = &current->Add(segment, std::move(fresh));
+        current->entries.back().key_where = where;
+        if (last) return;
+      }
+    } else if (current->kind == Node::Kind::kSequence) {
+      const size_t size = current->items.size();
+      size_t index = 0;
+      bool ok =
+          !segment.empty() && segment.size() < 10 &&
+          std::all_of(segment.begin(), segment.end(), [](char c) { return c >= '0' && c <= '9'; });
+      if (ok) index = std::stoul(segment);
+      if (!ok)
+        throw SceneError(label, 0, 0, path,
+                         parent_path + " is a list: address its entries by index 0.." +
+                             std::to_string(size == 0 ? 0 : size - 1));
+      if (index > size)
+        throw SceneError(label, 0, 0, path,
+                         "index " + segment + " is out of range: " + parent_path + " has " +
+                             std::to_string(size) + " entries (" + std::to_string(size) +
+                             " appends one)");
+      if (index == size) {
+        Node fresh = last ? value : Node::Map();
+        fresh.where = where;
+        current->items.push_back(std::move(fresh));
+        if (last) return;
+      }
+      child = &current->items[index];
+    } else {
+      throw SceneError(label, 0, 0, path,
+                       parent_path + " is a single value, it has no key '" + segment + "'");
+    }
+    if (last) {
+      *child = value;
+      return;
+    }
+    current = child;
+  }
+}
+
+/// Compiles a (possibly overridden) document tree into a Scene.
+class SceneCompiler {
+ public:
+  SceneCompiler(const Node& root, std::string source, std::vector<std::string> overrides)
+      : root_{&root, ""}, source_(std::move(source)), overrides_(std::move(overrides)) {
+    empty_.kind = Node::Kind::kMap;
+    empty_.where = root.where;
+  }
+
+  Scene Compile();
+
+ private:
+  struct ParsedTf {
+    TimeFunction fn;
+    Node canonical;
+  };
+
+  Ref Section(const MapReader& top, const std::string& key) const;
+  void ReadPhysics(const Ref& ref);
+  void ReadMonitor(const Ref& ref);
+  void ReadOutput(const Ref& ref);
+  void ReadRobots(const Ref& ref);
+  void ReadLayout(const Ref& ref, double radius);
+  std::vector<double> ReadPerRobot(const std::optional<Ref>& ref, double fallback, bool positive,
+                                   uint64_t stream) const;
+  void ReadRegion(const Ref& ref);
+  void ReadRow(const Ref& ref);
+  void ReadMotion(const Ref& ref);
+  std::vector<ParsedTf> ReadAxes(const std::optional<Ref>& ref, size_t count, double fallback,
+                                 bool allow_uniform, const std::string& what) const;
+  ParsedTf ReadTimeFunction(const Ref& ref) const;
+  ParsedTf ReadTerm(const Ref& ref) const;
+  void ReadController(const Ref& ref);
+  void ReadDisturbance(const Ref& ref);
+  void Validate();
+  Node Resolve() const;
+
+  /// Location of the node at `path`, or of its nearest existing parent.
+  Location Locate(const std::string& path) const;
+  [[noreturn]] void FailAt(const std::string& path, const std::string& rule) const {
+    yaml::Fail(Locate(path), path, rule);
+  }
+
+  Ref root_;
+  std::string source_;
+  std::vector<std::string> overrides_;
+  Node empty_;  // stands in for an absent optional section
+
+  Scene scene_;
+  int dim_ = 2;
+  std::vector<Vec3> positions_, velocities_;
+  std::vector<std::string> robot_paths_;  // where each robot was placed, for pair errors
+  RobotGains gains_;
+
+  // canonical (resolved) forms of what the Scene cannot give back exactly
+  std::vector<Node> row_nodes_;
+  std::vector<int> row_owner_;  // core row -> scene row (an annulus is two core rows)
+  Node origin_node_, rotation_node_, axis_node_, scale_node_, shear_node_;
+};
+
+Location SceneCompiler::Locate(const std::string& path) const {
+  const Node* node = root_.node;
+  size_t begin = 0;
+  while (begin <= path.size() && !path.empty()) {
+    const size_t dot = path.find('.', begin);
+    const std::string segment = path.substr(begin, dot - begin);
+    const Node* next = nullptr;
+    if (node->kind == Node::Kind::kMap) {
+      next = node->Find(segment);
+    } else if (node->kind == Node::Kind::kSequence && !segment.empty() &&
+               std::all_of(segment.begin(), segment.end(),
+                           [](char c) { return c >= '0' && c <= '9'; }) &&
+               segment.size() < 10) {
+      const size_t index = std::stoul(segment);
+      if (index < node->items.size()) next = &node->items[index];
+    }
+    if (!next) break;
+    node = next;
+    if (dot == std::string::npos) break;
+    begin = dot + 1;
+  }
+  return node->where;
+}
+
+Ref SceneCompiler::Section(const MapReader& top, const std::string& key) const {
+  std::optional<Ref> ref = top.Get(key);
+  return ref ? *ref : Ref{&empty_, key};
+}
+
+Scene SceneCompiler::Compile() {
+  if (root_.IsNull())
+    yaml::Fail(Location{source_, 0, 0}, "",
+               "the scene is empty: expected a map with name, dim, duration, robots and region");
+  if (!root_.IsMap()) root_.Fail("a scene is a map of keys, got " + yaml::Describe(*root_.node));
+  const MapReader top(
+      root_, {"name", "dim", "duration", "dt", "seed", "inside_tolerance", "robots", "region",
+              "controller", "disturbance", "physics", "monitor", "output"});
+  scene_.source = source_;
+
+  // dimension first: every vector's length depends on it
+  const Ref dim_ref = top.Require("dim");
+  const int64_t dim = yaml::ReadInteger(dim_ref, INT64_MIN, INT64_MAX);
+  if (dim != 2 && dim != 3) dim_ref.Fail("must be 2 or 3, got " + std::to_string(dim));
+  dim_ = scene_.dim = static_cast<int>(dim);
+
+  const Ref name_ref = top.Require("name");
+  scene_.name = yaml::ReadString(name_ref);
+  if (scene_.name.empty()) name_ref.Fail("must not be empty");
+  scene_.duration = yaml::ReadPositive(top.Require("duration"));
+  scene_.dt = top.Positive("dt", scene_.dt);
+  if (scene_.duration / scene_.dt > kMaxSteps)
+    FailAt("dt", "duration / dt = " + Num(scene_.duration / scene_.dt) +
+                     " steps exceeds the limit of 1e9 steps");
+  if (const std::optional<Ref> seed = top.Get("seed")) scene_.seed = yaml::ReadUnsigned(*seed);
+  scene_.inside_tolerance = top.NonNegative("inside_tolerance", scene_.inside_tolerance);
+
+  ReadPhysics(Section(top, "physics"));
+  ReadMonitor(Section(top, "monitor"));
+  ReadOutput(Section(top, "output"));
+  ReadRobots(top.Require("robots"));
+  ReadRegion(top.Require("region"));
+  ReadController(Section(top, "controller"));
+  ReadDisturbance(Section(top, "disturbance"));
+  Validate();
+
+  std::vector<std::string> comments = {
+      "regiontrack resolved scene: every default filled in, every random draw made",
+      "source: " + source_};
+  for (const std::string& o : overrides_) comments.push_back("override: " + o);
+  scene_.resolved_yaml = yaml::Emit(Resolve(), comments);
+  return scene_;
+}
+
+void SceneCompiler::ReadPhysics(const Ref& ref) {
+  const MapReader m(ref, {"gravity", "contacts"});
+  scene_.physics.gravity = m.Number("gravity", scene_.physics.gravity);
+  if (dim_ == 2 && scene_.physics.gravity != 0.0)
+    FailAt("physics.gravity",
+           "must be 0 in a 2D scene (gravity acts along -z), got " + Num(scene_.physics.gravity));
+  scene_.physics.contacts = m.Bool("contacts", scene_.physics.contacts);
+}
+
+void SceneCompiler::ReadMonitor(const Ref& ref) {
+  const MapReader m(ref, {"check_every", "bounds"});
+  if (const std::optional<Ref> every = m.Get("check_every"))
+    scene_.monitor.check_every = static_cast<int>(yaml::ReadInteger(*every, 1, INT_MAX));
+  scene_.monitor.bounds = m.Positive("bounds", scene_.monitor.bounds);
+}
+
+void SceneCompiler::ReadOutput(const Ref& ref) {
+  const MapReader m(ref, {"record_every"});
+  if (const std::optional<Ref> every = m.Get("record_every"))
+    scene_.output.record_every = static_cast<int>(yaml::ReadInteger(*every, 1, INT_MAX));
+}
+
+void SceneCompiler::ReadRobots(const Ref& ref) {
+  const MapReader m(ref, {"layout", "radius", "mass", "damping"});
+  const RobotSpec defaults;
+  const double radius = m.Positive("radius", defaults.radius);
+  ReadLayout(m.Require("layout"), radius);
+  const std::vector<double> mass = ReadPerRobot(m.Get("mass"), defaults.mass, true, kMassStream);
+  const std::vector<double> damping =
+      ReadPerRobot(m.Get("damping"), defaults.damping, false, kDampingStream);
+  scene_.robots.resize(positions_.size());
+  for (size_t i = 0; i < positions_.size(); ++i) {
+    RobotSpec& robot = scene_.robots[i];
+    robot.position = positions_[i];
+    robot.velocity = velocities_[i];
+    robot.radius = radius;
+    robot.mass = mass[i];
+    robot.damping = damping[i];
+  }
+}
+
+void SceneCompiler::ReadLayout(const Ref& ref, double radius) {
+  if (!ref.IsMap()) ref.Fail("expected a map with a type (grid, list or random)");
+  const Node* type_node = ref.node->Find("type");
+  if (!type_node)
+    yaml::Fail(ref.node->where, ChildPath(ref.path, "type"),
+               "required key is missing (grid, list or random)");
+  const std::string type =
+      yaml::ReadChoice(Ref{type_node, ChildPath(ref.path, "type")}, {"grid", "list", "random"});
+  const int dim = dim_;
+
+  if (type == "grid") {
+    const MapReader m(ref, {"type", "counts", "spacing", "center", "jitter"});
+    const Ref counts_ref = m.Require("counts");
+    const std::vector<Ref> count_items = yaml::ReadList(counts_ref);
+    if (count_items.size() != static_cast<size_t>(dim))
+      counts_ref.Fail("expected " + std::to_string(dim) + " counts (" +
+                      (dim == 2 ? "[nx, ny]" : "[nx, ny, nz]") + "), got " +
+                      std::to_string(count_items.size()));
+    int64_t counts[3] = {1, 1, 1};
+    int64_t total = 1;
+    for (int k = 0; k < dim; ++k) {
+      counts[k] = yaml::ReadInteger(count_items[k], 1, kMaxRobots);
+      total *= counts[k];
+      if (total > kMaxRobots)
+        counts_ref.Fail("places more than " + std::to_string(kMaxRobots) + " robots");
+    }
+    Vec3 spacing = Vec3::Zero();
+    const Ref spacing_ref = m.Require("spacing");
+    if (spacing_ref.IsScalar()) {
+      spacing.setConstant(yaml::ReadPositive(spacing_ref));
+    } else {
+      spacing = yaml::ReadVector(spacing_ref, dim);
+      const std::vector<Ref> items = yaml::ReadList(spacing_ref);
+      for (int k = 0; k < dim; ++k)
+        if (!(spacing[k] > 0.0)) items[k].Fail("must be > 0, got " + Num(spacing[k]));
+    }
+    const std::optional<Ref> center_ref = m.Get("center");
+    const Vec3 center = center_ref ? yaml::ReadVector(*center_ref, dim) : Vec3::Zero();
+    const double jitter = m.NonNegative("jitter", 0.0);
+
+    // x fastest, then y, then z; the grid is centred on `center`
+    SplitMix64 rng(DeriveSeed(scene_.seed, kJitterStream));
+    for (int64_t iz = 0; iz < counts[2]; ++iz)
+      for (int64_t iy = 0; iy < counts[1]; ++iy)
+        for (int64_t ix = 0; ix < counts[0]; ++ix) {
+          const int64_t index[3] = {ix, iy, iz};
+          Vec3 p = Vec3::Zero();
+          for (int k = 0; k < dim; ++k)
+            p[k] = center[k] +
+                   (static_cast<double>(index[k]) - 0.5 * static_cast<double>(counts[k] - 1)) *
+                       spacing[k];
+          if (jitter > 0.0)
+            for (int k = 0; k < dim; ++k) p[k] += rng.Uniform(-jitter, jitter);
+          positions_.push_back(p);
+        }
+    velocities_.assign(positions_.size(), Vec3::Zero());
+    robot_paths_.assign(positions_.size(), ref.path);
+  } else if (type == "list") {
+    const MapReader m(ref, {"type", "positions", "velocities"});
+    for (const Ref& item : yaml::ReadList(m.Require("positions"), 1)) {
+      positions_.push_back(yaml::ReadVector(item, dim));
+      robot_paths_.push_back(item.path);
+    }
+    if (static_cast<int64_t>(positions_.size()) > kMaxRobots)
+      m.Require("positions").Fail("lists more than " + std::to_string(kMaxRobots) + " robots");
+    if (const std::optional<Ref> velocities = m.Get("velocities")) {
+      const std::vector<Ref> items = yaml::ReadList(*velocities);
+      if (items.size() != positions_.size())
+        velocities->Fail("has " + std::to_string(items.size()) + " entries, positions has " +
+                         std::to_string(positions_.size()));
+      for (const Ref& item : items) velocities_.push_back(yaml::ReadVector(item, dim));
+    } else {
+      velocities_.assign(positions_.size(), Vec3::Zero());
+    }
+  } else {
+    const MapReader m(ref, {"type", "count", "box_min", "box_max", "min_spacing"});
+    const int64_t count = yaml::ReadInteger(m.Require("count"), 1, kMaxRobots);
+    const Vec3 box_min = yaml::ReadVector(m.Require("box_min"), dim);
+    const Ref box_max_ref = m.Require("box_max");
+    const Vec3 box_max = yaml::ReadVector(box_max_ref, dim);
+    for (int k = 0; k < dim; ++k)
+      if (!(box_max[k] >= box_min[k]))
+        box_max_ref.Fail("must be >= box_min on every axis (" + AxisName(k) + ": " +
+                         Num(box_max[k]) + " < " + Num(box_min[k]) + ")");
+    double min_spacing = 2.0 * radius;
+    if (const std::optional<Ref> spacing_ref = m.Get("min_spacing")) {
+      min_spacing = yaml::ReadPositive(*spacing_ref);
+      if (!(min_spacing >= 2.0 * radius))
+        spacing_ref->Fail("must be >= 2 * robots.radius = " + Num(2.0 * radius) + ", got " +
+                          Num(min_spacing));
+    }
+
+    // rejection sampling, accepted points hashed into cells of size min_spacing
+    SplitMix64 rng(DeriveSeed(scene_.seed, kRandomLayoutStream));
+    std::unordered_map<uint64_t, std::vector<int>> cells;
+    auto cell_of = [&](const Vec3& p, int k) {
+      return static_cast<int64_t>(std::clamp(std::floor(p[k] / min_spacing), -1.0e15, 1.0e15));
+    };
+    auto key_of = [](int64_t cx, int64_t cy, int64_t cz) {
+      return static_cast<uint64_t>(cx) * 0x9e3779b97f4a7c15ULL ^
+             static_cast<uint64_t>(cy) * 0xc2b2ae3d27d4eb4fULL ^
+             static_cast<uint64_t>(cz) * 0x165667b19e3779f9ULL;
+    };
+    const int zr = dim == 3 ? 1 : 0;
+    for (int64_t i = 0; i < count; ++i) {
+      bool placed = false;
+      for (int attempt = 0; attempt < kPlacementTries && !placed; ++attempt) {
+        Vec3 p = Vec3::Zero();
+        for (int k = 0; k < dim; ++k) p[k] = rng.Uniform(box_min[k], box_max[k]);
+        const int64_t c[3] = {cell_of(p, 0), cell_of(p, 1), dim == 3 ? cell_of(p, 2) : 0};
+        bool free = true;
+        for (int64_t dx = -1; dx <= 1 && free; ++dx)
+          for (int64_t dy = -1; dy <= 1 && free; ++dy)
+            for (int64_t dz = -zr; dz <= zr && free; ++dz) {
+              const auto it = cells.find(key_of(c[0] + dx, c[1] + dy, c[2] + dz));
+              if (it == cells.end()) continue;
+              for (int j : it->second)
+                if ((p - positions_[j]).norm() < min_spacing) {
+                  free = false;
+                  break;
+                }
+            }
+        if (!free) continue;
+        cells[key_of(c[0], c[1], c[2])].push_back(static_cast<int>(positions_.size()));
+        positions_.push_back(p);
+        placed = true;
+      }
+      if (!placed)
+        ref.Fail("could not place robot " + std::to_string(i) + " of " + std::to_string(count) +
+                 " at least min_spacing = " + Num(min_spacing) + " m from the others after " +
+                 std::to_string(kPlacementTries) + " tries: enlarge the box or lower count");
+    }
+    velocities_.assign(positions_.size(), Vec3::Zero());
+    robot_paths_.assign(positions_.size(), ref.path);
+  }
+}
+
+std::vector<double> SceneCompiler::ReadPerRobot(const std::optional<Ref>& ref, double fallback,
+                                                bool positive, uint64_t stream) const {
+  const size_t n = positions_.size();
+  if (!ref) return std::vector<double>(n, fallback);
+  auto check = [&](double value, const Ref& at) {
+    if (positive ? !(value > 0.0) : !(value >= 0.0))
+      at.Fail(std::string(positive ? "must be > 0" : "must be >= 0") + ", got " + Num(value));
+    return value;
+  };
+  if (ref->IsScalar()) return std::vector<double>(n, check(yaml::ReadNumber(*ref), *ref));
+  if (ref->IsMap()) {
+    const MapReader m(*ref, {"uniform"});
+    const Ref range_ref = m.Require("uniform");
+    const std::vector<double> range = yaml::ReadNumberList(range_ref);
+    if (range.size() != 2)
+      range_ref.Fail("expected [lo, hi], got " + std::to_string(range.size()) + " entries");
+    check(range[0], yaml::ReadList(range_ref)[0]);
+    if (!(range[1] >= range[0])) range_ref.Fail("needs lo <= hi");
+    SplitMix64 rng(DeriveSeed(scene_.seed, stream));
+    std::vector<double> out(n);
+    for (double& v : out) v = rng.Uniform(range[0], range[1]);
+    return out;
+  }
+  if (ref->IsSequence()) {
+    const std::vector<Ref> items = yaml::ReadList(*ref);
+    if (items.size() != n)
+      ref->Fail("has " + std::to_string(items.size()) + " entries but the layout places " +
+                std::to_string(n) + " robots");
+    std::vector<double> out;
+    for (const Ref& item : items) out.push_back(check(yaml::ReadNumber(item), item));
+    return out;
+  }
+  ref->Fail("expected a number, {uniform: [lo, hi]} or a list with one value per robot, got " +
+            yaml::Describe(*ref->node));
+}
+
+void SceneCompiler::ReadRegion(const Ref& ref) {
+  const MapReader m(ref, {"rows", "motion"});
+  scene_.controller.region.dim = dim_;
+  for (const Ref& row : yaml::ReadList(m.Require("rows"), 1)) ReadRow(row);
+  ReadMotion(m.Get("motion") ? *m.Get("motion") : Ref{&empty_, ChildPath(ref.path, "motion")});
+}
+
+void SceneCompiler::ReadRow(const Ref& ref) {
+  if (!ref.IsMap()) ref.Fail("expected a map with a shape, got " + yaml::Describe(*ref.node));
+  const Node* shape_node = ref.node->Find("shape");
+  const std::string shape_path = ChildPath(ref.path, "shape");
+  if (!shape_node) yaml::Fail(ref.node->where, shape_path, "required key is missing");
+  const std::string shape = yaml::ReadChoice(
+      Ref{shape_node, shape_path},
+      {"ellipse", "ellipsoid", "superellipse", "superellipsoid", "halfspace", "annulus"});
+  const int dim = dim_;
+  auto positive_vector = [&](const Ref& vector_ref) {
+    const Vec3 v = yaml::ReadVector(vector_ref, dim, 1.0);
+    const std::vector<Ref> items = yaml::ReadList(vector_ref);
+    for (int k = 0; k < dim; ++k)
+      if (!(v[k] > 0.0)) items[k].Fail("must be > 0, got " + Num(v[k]));
+    return v;
+  };
+  auto read_center = [&](const MapReader& m) {
+    const std::optional<Ref> center = m.Get("center");
+    return center ? yaml::ReadVector(*center, dim) : Vec3::Zero();
+  };
+
+  std::vector<RegionRow> rows;
+  Node canonical = Node::Map();
+  canonical.Add("shape", yaml::WordNode(shape));
+  if (shape == "halfspace") {
+    const MapReader m(ref, {"shape", "normal", "offset", "center"});
+    const Ref normal_ref = m.Require("normal");
+    const Vec3 normal = yaml::ReadVector(normal_ref, dim);
+    if (!(normal.norm() > 0.0)) normal_ref.Fail("must be a non-zero vector");
+    const double offset = m.Number("offset", 0.0);
+    const Vec3 center = read_center(m);
+    rows.push_back(MakeHalfSpace(center, normal, offset));
+    canonical.Add("normal", yaml::VectorNode(normal, dim));
+    canonical.Add("offset", yaml::NumberNode(offset));
+    canonical.Add("center", yaml::VectorNode(center, dim));
+  } else if (shape == "annulus") {
+    const MapReader m(ref, {"shape", "inner", "outer", "center"});
+    const Ref inner_ref = m.Require("inner");
+    const Vec3 inner = positive_vector(inner_ref);
+    const Vec3 outer = positive_vector(m.Require("outer"));
+    for (int k = 0; k < dim; ++k)
+      if (!(inner[k] < outer[k]))
+        inner_ref.Fail("must be smaller than outer on every axis (" + AxisName(k) + ": " +
+                       Num(inner[k]) + " >= " + Num(outer[k]) + ")");
+    const Vec3 center = read_center(m);
+    rows = MakeAnnulus(center, inner, outer);
+    canonical.Add("inner", yaml::VectorNode(inner, dim));
+    canonical.Add("outer", yaml::VectorNode(outer, dim));
+    canonical.Add("center", yaml::VectorNode(center, dim));
+  } else {
+    const bool super = shape.rfind("super", 0) == 0;
+    const MapReader m(
+        ref, super ? std::vector<std::string>{"shape", "semi_axes", "exponent", "center", "outside"}
+                   : std::vector<std::string>{"shape", "semi_axes", "center", "outside"});
+    const Vec3 semi_axes = positive_vector(m.Require("semi_axes"));
+    const double exponent = super ? yaml::ReadNumber(m.Require("exponent")) : 2.0;
+    const Vec3 center = read_center(m);
+    const bool outside = m.Bool("outside", false);
+    RegionRow row =
+        super ? MakeSuperellipsoid(center, semi_axes, exponent) : MakeEllipsoid(center, semi_axes);
+    row.outside = outside;
+    rows.push_back(row);
+    canonical.Add("semi_axes", yaml::VectorNode(semi_axes, dim));
+    if (super) canonical.Add("exponent", yaml::NumberNode(exponent));
+    canonical.Add("center", yaml::VectorNode(center, dim));
+    canonical.Add("outside", yaml::BoolNode(outside));
+  }
+  for (const RegionRow& row : rows) {
+    scene_.controller.region.rows.push_back(row);
+    row_owner_.push_back(static_cast<int>(row_nodes_.size()));
+  }
+  row_nodes_.push_back(std::move(canonical));
+}
+
+void SceneCompiler::ReadMotion(const Ref& ref) {
+  const MapReader m(ref, {"origin", "rotation", "axis", "scale", "shear"});
+  RegionMotion& motion = scene_.controller.motion;
+  motion.dim = dim_;
+  auto to_list = [](const std::vector<ParsedTf>& tfs) {
+    Node node = Node::Sequence(true);
+    for (const ParsedTf& tf : tfs) node.items.push_back(tf.canonical);
+    return node;
+  };
+
+  const std::vector<ParsedTf> origin =
+      ReadAxes(m.Get("origin"), dim_, 0.0, false, "one time function per axis");
+  for (int k = 0; k < dim_; ++k) motion.origin[k] = origin[k].fn;
+  origin_node_ = to_list(origin);
+
+  if (const std::optional<Ref> rotation = m.Get("rotation")) {
+    ParsedTf tf = ReadTimeFunction(*rotation);
+    motion.rotation_angle = tf.fn;
+    rotation_node_ = tf.canonical;
+  } else {
+    motion.rotation_angle = TimeFunction::Constant(0.0);
+    rotation_node_ = yaml::NumberNode(0.0);
+  }
+
+  const std::optional<Ref> axis_ref = m.Get("axis");
+  if (dim_ == 2) {
+    if (axis_ref) axis_ref->Fail("is for 3D scenes only (a 2D region rotates about z)");
+  } else {
+    const Vec3 axis = axis_ref ? yaml::ReadVector(*axis_ref, 3) : Vec3::UnitZ();
+    if (!(axis.norm() > 0.0)) axis_ref->Fail("must be a non-zero vector");
+    motion.rotation_axis = axis / axis.norm();
+    axis_node_ = yaml::VectorNode(axis, 3);
+  }
+
+  const std::vector<ParsedTf> scale = ReadAxes(m.Get("scale"), dim_, 1.0, true,
+                                               "one time function per axis, or one for every axis");
+  for (int k = 0; k < dim_; ++k) motion.scale[k] = scale[k].fn;
+  scale_node_ = to_list(scale);
+
+  const size_t shear_count = dim_ == 2 ? 1 : 3;
+  const std::vector<ParsedTf> shear =
+      ReadAxes(m.Get("shear"), shear_count, 0.0, false, dim_ == 2 ? "[xy]" : "[xy, xz, yz]");
+  for (size_t k = 0; k < shear_count; ++k) motion.shear[k] = shear[k].fn;
+  shear_node_ = to_list(shear);
+}
+
+std::vector<SceneCompiler::ParsedTf> SceneCompiler::ReadAxes(const std::optional<Ref>& ref,
+                                                             size_t count, double fallback,
+                                                             bool allow_uniform,
+                                                             const std::string& what) const {
+  if (!ref)
+    return std::vector<ParsedTf>(
+        count, ParsedTf{TimeFunction::Constant(fallback), yaml::NumberNode(fallback)});
+  if (ref->IsSequence()) {
+    const std::vector<Ref> items = yaml::ReadList(*ref);
+    if (items.size() != count)
+      ref->Fail("expected " + std::to_string(count) + (count == 1 ? " entry" : " entries") + " (" +
+                what + "), got " + std::to_string(items.size()));
+    std::vector<ParsedTf> out;
+    for (const Ref& item : items) out.push_back(ReadTimeFunction(item));
+    return out;
+  }
+  if (!allow_uniform)
+    ref->Fail("expected a list of " + std::to_string(count) + " (" + what + "), got " +
+              yaml::Describe(*ref->node));
+  return std::vector<ParsedTf>(count, ReadTimeFunction(*ref));
+}
+
+SceneCompiler::ParsedTf SceneCompiler::ReadTimeFunction(const Ref& ref) const {
+  if (!ref.IsSequence()) return ReadTerm(ref);
+  // a list is the sum of its terms
+  ParsedTf sum{TimeFunction(), Node::Sequence(true)};
+  const std::vector<Ref> items = yaml::ReadList(ref, 1);
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (items[i].IsSequence())
+      items[i].Fail("a sum of time functions is one flat list (no nested lists)");
+    ParsedTf term = ReadTerm(items[i]);
+    sum.fn = i == 0 ? term.fn : sum.fn + term.fn;
+    sum.canonical.items.push_back(std::move(term.canonical));
+  }
+  return sum;
+}
+
+SceneCompiler::ParsedTf SceneCompiler::ReadTerm(const Ref& ref) const {
+  if (ref.IsScalar()) {
+    const double value = yaml::ReadNumber(ref);
+    return {TimeFunction::Constant(value), yaml::NumberNode(value)};
+  }
+  if (!ref.IsMap())
+    ref.Fail(
+        "expected a time function (a number, {ramp: ...}, {sinusoid: ...}, {smooth_step: ...}, "
+        "{spline: ...} or a list of these), got " +
+        yaml::Describe(*ref.node));
+  yaml::CheckKeys(ref, {"ramp", "sinusoid", "smooth_step", "spline"});
+  if (ref.node->entries.size() != 1)
+    ref.Fail(
+        "a time function map has exactly one key (ramp, sinusoid, smooth_step or spline); "
+        "add terms with a list");
+  const std::string kind = ref.node->entries[0].key;
+  const Ref body{&ref.node->entries[0].value, ChildPath(ref.path, kind)};
+  Node fields = Node::Map(true);
+  auto term = [&](TimeFunction fn) {
+    Node canonical = Node::Map(true);
+    canonical.Add(kind, std::move(fields));
+    return ParsedTf{std::move(fn), std::move(canonical)};
+  };
+
+  if (kind == "ramp") {
+    const MapReader m(body, {"initial", "rate"});
+    const double initial = m.Number("initial", 0.0);
+    const double rate = yaml::ReadNumber(m.Require("rate"));
+    fields.Add("initial", yaml::NumberNode(initial));
+    fields.Add("rate", yaml::NumberNode(rate));
+    return term(TimeFunction::Ramp(initial, rate));
+  }
+  if (kind == "sinusoid") {
+    const MapReader m(body, {"offset", "amplitude", "frequency_hz", "phase"});
+    const double offset = m.Number("offset", 0.0);
+    const double amplitude = yaml::ReadNumber(m.Require("amplitude"));
+    const double frequency = yaml::ReadNonNegative(m.Require("frequency_hz"));
+    const double phase = m.Number("phase", 0.0);
+    fields.Add("offset", yaml::NumberNode(offset));
+    fields.Add("amplitude", yaml::NumberNode(amplitude));
+    fields.Add("frequency_hz", yaml::NumberNode(frequency));
+    fields.Add("phase", yaml::NumberNode(phase));
+    return term(TimeFunction::Sinusoid(offset, amplitude, frequency, phase));
+  }
+  if (kind == "smooth_step") {
+    const MapReader m(body, {"from", "to", "t0", "t1"});
+    const double from = yaml::ReadNumber(m.Require("from"));
+    const double to = yaml::ReadNumber(m.Require("to"));
+    const double t0 = yaml::ReadNumber(m.Require("t0"));
+    const Ref t1_ref = m.Require("t1");
+    const double t1 = yaml::ReadNumber(t1_ref);
+    fields.Add("from", yaml::NumberNode(from));
+    fields.Add("to", yaml::NumberNode(to));
+    fields.Add("t0", yaml::NumberNode(t0));
+    fields.Add("t1", yaml::NumberNode(t1));
+    try {
+      return term(TimeFunction::SmoothStep(from, to, t0, t1));
+    } catch (const std::invalid_argument& e) {
+      t1_ref.Fail(e.what());
+    }
+  }
+  // spline
+  const MapReader m(body, {"times", "values"});
+  const Ref times_ref = m.Require("times");
+  const Ref values_ref = m.Require("values");
+  const std::vector<double> times = yaml::ReadNumberList(times_ref);
+  const std::vector<double> values = yaml::ReadNumberList(values_ref);
+  fields.Add("times", yaml::NumberListNode(times));
+  fields.Add("values", yaml::NumberListNode(values));
+  try {
+    return term(TimeFunction::Spline(times, values));
+  } catch (const std::invalid_argument& e) {
+    const std::string message = e.what();
+    (message.find("same length") != std::string::npos ? values_ref : times_ref).Fail(message);
+  }
+}
+
+void SceneCompiler::ReadController(const Ref& ref) {
+  const MapReader m(ref, {"type", "k_g", "alpha", "k_p", "R", "r", "k_s", "k_beta", "k_delta",
+                          "k_theta", "theta_hat0", "beta_hat0", "delta0"});
+  ControllerModel& model = scene_.controller;
+  model.dim = dim_;
+  if (const std::optional<Ref> type = m.Get("type"))
+    model.kind = ParseControllerKind(yaml::ReadChoice(*type, {"proposed", "conventional"}));
+  RobotGains& g = gains_;
+  g.k_g = m.Number("k_g", g.k_g);
+  g.alpha = m.Number("alpha", g.alpha);
+  g.k_p = m.Number("k_p", g.k_p);
+  g.R = m.Number("R", g.R);
+  g.r = m.Number("r", g.r);
+  g.k_s = m.Number("k_s", g.k_s);
+  g.k_beta = m.Number("k_beta", g.k_beta);
+  g.k_delta = m.Number("k_delta", g.k_delta);
+  g.k_theta = m.Number("k_theta", g.k_theta);
+  if (const std::optional<Ref> theta = m.Get("theta_hat0")) {
+    const std::vector<double> values = yaml::ReadNumberList(*theta);
+    if (values.size() != 2)
+      theta->Fail("expected 2 entries [M_hat kg, eta_hat N s/m], got " +
+                  std::to_string(values.size()));
+    g.theta_hat0 = Vec2(values[0], values[1]);
+  }
+  g.beta_hat0 = m.Number("beta_hat0", g.beta_hat0);
+  g.delta0 = m.Number("delta0", g.delta0);
+  model.gains.assign(positions_.size(), g);
+  model.gravity = scene_.physics.gravity;
+}
+
+void SceneCompiler::ReadDisturbance(const Ref& ref) {
+  const MapReader m(ref,
+                    {"type", "bound", "direction", "t_start", "t_end", "frequencies_hz", "weights",
+                     "random_phase", "components", "frequency_min_hz", "frequency_max_hz"});
+  DisturbanceSpec& d = scene_.disturbance;
+  if (const std::optional<Ref> type = m.Get("type"))
+    d.kind = ParseDisturbanceKind(
+        yaml::ReadChoice(*type, {"none", "constant", "step", "sinusoid", "random"}));
+  d.bound = m.Number("bound", d.bound);
+  if (const std::optional<Ref> direction = m.Get("direction")) {
+    if (direction->IsSequence()) {
+      d.random_direction = false;
+      d.direction = yaml::ReadVector(*direction, dim_);
+    } else if (direction->IsScalar() && direction->node->scalar == "random") {
+      d.random_direction = true;
+    } else {
+      direction->Fail("expected 'random' or a vector of " + std::to_string(dim_) +
+                      " numbers, got " + yaml::Describe(*direction->node));
+    }
+  }
+  d.t_start = m.Number("t_start", d.t_start);
+  d.t_end = m.Number("t_end", d.t_end);
+  if (const std::optional<Ref> f = m.Get("frequencies_hz"))
+    d.frequencies_hz = yaml::ReadNumberList(*f);
+  if (const std::optional<Ref> w = m.Get("weights")) d.weights = yaml::ReadNumberList(*w);
+  d.random_phase = m.Bool("random_phase", d.random_phase);
+  if (const std::optional<Ref> c = m.Get("components"))
+    d.components = static_cast<int>(yaml::ReadInteger(*c, INT_MIN, INT_MAX));
+  d.frequency_min_hz = m.Number("frequency_min_hz", d.frequency_min_hz);
+  d.frequency_max_hz = m.Number("frequency_max_hz", d.frequency_max_hz);
+}
+
+void SceneCompiler::Validate() {
+  ControllerModel& model = scene_.controller;
+
+  // region rows (core's rules), reported at the scene row that made the core row
+  try {
+    ValidateRegion(model.region);
+  } catch (const std::invalid_argument& e) {
+    std::string message = e.what();
+    std::string path = "region.rows";
+    const std::string prefix = "region row ";
+    if (message.rfind(prefix, 0) == 0) {
+      const size_t colon = message.find(": ");
+      const int core_row = std::stoi(message.substr(prefix.size()));
+      path = ChildPath(path, static_cast<size_t>(row_owner_.at(core_row)));
+      if (colon != std::string::npos) message = message.substr(colon + 2);
+      static const std::pair<const char*, const char*> kKeys[] = {{"semi-axes", "semi_axes"},
+                                                                  {"exponent", "exponent"},
+                                                                  {"normal", "normal"},
+                                                                  {"centre", "center"},
+                                                                  {"offset", "offset"}};
+      for (const auto& [word, key] : kKeys)
+        if (message.find(word) != std::string::npos) {
+          path = ChildPath(path, key);
+          break;
+        }
+    }
+    FailAt(path, message);
+  }
+
+  // region motion: static parameters, then a regular transform at t = 0
+  try {
+    ValidateMotion(model.motion);
+  } catch (const std::invalid_argument& e) {
+    FailAt("region.motion.axis", e.what());
+  }
+  try {
+    (void)EvaluateMotion(model.motion, 0.0);
+  } catch (const SingularTransformError& e) {
+    std::string path = "region.motion";
+    const size_t bracket = e.parameter.find("scale[");
+    if (bracket != std::string::npos)
+      path = ChildPath("region.motion.scale", std::string(1, e.parameter[bracket + 6]));
+    FailAt(path, e.what());
+  }
+
+  // controller gains (core's rules)
+  try {
+    ValidateControllerModel(model);
+  } catch (const std::invalid_argument& e) {
+    const std::string message = StripRobotSuffix(e.what());
+    const std::string word = FirstWord(message);
+    static const char* kGainKeys[] = {"k_g",     "alpha",  "k_p",       "R",
+                                      "r",       "k_s",    "k_beta",    "k_delta",
+                                      "k_theta", "delta0", "beta_hat0", "theta_hat0"};
+    std::string path = "controller";
+    for (const char* key : kGainKeys)
+      if (word == key) path = ChildPath("controller", key);
+    if (word == "gravity") path = "physics.gravity";
+    FailAt(path, message);
+  }
+
+  // disturbance (core's rules)
+  try {
+    ValidateDisturbance(scene_.disturbance);
+  } catch (const std::invalid_argument& e) {
+    const std::string message = e.what();
+    static const std::pair<const char*, const char*> kKeys[] = {
+        {"bound", "bound"},     {"direction", "direction"},   {"frequencies", "frequencies_hz"},
+        {"weights", "weights"}, {"components", "components"}, {"need", "frequency_min_hz"}};
+    std::string path = "disturbance";
+    for (const auto& [word, key] : kKeys)
+      if (FirstWord(message) == word) path = ChildPath("disturbance", key);
+    FailAt(path, message);
+  }
+
+  // initial robot states
+  const int n = scene_.n_robots();
+  for (int i = 0; i < n; ++i)
+    if (!(positions_[i].norm() <= scene_.monitor.bounds))
+      FailAt(robot_paths_[i],
+             "robot " + std::to_string(i) + " starts " + Num(positions_[i].norm()) +
+                 " m from the origin, beyond monitor.bounds = " + Num(scene_.monitor.bounds) +
+                 " m");
+
+  // no two robots overlap physically: world distance >= r_i + r_j
+  double max_radius = 0.0;
+  for (const RobotSpec& robot : scene_.robots) max_radius = std::max(max_radius, robot.radius);
+  auto world_distance = [&](int i, int j) { return (positions_[i] - positions_[j]).norm(); };
+  if (const auto pair = FirstClosePair(positions_, 2.0 * max_radius, dim_, [&](int i, int j) {
+        return world_distance(i, j) < scene_.robots[i].radius + scene_.robots[j].radius;
+      })) {
+    const auto [i, j] = *pair;
+    FailAt(robot_paths_[j],
+           "robots " + std::to_string(i) + " and " + std::to_string(j) +
+               " overlap: world distance " + Num(world_distance(i, j)) +
+               " m < r_i + r_j = " + Num(scene_.robots[i].radius + scene_.robots[j].radius) + " m");
+  }
+
+  // no two robots start at T-distance <= r (outside the collision potential's domain)
+  const RegionFrame frame = EvaluateMotion(model.motion, 0.0);
+  std::vector<Vec3> T(n);
+  for (int i = 0; i < n; ++i) T[i] = frame.A * (positions_[i] - frame.origin);
+  const double r = gains_.r;
+  auto t_distance = [&](int i, int j) { return (T[i] - T[j]).norm(); };
+  if (const auto pair =
+          FirstClosePair(T, r, dim_, [&](int i, int j) { return t_distance(i, j) <= r; })) {
+    const auto [i, j] = *pair;
+    FailAt(robot_paths_[j],
+           "robots " + std::to_string(i) + " and " + std::to_string(j) + " start at T-distance " +
+               Num(t_distance(i, j)) + " <= controller.r = " + Num(r) +
+               " (T = A(0) (x - x_o(0))): the collision potential is undefined there");
+  }
+}
+
+Node SceneCompiler::Resolve() const {
+  const int dim = dim_;
+  const size_t n = scene_.robots.size();
+  Node root = Node::Map();
+  root.Add("name", yaml::StringNode(scene_.name));
+  root.Add("dim", yaml::IntegerNode(dim));
+  root.Add("duration", yaml::NumberNode(scene_.duration));
+  root.Add("dt", yaml::NumberNode(scene_.dt));
+  root.Add("seed", yaml::UnsignedNode(scene_.seed));
+  root.Add("inside_tolerance", yaml::NumberNode(scene_.inside_tolerance));
+
+  // robots: the layout as an explicit list, parameters as explicit per-robot lists
+  const bool flow = n <= 8;
+  Node robots = Node::Map();
+  Node layout = Node::Map();
+  layout.Add("type", yaml::WordNode("list"));
+  Node positions = Node::Sequence();
+  Node velocities = Node::Sequence();
+  std::vector<double> mass, damping;
+  for (const RobotSpec& robot : scene_.robots) {
+    positions.items.push_back(yaml::VectorNode(robot.position, dim));
+    velocities.items.push_back(yaml::VectorNode(robot.velocity, dim));
+    mass.push_back(robot.mass);
+    damping.push_back(robot.damping);
+  }
+  layout.Add("positions", std::move(positions));
+  layout.Add("velocities", std::move(velocities));
+  robots.Add("layout", std::move(layout));
+  robots.Add("radius", yaml::NumberNode(scene_.robots.front().radius));
+  robots.Add("mass", yaml::NumberListNode(mass, flow));
+  robots.Add("damping", yaml::NumberListNode(damping, flow));
+  root.Add("robots", std::move(robots));
+
+  Node region = Node::Map();
+  Node rows = Node::Sequence();
+  rows.items = row_nodes_;
+  region.Add("rows", std::move(rows));
+  Node motion = Node::Map();
+  motion.Add("origin", origin_node_);
+  motion.Add("rotation", rotation_node_);
+  if (dim == 3) motion.Add("axis", axis_node_);
+  motion.Add("scale", scale_node_);
+  motion.Add("shear", shear_node_);
+  region.Add("motion", std::move(motion));
+  root.Add("region", std::move(region));
+
+  const RobotGains& g = gains_;
+  Node controller = Node::Map();
+  controller.Add("type", yaml::WordNode(ControllerName(scene_.controller.kind)));
+  controller.Add("k_g", yaml::NumberNode(g.k_g));
+  controller.Add("alpha", yaml::NumberNode(g.alpha));
+  controller.Add("k_p", yaml::NumberNode(g.k_p));
+  controller.Add("R", yaml::NumberNode(g.R));
+  controller.Add("r", yaml::NumberNode(g.r));
+  controller.Add("k_s", yaml::NumberNode(g.k_s));
+  controller.Add("k_beta", yaml::NumberNode(g.k_beta));
+  controller.Add("k_delta", yaml::NumberNode(g.k_delta));
+  controller.Add("k_theta", yaml::NumberNode(g.k_theta));
+  controller.Add("theta_hat0", yaml::NumberListNode({g.theta_hat0[0], g.theta_hat0[1]}));
+  controller.Add("beta_hat0", yaml::NumberNode(g.beta_hat0));
+  controller.Add("delta0", yaml::NumberNode(g.delta0));
+  root.Add("controller", std::move(controller));
+
+  const DisturbanceSpec& d = scene_.disturbance;
+  Node disturbance = Node::Map();
+  disturbance.Add("type", yaml::WordNode(DisturbanceName(d.kind)));
+  disturbance.Add("bound", yaml::NumberNode(d.bound));
+  disturbance.Add("direction", d.random_direction ? yaml::WordNode("random")
+                                                  : yaml::VectorNode(d.direction, dim));
+  disturbance.Add("t_start", yaml::NumberNode(d.t_start));
+  disturbance.Add("t_end", yaml::NumberNode(d.t_end));
+  disturbance.Add("frequencies_hz", yaml::NumberListNode(d.frequencies_hz));
+  disturbance.Add("weights", yaml::NumberListNode(d.weights));
+  disturbance.Add("random_phase", yaml::BoolNode(d.random_phase));
+  disturbance.Add("components", yaml::IntegerNode(d.components));
+  disturbance.Add("frequency_min_hz", yaml::NumberNode(d.frequency_min_hz));
+  disturbance.Add("frequency_max_hz", yaml::NumberNode(d.frequency_max_hz));
+  root.Add("disturbance", std::move(disturbance));
+
+  Node physics = Node::Map();
+  physics.Add("gravity", yaml::NumberNode(scene_.physics.gravity));
+  physics.Add("contacts", yaml::BoolNode(scene_.physics.contacts));
+  root.Add("physics", std::move(physics));
+
+  Node monitor = Node::Map();
+  monitor.Add("check_every", yaml::IntegerNode(scene_.monitor.check_every));
+  monitor.Add("bounds", yaml::NumberNode(scene_.monitor.bounds));
+  root.Add("monitor", std::move(monitor));
+
+  Node output = Node::Map();
+  output.Add("record_every", yaml::IntegerNode(scene_.output.record_every));
+  root.Add("output", std::move(output));
+  return root;
+}
+
+Scene Compile(Node root, const std::string& source, const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides) ApplyOverride(root, o);
+  SceneCompiler compiler(root, source, overrides);
+  return compiler.Compile();
+}
+
+}  // namespace
+
+SceneError::SceneError(std::string file_in, int line_in, int column_in, std::string key_path_in,
+                       std::string rule_in)
+    : std::runtime_error(FormatWhat(file_in, line_in, column_in, key_path_in, rule_in)),
+      file(std::move(file_in)),
+      line(line_in),
+      column(column_in),
+      key_path(std::move(key_path_in)),
+      rule(std::move(rule_in)) {}
+
+Scene LoadSceneString(const std::string& yaml_text, const std::string& source_name,
+                      const std::vector<std::string>& overrides) {
+  return Compile(yaml::Parse(yaml_text, source_name), source_name, overrides);
+}
+
+Scene LoadSceneFile(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(path, 0, 0, "", "cannot open the scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return LoadSceneString(text.str(), path, overrides);
+}
+
+}  // namespace rt

@@ -1,0 +1,38 @@
+#pragma once
+/// Scene loader: YAML text (plus command-line overrides) -> a validated, fully resolved Scene.
+///
+/// Parsing is strict (an unknown key, a wrong type, a missing required key or an out-of-range
+/// value is an error) and every error names where it happened: the file, the 1-based line and
+/// column of the offending YAML node, the dotted key path and the broken rule. The schema, with
+/// units and defaults, is documented in scenes/README.md.
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "scenes/scene.h"
+
+namespace rt {
+
+/// Bad scene input. what() reads "file:line:column: key.path: rule"; a part that is unknown
+/// (line 0, column 0, empty key path) is left out, e.g. "--set controller.kg=1: controller.kg:
+/// unknown key (did you mean k_g?)" for an override.
+class SceneError : public std::runtime_error {
+ public:
+  SceneError(std::string file, int line, int column, std::string key_path, std::string rule);
+  std::string file;      ///< scene file, source name, or "--set key=value" of an override
+  int line = 0;          ///< 1-based, 0 if unknown
+  int column = 0;        ///< 1-based, 0 if unknown
+  std::string key_path;  ///< dotted path, list entries by index ("region.rows.0.semi_axes")
+  std::string rule;      ///< what is wrong, in words
+};
+
+/// Loads a scene file. `overrides` are "key.path=value" with value parsed as YAML, applied in
+/// order on top of the file before it is compiled. Throws SceneError.
+Scene LoadSceneFile(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// Loads a scene from YAML text; `source_name` stands in for the file name in errors and in
+/// Scene::source. Throws SceneError.
+Scene LoadSceneString(const std::string& yaml_text, const std::string& source_name,
+                      const std::vector<std::string>& overrides = {});
+
+}  // namespace rt

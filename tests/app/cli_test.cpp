@@ -1,0 +1,178 @@
+// The command line end to end: exit statuses, error messages, outputs, reproducibility.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result Run(const std::string& args) {
+  const std::string command = std::string(REGIONTRACK_BINARY) + " " + args + " 2>&1";
+  Result result;
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return result;
+  char buffer[4096];
+  size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
+  const int raw = ::pclose(pipe);
+  result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return result;
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("regiontrack_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+            "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path Write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml"; }
+
+TEST_F(CliTest, VersionAndHelp) {
+  const Result r = Run("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("regiontrack"), std::string::npos);
+  EXPECT_EQ(Run("run --help").status, 0);
+  EXPECT_EQ(Run("frobnicate").status, 2);
+}
+
+TEST_F(CliTest, ValidateDescribesAGoodScene) {
+  const Result r = Run("validate " + Smoke());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("3 robots"), std::string::npos) << r.output;
+}
+
+TEST_F(CliTest, RunWritesEveryOutputAtomically) {
+  const fs::path out = dir_ / "run";
+  const Result r = Run("run " + Smoke() + " --quiet --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* name : {"summary.json", "timeseries.csv", "robots.csv", "scene.resolved.yaml"})
+    EXPECT_TRUE(fs::exists(out / name)) << name;
+  for (const auto& entry : fs::directory_iterator(out))
+    EXPECT_EQ(entry.path().extension(), entry.path().extension() == ".tmp" ? ".never" : entry.path().extension())
+        << "temporary file left behind: " << entry.path();
+  const std::string summary = ReadFile(out / "summary.json");
+  for (const char* key :
+       {"\"scene\"", "\"controller\"", "\"dim\"", "\"n_robots\"", "\"duration\"", "\"dt\"",
+        "\"steps\"", "\"seed\"", "\"wall_seconds\"", "\"realtime_factor\"", "\"peak_tau_norm\"",
+        "\"time_all_inside\"", "\"final_max_violation\"", "\"min_sep_T\"",
+        "\"min_clearance_world\"", "\"collision_steps\"", "\"final_max_s\"",
+        "\"final_max_dzeta\"", "\"success\"", "\"failure_reason\""})
+    EXPECT_NE(summary.find(key), std::string::npos) << key;
+  const std::string header = ReadFile(out / "timeseries.csv").substr(0, 200);
+  EXPECT_EQ(header.rfind("t,max_tau,mean_tau,max_violation", 0), 0u) << header;
+}
+
+TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRun) {
+  const fs::path a = dir_ / "a", b = dir_ / "b", c = dir_ / "c";
+  ASSERT_EQ(Run("run " + Smoke() + " --quiet --out " + a.string()).status, 0);
+  ASSERT_EQ(Run("run " + Smoke() + " --quiet --out " + b.string()).status, 0);
+  EXPECT_EQ(ReadFile(a / "robots.csv"), ReadFile(b / "robots.csv"));
+  EXPECT_EQ(ReadFile(a / "timeseries.csv"), ReadFile(b / "timeseries.csv"));
+  // summary.json equal except the timing fields
+  auto strip = [](std::string text) {
+    std::istringstream in(text);
+    std::string line, out;
+    while (std::getline(in, line))
+      if (line.find("wall_seconds") == std::string::npos &&
+          line.find("realtime_factor") == std::string::npos)
+        out += line + "\n";
+    return out;
+  };
+  EXPECT_EQ(strip(ReadFile(a / "summary.json")), strip(ReadFile(b / "summary.json")));
+  // the resolved scene reproduces the run exactly
+  ASSERT_EQ(Run("run " + (a / "scene.resolved.yaml").string() + " --quiet --out " + c.string()).status, 0);
+  EXPECT_EQ(ReadFile(a / "robots.csv"), ReadFile(c / "robots.csv"));
+}
+
+TEST_F(CliTest, OverridesAndControllerFlag) {
+  const fs::path out = dir_ / "conv";
+  const Result r = Run("run " + Smoke() + " --quiet --controller conventional --set duration=0.5 --out " +
+                       out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string summary = ReadFile(out / "summary.json");
+  EXPECT_NE(summary.find("\"controller\": \"conventional\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"steps\": 500"), std::string::npos) << summary;
+}
+
+// A scene error names the file, line and column and the rule, exits 2, and writes nothing.
+struct BadScene {
+  const char* name;
+  const char* replace;  // text in the smoke scene to replace
+  const char* with;
+  const char* expect;   // substring of the message (key path or rule)
+};
+
+class BadInput : public CliTest, public ::testing::WithParamInterface<BadScene> {};
+
+TEST_P(BadInput, ExitsWithStatus2NamingTheLineAndKeyAndWritesNothing) {
+  const BadScene& bad = GetParam();
+  std::string text = ReadFile(Smoke());
+  const size_t at = text.find(bad.replace);
+  ASSERT_NE(at, std::string::npos) << "smoke.yaml no longer contains '" << bad.replace << "'";
+  text.replace(at, std::string(bad.replace).size(), bad.with);
+  const fs::path scene = Write("bad.yaml", text);
+  const fs::path out = dir_ / "out";
+  const Result r = Run("run " + scene.string() + " --quiet --out " + out.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(scene.string() + ":"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(bad.expect), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out)) << "a rejected scene must write nothing";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Rules, BadInput,
+    ::testing::Values(BadScene{"unknown_key", "dt:", "dtt:", "dtt"},
+                      BadScene{"wrong_type", "duration: 2.0", "duration: two", "duration"},
+                      BadScene{"missing_key", "duration: 2.0", "", "duration"},
+                      BadScene{"dt_not_positive", "dt: 0.001", "dt: -0.001", "dt"},
+                      BadScene{"r_not_below_R", "r: 0.3", "r: 0.9", "r"},
+                      BadScene{"negative_mass", "mass: 1.5", "mass: -1.5", "mass"},
+                      BadScene{"singular_transform", "scale: [1.0, 1.0]", "scale: [0.0, 1.0]",
+                               "singular"},
+                      BadScene{"too_close_in_T", "spacing: 1.0", "spacing: 0.25", "robots"},
+                      BadScene{"physical_overlap", "radius: 0.1", "radius: 0.6", "overlap"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST_F(CliTest, ADivergingRunStopsWritesItsOutputsAndExits3) {
+  // the region runs away at 200 m/s: the robots chase it out of the 50 m bounds
+  const fs::path out = dir_ / "diverge";
+  const Result r = Run("run " + Smoke() +
+                       " --quiet --set 'region.motion.origin=[{ramp: {initial: 0, rate: 200}}, 0]'"
+                       " --set monitor.bounds=50 --out " + out.string());
+  EXPECT_EQ(r.status, 3) << r.output;
+  const std::string summary = ReadFile(out / "summary.json");
+  EXPECT_NE(summary.find("\"success\": false"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("left the bounds"), std::string::npos) << summary;
+}
+
+}  // namespace

@@ -1,0 +1,102 @@
+// The closed loop in process: determinism, the step's bookkeeping, and safety stops.
+#include "app/simulation.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+
+#include "scenes/scene_loader.h"
+
+namespace rt {
+namespace {
+
+Scene Smoke(const std::vector<std::string>& overrides = {}) {
+  return LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml", overrides);
+}
+
+/// Records every robot's state bit for bit.
+class StateHash : public RunObserver {
+ public:
+  void OnStep(const Simulation& sim) override {
+    for (const Vec3& x : sim.positions()) Mix(x);
+    for (const Vec3& v : sim.velocities()) Mix(v);
+    for (const Vec3& tau : sim.controller().tau) Mix(tau);
+  }
+  uint64_t hash = 1469598103934665603ULL;
+
+ private:
+  void Mix(const Vec3& v) {
+    for (int k = 0; k < 3; ++k) {
+      uint64_t bits;
+      std::memcpy(&bits, &v[k], sizeof bits);
+      hash = (hash ^ bits) * 1099511628211ULL;
+    }
+  }
+};
+
+TEST(Simulation, SameSceneAndSeedGiveBitIdenticalRuns) {
+  const Scene scene = Smoke();
+  StateHash a, b;
+  const RunSummary sa = RunScene(scene, {&a});
+  const RunSummary sb = RunScene(scene, {&b});
+  EXPECT_EQ(a.hash, b.hash);
+  EXPECT_EQ(sa.peak_tau_norm, sb.peak_tau_norm);
+  EXPECT_EQ(sa.min_sep_T, sb.min_sep_T);
+  EXPECT_EQ(sa.final_max_s, sb.final_max_s);
+  // a different seed draws different damping and disturbance phases
+  StateHash c;
+  RunScene(Smoke({"seed=99"}), {&c});
+  EXPECT_NE(a.hash, c.hash);
+}
+
+TEST(Simulation, StepsAdvanceTimeExactlyAndMetricsDescribeTheStepStart) {
+  const Scene scene = Smoke({"duration=0.01"});
+  Simulation sim(scene);
+  for (long k = 0; k < scene.steps(); ++k) {
+    ASSERT_TRUE(sim.Step());
+    EXPECT_TRUE(sim.step_metrics_fresh());
+    EXPECT_EQ(sim.metrics().time, static_cast<double>(k) * scene.dt);
+    EXPECT_EQ(sim.time(), static_cast<double>(k + 1) * scene.dt);
+  }
+  // the controller's input is what the metrics report
+  double max_tau = 0.0;
+  for (const Vec3& tau : sim.controller().tau) max_tau = std::max(max_tau, tau.norm());
+  EXPECT_EQ(sim.metrics().max_tau, max_tau);
+}
+
+TEST(Simulation, SmokeSceneSucceeds) {
+  const RunSummary s = RunScene(Smoke());
+  EXPECT_TRUE(s.success) << s.failure_reason.value_or("");
+  EXPECT_GT(s.min_sep_T, s.safe_distance_r);
+  EXPECT_EQ(s.collision_steps, 0);
+}
+
+// Two robots rushing at a tiny region with a huge step jump the collision barrier: the run
+// must stop with the reason, never integrate through the violation.
+TEST(Simulation, JumpingTheBarrierStopsTheRunWithAReason) {
+  const Scene scene = LoadSceneString(R"(
+name: jump
+dim: 2
+duration: 5.0
+dt: 0.02
+robots:
+  layout: {type: list, positions: [[-2.0, 0.0], [2.0, 0.0]]}
+  radius: 0.05
+  mass: 1.0
+  damping: 0.0
+physics: {contacts: false}
+region:
+  rows: [{shape: ellipse, semi_axes: [0.1, 0.1]}]
+controller: {k_g: 200.0, alpha: 1.0, k_p: 0.01, R: 0.6, r: 0.3, k_s: 40.0}
+)",
+                                      "jump.yaml");
+  const RunSummary s = RunScene(scene);
+  EXPECT_FALSE(s.completed);
+  EXPECT_FALSE(s.success);
+  ASSERT_TRUE(s.failure_reason.has_value());
+  EXPECT_NE(s.failure_reason->find("safe distance"), std::string::npos) << *s.failure_reason;
+}
+
+}  // namespace
+}  // namespace rt

@@ -1,0 +1,75 @@
+// Whole closed-loop step (controller + Bullet + FCL monitor) and the controller stage alone,
+// for N = 49, 1,000 and 10,000 robots on a 2D grid next to a large region.
+//   build/tests/app/step_benchmark --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <string>
+
+#include "app/simulation.h"
+#include "scenes/scene_loader.h"
+
+namespace rt {
+namespace {
+
+/// A grid of n robots at spacing 0.45 (inside the sensing radius R = 0.5, outside r = 0.25,
+/// so every robot has neighbours) half inside an ellipse region that moves and rotates.
+Scene GridScene(int n) {
+  const int side = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  const int rows = (n + side - 1) / side;
+  const double spacing = 0.45;
+  const double half = 0.5 * spacing * side;
+  const std::string yaml = "name: grid" + std::to_string(n) +
+                           "\ndim: 2\nduration: 1000.0\ndt: 0.001\nrobots:\n  layout: {type: grid, counts: [" +
+                           std::to_string(side) + ", " + std::to_string(rows) +
+                           "], spacing: 0.45, center: [0.0, 0.0]}\n  radius: 0.1\n  mass: {uniform: [1.0, 2.0]}\n"
+                           "  damping: {uniform: [0.5, 1.5]}\nregion:\n  rows: [{shape: ellipse, semi_axes: [" +
+                           std::to_string(half) + ", " + std::to_string(half) + "], center: [" +
+                           std::to_string(half) +
+                           ", 0.0]}]\n  motion: {origin: [{ramp: {initial: 0.0, rate: 0.3}}, 0.0], "
+                           "rotation: {ramp: {initial: 0.0, rate: 0.05}}}\n"
+                           "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05}\n"
+                           "disturbance: {type: sinusoid, bound: 0.5, frequencies_hz: [0.2, 0.5]}\n";
+  return LoadSceneString(yaml, "grid.yaml");
+}
+
+void BM_WholeStep(benchmark::State& state) {
+  const Scene scene = GridScene(static_cast<int>(state.range(0)));
+  Simulation sim(scene);
+  for (auto _ : state) {
+    if (!sim.Step()) state.SkipWithError(sim.stop_reason()->c_str());
+  }
+  state.counters["robots"] = scene.n_robots();
+  state.counters["robot_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * scene.n_robots(),
+                         benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WholeStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+void BM_ControllerOnly(benchmark::State& state) {
+  const Scene scene = GridScene(static_cast<int>(state.range(0)));
+  const int n = scene.n_robots();
+  std::vector<Vec3> x(n), v(n, Vec3::Zero());
+  for (int i = 0; i < n; ++i) x[i] = scene.robots[i].position;
+  ControllerData data = MakeControllerData(scene.controller);
+  double t = 0.0;
+  for (auto _ : state) {
+    ComputeTrackingTerms(scene.controller, t, x, v, data);
+    IntegrateAdaptiveLaws(scene.controller, scene.dt, data);
+    ComputeControlInput(scene.controller, data);
+    // point masses, semi-implicit Euler
+    for (int i = 0; i < n; ++i) {
+      v[i] += scene.dt / scene.robots[i].mass * (data.tau[i] - scene.robots[i].damping * v[i]);
+      x[i] += scene.dt * v[i];
+    }
+    t += scene.dt;
+    benchmark::DoNotOptimize(data.tau.data());
+  }
+  state.counters["robots"] = n;
+}
+BENCHMARK(BM_ControllerOnly)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace rt
+
+BENCHMARK_MAIN();

@@ -1,0 +1,1 @@
+regiontrack_add_test(scene_loader_test SOURCES scene_loader_test.cpp LIBS regiontrack_scenes)
