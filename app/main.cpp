@@ -15,9 +15,9 @@
 namespace {
 
 constexpr int kExitOk = 0;
-constexpr int kExitError = 1;      // I/O or internal error
-constexpr int kExitBadInput = 2;   // scene or command-line error; nothing written
-constexpr int kExitStopped = 3;    // the run diverged or hit a safety stop
+constexpr int kExitError = 1;     // I/O or internal error
+constexpr int kExitBadInput = 2;  // scene or command-line error; nothing written
+constexpr int kExitStopped = 3;   // the run diverged or hit a safety stop
 
 rt::Scene Load(const std::string& path, const std::vector<std::string>& overrides) {
   if (path.empty())

@@ -15,8 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 double NowSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 void SyncAndClose(std::FILE* f, const fs::path& path) {
@@ -107,8 +106,7 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
   if (write_robots_) {
     Open(robots_, "robots.csv");
     const bool d3 = scene.dim == 3;
-    std::fputs(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z,"
-                  : "t,id,x,y,vx,vy,tau_x,tau_y,",
+    std::fputs(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z," : "t,id,x,y,vx,vy,tau_x,tau_y,",
                robots_.handle);
     std::fputs("s_norm,violation,beta_hat,theta_hat_M,theta_hat_eta\n", robots_.handle);
   }
@@ -163,8 +161,8 @@ void RunRecorder::OnStep(const Simulation& sim) {
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", x[i][k2]);
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", v[i][k2]);
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", c.tau[i][k2]);
-    fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i],
-                   c.beta_hat[i], c.theta_hat[i][0], c.theta_hat[i][1]);
+    fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i], c.beta_hat[i],
+                   c.theta_hat[i][0], c.theta_hat[i][1]);
   }
   std::fwrite(buffer_.data(), 1, buffer_.size(), robots_.handle);
 }
@@ -201,27 +199,28 @@ void ProgressLine::OnStep(const Simulation& sim) {
 }
 
 std::string Verdict(const RunSummary& s, const std::string& out_dir) {
-  std::string text = fmt::format("{} ({}, {} robots, {}D): {}\n", s.scene, s.controller,
-                                 s.n_robots, s.dim, s.success ? "success" : "FAILURE");
+  std::string text = fmt::format("{} ({}, {} robots, {}D): {}\n", s.scene, s.controller, s.n_robots,
+                                 s.dim, s.success ? "success" : "FAILURE");
   if (s.failure_reason) text += fmt::format("  reason: {}\n", *s.failure_reason);
   if (s.time_all_inside)
     text += fmt::format("  all robots inside from t = {:.3f} s (tolerance {} m)\n",
                         *s.time_all_inside, s.inside_tolerance);
   else
-    text += fmt::format("  robots inside at the end: {} of {} (tolerance {} m)\n",
-                        s.final_n_inside, s.n_robots, s.inside_tolerance);
+    text += fmt::format("  robots inside at the end: {} of {} (tolerance {} m)\n", s.final_n_inside,
+                        s.n_robots, s.inside_tolerance);
   text += fmt::format("  strictly inside (every f <= 0) at the end: {} of {}, max f = {:.4g}\n",
                       s.final_n_inside_strict, s.n_robots, s.final_max_row);
-  text += fmt::format("  peak |tau| = {:.4g} N at t = {:.3f} s\n", s.peak_tau_norm,
-                      s.peak_tau_time);
-  text += fmt::format("  min separation: T space {:.4g} (r = {:.4g}), world clearance {}{:.4g} m "
-                      "(FCL); collision steps: {}\n",
-                      s.min_sep_T, s.safe_distance_r, s.min_clearance_exact ? "" : ">= ",
-                      s.min_clearance_world, s.collision_steps);
+  text +=
+      fmt::format("  peak |tau| = {:.4g} N at t = {:.3f} s\n", s.peak_tau_norm, s.peak_tau_time);
+  text += fmt::format(
+      "  min separation: T space {:.4g} (r = {:.4g}), world clearance {}{:.4g} m "
+      "(FCL); collision steps: {}\n",
+      s.min_sep_T, s.safe_distance_r, s.min_clearance_exact ? "" : ">= ", s.min_clearance_world,
+      s.collision_steps);
   text += fmt::format("  final max |s| = {:.3g} m/s, max |dzeta| = {:.3g}\n", s.final_max_s,
                       s.final_max_dzeta);
-  text += fmt::format("  {} steps in {:.3f} s wall ({:.1f}x real time)\n", s.steps,
-                      s.wall_seconds, s.realtime_factor);
+  text += fmt::format("  {} steps in {:.3f} s wall ({:.1f}x real time)\n", s.steps, s.wall_seconds,
+                      s.realtime_factor);
   for (const std::string& w : s.warnings) text += "  warning: " + w + "\n";
   if (!out_dir.empty()) text += "  outputs: " + out_dir + "/\n";
   return text;

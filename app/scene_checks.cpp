@@ -58,9 +58,9 @@ std::string DescribeScene(const Scene& s) {
     e_lo = std::min(e_lo, r.damping);
     e_hi = std::max(e_hi, r.damping);
   }
-  std::string text = fmt::format("scene {} ({}): {}D, {} robots, {} s at dt = {} s ({} steps), seed {}\n",
-                                 s.name, s.source, s.dim, s.n_robots(), s.duration, s.dt,
-                                 s.steps(), s.seed);
+  std::string text =
+      fmt::format("scene {} ({}): {}D, {} robots, {} s at dt = {} s ({} steps), seed {}\n", s.name,
+                  s.source, s.dim, s.n_robots(), s.duration, s.dt, s.steps(), s.seed);
   text += fmt::format("  true mass {:.3g}..{:.3g} kg, damping {:.3g}..{:.3g} N s/m, radius {} m\n",
                       m_lo, m_hi, e_lo, e_hi, s.robots.front().radius);
   text += fmt::format("  region: {} row(s); origin x(t) = {}, rotation(t) = {}\n",
@@ -71,8 +71,7 @@ std::string DescribeScene(const Scene& s) {
       ControllerName(s.controller.kind), g.k_g, g.alpha, g.k_p, g.R, g.r, g.k_s, g.k_beta,
       g.k_delta, g.k_theta);
   text += fmt::format("  disturbance {} with bound {} N; inside tolerance {} m\n",
-                      DisturbanceName(s.disturbance.kind), s.disturbance.bound,
-                      s.inside_tolerance);
+                      DisturbanceName(s.disturbance.kind), s.disturbance.bound, s.inside_tolerance);
   return text;
 }
 

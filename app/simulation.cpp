@@ -57,9 +57,10 @@ Simulation::Simulation(const Scene& scene) : scene_(scene) {
 
   // the world monitor finds every pair closer than a few radii exactly; the T-space monitor
   // every pair closer than R (> r), so neither can miss a violation
-  world_monitor_ = std::make_unique<SeparationMonitor>(radii, std::max(4.0 * MaxRadius(scene), 1e-3));
-  t_monitor_ = std::make_unique<SeparationMonitor>(std::vector<double>(n, 0.0),
-                                                   MaxSensingRadius(scene));
+  world_monitor_ =
+      std::make_unique<SeparationMonitor>(radii, std::max(4.0 * MaxRadius(scene), 1e-3));
+  t_monitor_ =
+      std::make_unique<SeparationMonitor>(std::vector<double>(n, 0.0), MaxSensingRadius(scene));
   disturbance_ = MakeDisturbances(scene.disturbance, n, scene.dim, DeriveSeed(scene.seed, 0xd157));
   ctrl_ = MakeControllerData(scene.controller);
   x_.resize(n);
@@ -100,9 +101,9 @@ void Simulation::CheckSeparation() {
   const double r = MinSafeDistance(scene_);
   if (t_space.exact && t_space.min_clearance <= r)
     stop_reason_ = "robots " + std::to_string(t_space.pair_i) + " and " +
-                   std::to_string(t_space.pair_j) + " came within the safe distance r = " +
-                   Format(r) + " in T space (distance " + Format(t_space.min_clearance) +
-                   ") at t = " + Format(time_) + " s";
+                   std::to_string(t_space.pair_j) +
+                   " came within the safe distance r = " + Format(r) + " in T space (distance " +
+                   Format(t_space.min_clearance) + ") at t = " + Format(time_) + " s";
 }
 
 bool Simulation::Step() {
@@ -121,8 +122,9 @@ bool Simulation::Step() {
   }
   if (ctrl_.safety_violated) {
     stop_reason_ = "the controller saw robots " + std::to_string(ctrl_.min_sep_pair[0]) + " and " +
-                   std::to_string(ctrl_.min_sep_pair[1]) + " within the safe distance in T space (" +
-                   Format(ctrl_.min_sep_T) + ") at t = " + Format(t) + " s";
+                   std::to_string(ctrl_.min_sep_pair[1]) +
+                   " within the safe distance in T space (" + Format(ctrl_.min_sep_T) +
+                   ") at t = " + Format(t) + " s";
     return false;
   }
   IntegrateAdaptiveLaws(model, scene_.dt, ctrl_);
@@ -131,8 +133,8 @@ bool Simulation::Step() {
   // apply forces: the paper's model M xdd + eta xd + tau_d = tau
   for (int i = 0; i < n; ++i) {
     if (!ctrl_.tau[i].allFinite()) {
-      stop_reason_ = "non-finite control input at robot " + std::to_string(i) + " at t = " +
-                     Format(t) + " s";
+      stop_reason_ =
+          "non-finite control input at robot " + std::to_string(i) + " at t = " + Format(t) + " s";
       return false;
     }
     tau_d_[i] = disturbance_[i].Eval(t);
@@ -150,14 +152,14 @@ bool Simulation::Step() {
   ReadState();
   for (int i = 0; i < n; ++i) {
     if (!x_[i].allFinite() || !v_[i].allFinite()) {
-      stop_reason_ = "non-finite state of robot " + std::to_string(i) + " at t = " +
-                     Format(time_) + " s";
+      stop_reason_ =
+          "non-finite state of robot " + std::to_string(i) + " at t = " + Format(time_) + " s";
       return false;
     }
     if (x_[i].norm() > scene_.monitor.bounds) {
       stop_reason_ = "robot " + std::to_string(i) + " left the bounds (" +
-                     Format(scene_.monitor.bounds) + " m from the origin) at t = " +
-                     Format(time_) + " s";
+                     Format(scene_.monitor.bounds) + " m from the origin) at t = " + Format(time_) +
+                     " s";
       return false;
     }
   }
@@ -187,9 +189,9 @@ void Simulation::UpdateMetrics() {
     m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
     const auto Y = Regressor(scene_.controller, ctrl_, i);
     const double dt = scene_.dt;
-    m.adaptation_step_ratio = std::max(
-        m.adaptation_step_ratio,
-        scene_.controller.gains[i].k_theta * Y.squaredNorm() * dt * dt / scene_.robots[i].mass);
+    m.adaptation_step_ratio =
+        std::max(m.adaptation_step_ratio, scene_.controller.gains[i].k_theta * Y.squaredNorm() *
+                                              dt * dt / scene_.robots[i].mass);
   }
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   m.min_sep_T = separation_.min_sep_T;
@@ -286,8 +288,8 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers) {
                              std::to_string(summary.n_robots) +
                              " robots outside the region (beyond the inside tolerance) at the end";
   } else if (summary.collision_steps > 0) {
-    summary.failure_reason = "robots physically collided in " +
-                             std::to_string(summary.collision_steps) + " steps (FCL)";
+    summary.failure_reason =
+        "robots physically collided in " + std::to_string(summary.collision_steps) + " steps (FCL)";
   } else if (!(summary.min_sep_T > summary.safe_distance_r)) {
     summary.failure_reason = "minimum T-space separation " + Format(summary.min_sep_T) +
                              " not above the safe distance r";

@@ -23,19 +23,19 @@ namespace rt {
 
 /// Metrics of one step, after the physics step (the values a recorder writes).
 struct StepMetrics {
-  double time = 0.0;              ///< s, time of the control input (start of the step)
-  double max_tau = 0.0;           ///< max_i |tau_i|, N
-  double mean_tau = 0.0;          ///< mean_i |tau_i|, N
-  double max_violation = 0.0;     ///< max_i world distance to the region, m
-  double max_row = 0.0;           ///< max_i max_l f_l (strict measure; <= 0 is strictly inside)
-  int n_inside = 0;               ///< robots within inside_tolerance of the region
-  int n_inside_strict = 0;        ///< robots with every f_l <= 0
-  double min_sep_T = 0.0;         ///< min T-space distance between robots (monitor), T units
+  double time = 0.0;                 ///< s, time of the control input (start of the step)
+  double max_tau = 0.0;              ///< max_i |tau_i|, N
+  double mean_tau = 0.0;             ///< mean_i |tau_i|, N
+  double max_violation = 0.0;        ///< max_i world distance to the region, m
+  double max_row = 0.0;              ///< max_i max_l f_l (strict measure; <= 0 is strictly inside)
+  int n_inside = 0;                  ///< robots within inside_tolerance of the region
+  int n_inside_strict = 0;           ///< robots with every f_l <= 0
+  double min_sep_T = 0.0;            ///< min T-space distance between robots (monitor), T units
   double min_clearance_world = 0.0;  ///< min surface clearance (FCL), m
-  bool clearance_exact = false;   ///< false: no pair within the margin, clearance is a lower bound
-  int penetrating_pairs = 0;      ///< FCL pairs with negative clearance
-  double max_s = 0.0;             ///< max_i |s_i|, m/s
-  double max_dzeta = 0.0;         ///< max_i |dzeta_i|
+  bool clearance_exact = false;  ///< false: no pair within the margin, clearance is a lower bound
+  int penetrating_pairs = 0;     ///< FCL pairs with negative clearance
+  double max_s = 0.0;            ///< max_i |s_i|, m/s
+  double max_dzeta = 0.0;        ///< max_i |dzeta_i|
   double adaptation_step_ratio = 0.0;  ///< max_i k_theta |Y_i|^2 dt^2 / M_i (stable below ~4)
 };
 
@@ -44,10 +44,10 @@ struct RunSummary {
   std::string scene, controller;
   int dim = 2, n_robots = 0;
   double duration = 0.0, dt = 0.0;
-  long steps = 0;                 ///< steps actually taken
+  long steps = 0;  ///< steps actually taken
   uint64_t seed = 0;
   double wall_seconds = 0.0, realtime_factor = 0.0;
-  double peak_tau_norm = 0.0;     ///< max over steps and robots of |tau_i|, N
+  double peak_tau_norm = 0.0;  ///< max over steps and robots of |tau_i|, N
   double peak_tau_time = 0.0;
   std::optional<double> time_all_inside;  ///< from then on every robot stayed inside (tolerant)
   std::optional<double> time_all_inside_strict;
@@ -55,15 +55,15 @@ struct RunSummary {
   double final_max_row = 0.0;        ///< strict, in f
   int final_n_inside = 0, final_n_inside_strict = 0;
   double inside_tolerance = 0.0;
-  double min_sep_T = 0.0;            ///< monitor, over the run
-  double min_sep_T_controller = 0.0; ///< the controller's own neighbour distances, over the run
+  double min_sep_T = 0.0;             ///< monitor, over the run
+  double min_sep_T_controller = 0.0;  ///< the controller's own neighbour distances, over the run
   double safe_distance_r = 0.0;
   double min_clearance_world = 0.0;
   bool min_clearance_exact = false;
   long collision_steps = 0;
   double final_max_s = 0.0, final_max_dzeta = 0.0;
   double max_adaptation_step_ratio = 0.0;
-  bool completed = false;            ///< ran for the whole duration
+  bool completed = false;  ///< ran for the whole duration
   bool success = false;
   std::optional<std::string> failure_reason;
   std::vector<std::string> warnings;

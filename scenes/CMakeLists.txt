@@ -2,5 +2,6 @@
 # yaml-cpp, so yaml-cpp is a private dependency.
 find_package(yaml-cpp REQUIRED)
 
-add_library(regiontrack_scenes STATIC scene_loader.cpp yaml_reader.cpp yaml_tree.cpp)
+add_library(regiontrack_scenes STATIC scene_loader.cpp yaml_reader.cpp yaml_tree.cpp
+                                      study_loader.cpp study_sampler.cpp)
 target_link_libraries(regiontrack_scenes PUBLIC regiontrack_core PRIVATE yaml-cpp)

@@ -17,7 +17,7 @@ struct Result {
   std::string output;  // stdout and stderr together
 };
 
-Result Run(const std::string& args) {
+Result RunCli(const std::string& args) {
   const std::string command = std::string(REGIONTRACK_BINARY) + " " + args + " 2>&1";
   Result result;
   std::FILE* pipe = ::popen(command.c_str(), "r");
@@ -41,8 +41,9 @@ class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("regiontrack_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-            "_" + std::to_string(::getpid()));
+           ("regiontrack_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -58,35 +59,48 @@ class CliTest : public ::testing::Test {
 std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml"; }
 
 TEST_F(CliTest, VersionAndHelp) {
-  const Result r = Run("--version");
+  const Result r = RunCli("--version");
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.output.find("regiontrack"), std::string::npos);
-  EXPECT_EQ(Run("run --help").status, 0);
-  EXPECT_EQ(Run("frobnicate").status, 2);
+  EXPECT_EQ(RunCli("run --help").status, 0);
+  EXPECT_EQ(RunCli("frobnicate").status, 2);
 }
 
 TEST_F(CliTest, ValidateDescribesAGoodScene) {
-  const Result r = Run("validate " + Smoke());
+  const Result r = RunCli("validate " + Smoke());
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("3 robots"), std::string::npos) << r.output;
 }
 
 TEST_F(CliTest, RunWritesEveryOutputAtomically) {
   const fs::path out = dir_ / "run";
-  const Result r = Run("run " + Smoke() + " --quiet --out " + out.string());
+  const Result r = RunCli("run " + Smoke() + " --quiet --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* name : {"summary.json", "timeseries.csv", "robots.csv", "scene.resolved.yaml"})
     EXPECT_TRUE(fs::exists(out / name)) << name;
   for (const auto& entry : fs::directory_iterator(out))
-    EXPECT_EQ(entry.path().extension(), entry.path().extension() == ".tmp" ? ".never" : entry.path().extension())
-        << "temporary file left behind: " << entry.path();
+    EXPECT_NE(entry.path().extension(), ".tmp") << "temporary file left behind: " << entry.path();
   const std::string summary = ReadFile(out / "summary.json");
-  for (const char* key :
-       {"\"scene\"", "\"controller\"", "\"dim\"", "\"n_robots\"", "\"duration\"", "\"dt\"",
-        "\"steps\"", "\"seed\"", "\"wall_seconds\"", "\"realtime_factor\"", "\"peak_tau_norm\"",
-        "\"time_all_inside\"", "\"final_max_violation\"", "\"min_sep_T\"",
-        "\"min_clearance_world\"", "\"collision_steps\"", "\"final_max_s\"",
-        "\"final_max_dzeta\"", "\"success\"", "\"failure_reason\""})
+  for (const char* key : {"\"scene\"",
+                          "\"controller\"",
+                          "\"dim\"",
+                          "\"n_robots\"",
+                          "\"duration\"",
+                          "\"dt\"",
+                          "\"steps\"",
+                          "\"seed\"",
+                          "\"wall_seconds\"",
+                          "\"realtime_factor\"",
+                          "\"peak_tau_norm\"",
+                          "\"time_all_inside\"",
+                          "\"final_max_violation\"",
+                          "\"min_sep_T\"",
+                          "\"min_clearance_world\"",
+                          "\"collision_steps\"",
+                          "\"final_max_s\"",
+                          "\"final_max_dzeta\"",
+                          "\"success\"",
+                          "\"failure_reason\""})
     EXPECT_NE(summary.find(key), std::string::npos) << key;
   const std::string header = ReadFile(out / "timeseries.csv").substr(0, 200);
   EXPECT_EQ(header.rfind("t,max_tau,mean_tau,max_violation", 0), 0u) << header;
@@ -94,8 +108,8 @@ TEST_F(CliTest, RunWritesEveryOutputAtomically) {
 
 TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRun) {
   const fs::path a = dir_ / "a", b = dir_ / "b", c = dir_ / "c";
-  ASSERT_EQ(Run("run " + Smoke() + " --quiet --out " + a.string()).status, 0);
-  ASSERT_EQ(Run("run " + Smoke() + " --quiet --out " + b.string()).status, 0);
+  ASSERT_EQ(RunCli("run " + Smoke() + " --quiet --out " + a.string()).status, 0);
+  ASSERT_EQ(RunCli("run " + Smoke() + " --quiet --out " + b.string()).status, 0);
   EXPECT_EQ(ReadFile(a / "robots.csv"), ReadFile(b / "robots.csv"));
   EXPECT_EQ(ReadFile(a / "timeseries.csv"), ReadFile(b / "timeseries.csv"));
   // summary.json equal except the timing fields
@@ -110,14 +124,17 @@ TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRu
   };
   EXPECT_EQ(strip(ReadFile(a / "summary.json")), strip(ReadFile(b / "summary.json")));
   // the resolved scene reproduces the run exactly
-  ASSERT_EQ(Run("run " + (a / "scene.resolved.yaml").string() + " --quiet --out " + c.string()).status, 0);
+  ASSERT_EQ(
+      RunCli("run " + (a / "scene.resolved.yaml").string() + " --quiet --out " + c.string()).status,
+      0);
   EXPECT_EQ(ReadFile(a / "robots.csv"), ReadFile(c / "robots.csv"));
 }
 
 TEST_F(CliTest, OverridesAndControllerFlag) {
   const fs::path out = dir_ / "conv";
-  const Result r = Run("run " + Smoke() + " --quiet --controller conventional --set duration=0.5 --out " +
-                       out.string());
+  const Result r =
+      RunCli("run " + Smoke() + " --quiet --controller conventional --set duration=0.5 --out " +
+             out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string summary = ReadFile(out / "summary.json");
   EXPECT_NE(summary.find("\"controller\": \"conventional\""), std::string::npos) << summary;
@@ -129,7 +146,7 @@ struct BadScene {
   const char* name;
   const char* replace;  // text in the smoke scene to replace
   const char* with;
-  const char* expect;   // substring of the message (key path or rule)
+  const char* expect;  // substring of the message (key path or rule)
 };
 
 class BadInput : public CliTest, public ::testing::WithParamInterface<BadScene> {};
@@ -142,7 +159,7 @@ TEST_P(BadInput, ExitsWithStatus2NamingTheLineAndKeyAndWritesNothing) {
   text.replace(at, std::string(bad.replace).size(), bad.with);
   const fs::path scene = Write("bad.yaml", text);
   const fs::path out = dir_ / "out";
-  const Result r = Run("run " + scene.string() + " --quiet --out " + out.string());
+  const Result r = RunCli("run " + scene.string() + " --quiet --out " + out.string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find(scene.string() + ":"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(bad.expect), std::string::npos) << r.output;
@@ -166,9 +183,11 @@ INSTANTIATE_TEST_SUITE_P(
 TEST_F(CliTest, ADivergingRunStopsWritesItsOutputsAndExits3) {
   // the region runs away at 200 m/s: the robots chase it out of the 50 m bounds
   const fs::path out = dir_ / "diverge";
-  const Result r = Run("run " + Smoke() +
-                       " --quiet --set 'region.motion.origin=[{ramp: {initial: 0, rate: 200}}, 0]'"
-                       " --set monitor.bounds=50 --out " + out.string());
+  const Result r =
+      RunCli("run " + Smoke() +
+             " --quiet --set 'region.motion.origin=[{ramp: {initial: 0, rate: 200}}, 0]'"
+             " --set monitor.bounds=50 --out " +
+             out.string());
   EXPECT_EQ(r.status, 3) << r.output;
   const std::string summary = ReadFile(out / "summary.json");
   EXPECT_NE(summary.find("\"success\": false"), std::string::npos) << summary;

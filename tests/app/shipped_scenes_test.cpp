@@ -49,7 +49,9 @@ TEST_P(PaperComparison, ProposedTracksWithLowerPeakInputThanConventional) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, PaperComparison, ::testing::Values("paper2d", "paper3d"));
 
-TEST(ShippedScenes, RingRegionIsTracked) { ExpectTracked(RunScene(LoadShipped("ring2d", "proposed"))); }
+TEST(ShippedScenes, RingRegionIsTracked) {
+  ExpectTracked(RunScene(LoadShipped("ring2d", "proposed")));
+}
 
 // A region too small for all robots: they spread around it and balance the region force
 // against the collision force (the paper's dxi != 0 case): |dzeta| small, no collision, but
@@ -61,18 +63,22 @@ TEST(ShippedScenes, TightRegionBalancesForces) {
   }
   ASSERT_FALSE(sim.stop_reason().has_value()) << *sim.stop_reason();
   const ControllerData& c = sim.controller();
-  double max_dzeta = 0.0, max_dxi = 0.0;
+  double max_dzeta = 0.0, max_dxi = 0.0, total_alpha_dxi = 0.0, total_drho = 0.0;
   Vec3 sum_alpha_dxi = Vec3::Zero(), sum_drho = Vec3::Zero();
   for (int i = 0; i < scene.n_robots(); ++i) {
+    const double alpha = scene.controller.gains[i].alpha;
     max_dzeta = std::max(max_dzeta, c.dzeta[i].norm());
-    max_dxi = std::max(max_dxi, c.dxi[i].norm());
-    sum_alpha_dxi += scene.controller.gains[i].alpha * c.dxi[i];
+    max_dxi = std::max(max_dxi, alpha * c.dxi[i].norm());
+    sum_alpha_dxi += alpha * c.dxi[i];
+    total_alpha_dxi += alpha * c.dxi[i].norm();
     sum_drho += c.drho[i];
+    total_drho += c.drho[i].norm();
   }
-  EXPECT_GT(max_dxi, 0.05) << "the region should be too small: some robots stay outside";
+  EXPECT_GT(max_dxi, 0.1) << "the region should be too small: some robots stay outside";
   EXPECT_LT(max_dzeta, 0.1 * max_dxi) << "region and collision forces should balance";
-  EXPECT_LT(sum_drho.norm(), 1e-9);                     // pairwise forces cancel
-  EXPECT_LT(sum_alpha_dxi.norm(), 0.1 * max_dxi * scene.n_robots());
+  // pairwise collision forces cancel (up to rounding), hence so do the region forces at rest
+  EXPECT_LT(sum_drho.norm(), 1e-12 * (1.0 + total_drho));
+  EXPECT_LT(sum_alpha_dxi.norm(), 0.1 * total_alpha_dxi);
   EXPECT_GT(sim.separation().min_sep_T, scene.controller.gains[0].r);
   EXPECT_EQ(sim.separation().penetrating_pairs, 0);
 }

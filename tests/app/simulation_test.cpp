@@ -72,23 +72,25 @@ TEST(Simulation, SmokeSceneSucceeds) {
   EXPECT_EQ(s.collision_steps, 0);
 }
 
-// Two robots rushing at a tiny region with a huge step jump the collision barrier: the run
-// must stop with the reason, never integrate through the violation.
+// A step that jumps the collision barrier must stop the run with the reason, never integrate
+// through the violation.
 TEST(Simulation, JumpingTheBarrierStopsTheRunWithAReason) {
+  // two robots just outside R of each other, pulled together at 10 m/s: one step of 25 ms
+  // closes 0.5 m, more than the barrier band R - r = 0.3
   const Scene scene = LoadSceneString(R"(
 name: jump
 dim: 2
 duration: 5.0
-dt: 0.02
+dt: 0.025
 robots:
-  layout: {type: list, positions: [[-2.0, 0.0], [2.0, 0.0]]}
+  layout: {type: list, positions: [[-0.35, 0.0], [0.35, 0.0]]}
   radius: 0.05
   mass: 1.0
   damping: 0.0
 physics: {contacts: false}
 region:
   rows: [{shape: ellipse, semi_axes: [0.1, 0.1]}]
-controller: {k_g: 200.0, alpha: 1.0, k_p: 0.01, R: 0.6, r: 0.3, k_s: 40.0}
+controller: {k_g: 1.0, alpha: 1.0, k_p: 0.01, R: 0.6, r: 0.3, k_s: 40.0}
 )",
                                       "jump.yaml");
   const RunSummary s = RunScene(scene);

@@ -19,17 +19,17 @@ Scene GridScene(int n) {
   const int rows = (n + side - 1) / side;
   const double spacing = 0.45;
   const double half = 0.5 * spacing * side;
-  const std::string yaml = "name: grid" + std::to_string(n) +
-                           "\ndim: 2\nduration: 1000.0\ndt: 0.001\nrobots:\n  layout: {type: grid, counts: [" +
-                           std::to_string(side) + ", " + std::to_string(rows) +
-                           "], spacing: 0.45, center: [0.0, 0.0]}\n  radius: 0.1\n  mass: {uniform: [1.0, 2.0]}\n"
-                           "  damping: {uniform: [0.5, 1.5]}\nregion:\n  rows: [{shape: ellipse, semi_axes: [" +
-                           std::to_string(half) + ", " + std::to_string(half) + "], center: [" +
-                           std::to_string(half) +
-                           ", 0.0]}]\n  motion: {origin: [{ramp: {initial: 0.0, rate: 0.3}}, 0.0], "
-                           "rotation: {ramp: {initial: 0.0, rate: 0.05}}}\n"
-                           "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05}\n"
-                           "disturbance: {type: sinusoid, bound: 0.5, frequencies_hz: [0.2, 0.5]}\n";
+  const std::string yaml =
+      "name: grid" + std::to_string(n) +
+      "\ndim: 2\nduration: 1000.0\ndt: 0.001\nrobots:\n  layout: {type: grid, counts: [" +
+      std::to_string(side) + ", " + std::to_string(rows) +
+      "], spacing: 0.45, center: [0.0, 0.0]}\n  radius: 0.1\n  mass: {uniform: [1.0, 2.0]}\n"
+      "  damping: {uniform: [0.5, 1.5]}\nregion:\n  rows: [{shape: ellipse, semi_axes: [" +
+      std::to_string(half) + ", " + std::to_string(half) + "], center: [" + std::to_string(half) +
+      ", 0.0]}]\n  motion: {origin: [{ramp: {initial: 0.0, rate: 0.3}}, 0.0], "
+      "rotation: {ramp: {initial: 0.0, rate: 0.05}}}\n"
+      "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05}\n"
+      "disturbance: {type: sinusoid, bound: 0.5, frequencies_hz: [0.2, 0.5]}\n";
   return LoadSceneString(yaml, "grid.yaml");
 }
 
@@ -40,9 +40,8 @@ void BM_WholeStep(benchmark::State& state) {
     if (!sim.Step()) state.SkipWithError(sim.stop_reason()->c_str());
   }
   state.counters["robots"] = scene.n_robots();
-  state.counters["robot_steps_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()) * scene.n_robots(),
-                         benchmark::Counter::kIsRate);
+  state.counters["robot_steps_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * scene.n_robots(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_WholeStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 

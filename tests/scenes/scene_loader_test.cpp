@@ -669,7 +669,7 @@ TEST(SceneLoader, SmokeSceneLoads) {
   EXPECT_EQ(s.dim, 2);
   EXPECT_EQ(s.n_robots(), 3);
   EXPECT_EQ(s.duration, 2.0);
-  EXPECT_EQ(s.controller.gains[0].k_g, 2.0);
+  EXPECT_EQ(s.controller.gains[0].k_g, 8.0);
   EXPECT_EQ(s.controller.gains[0].R, 0.6);
   EXPECT_EQ(s.controller.gains[0].r, 0.3);
   EXPECT_FALSE(s.controller.motion.origin[0].IsConstant());

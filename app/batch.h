@@ -1,0 +1,33 @@
+#pragma once
+/// `regiontrack batch STUDY.yaml`: a Monte-Carlo study, paired over the controllers, on a
+/// thread pool and optionally over the ranks of an MPI job, journaled so that it resumes.
+///
+/// Output directory (every file but the journal is written atomically at the end, from the
+/// journal's records, so an interrupted and resumed study ends with the same files):
+///   journal.jsonl       header + one line per finished (run, controller), fsynced (resume)
+///   runs.csv            one row per run and controller, sorted; samples and summary metrics
+///                       (no wall-clock fields: reproducible bit for bit)
+///   robot_samples.csv   per-robot sampled values (robots.mass, ...), one row per run and robot
+///   summary.json        per controller: success rate and metric statistics; paired
+///                       differences of peak input between controllers with a 95% CI
+///   timing.csv          wall-clock seconds of every simulation (not reproducible)
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace rt {
+
+struct BatchOptions {
+  std::string study_path;
+  std::optional<int64_t> runs;  ///< overrides the study's run count
+  int jobs = 0;                 ///< threads per process; 0: the cores (shared by local ranks)
+  std::string out_dir;          ///< default runs/study-<name>
+  bool resume = false;
+  bool quiet = false;
+};
+
+/// Runs the study and returns the exit status: 0 done (failed runs are results, not errors),
+/// 1 I/O or internal error, 2 bad input (study file or options; nothing written).
+int RunBatchCommand(const BatchOptions& options);
+
+}  // namespace rt

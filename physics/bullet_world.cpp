@@ -1,0 +1,200 @@
+#include "physics/bullet_world.h"
+
+// The one file of regiontrack that includes Bullet.
+#include <BulletCollision/CollisionDispatch/btSimulationIslandManager.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#ifndef BT_USE_DOUBLE_PRECISION
+#error "physics/bullet_world.cpp must be built against double-precision Bullet (bullet-float64)"
+#endif
+static_assert(sizeof(btScalar) == 8, "Bullet must use double precision");
+
+namespace rt {
+namespace {
+
+// Contact material of every robot. Robots are point-like (no rotation), so friction only damps
+// the tangential relative velocity of two robots in contact; restitution 0 makes a collision
+// perfectly inelastic, so two colliding robots stay in contact instead of bouncing apart.
+constexpr double kFriction = 0.5;
+constexpr double kRestitution = 0.0;
+
+// Collision filter of contacts = false: every body is in this group and collides with no group
+// (mask 0), so the broadphase never creates a pair.
+constexpr int kNoContactGroup = 1 << 6;
+constexpr int kNoContactMask = 0;
+
+// A programming error (wrong span size) aborts loudly.
+void Demand(bool ok, const char* what) {
+  if (!ok) {
+    std::fprintf(stderr, "regiontrack: BulletWorld: %s\n", what);
+    std::abort();
+  }
+}
+
+btVector3 ToBt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
+Vec3 FromBt(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
+
+void Validate(const BulletWorldOptions& options, std::span<const PhysicsRobot> robots) {
+  if (options.dim != 2 && options.dim != 3) {
+    throw std::invalid_argument("BulletWorld: dim must be 2 or 3");
+  }
+  if (!(options.dt > 0.0) || !std::isfinite(options.dt)) {
+    throw std::invalid_argument("BulletWorld: dt must be positive and finite");
+  }
+  if (!(options.gravity >= 0.0) || !std::isfinite(options.gravity)) {
+    throw std::invalid_argument("BulletWorld: gravity must be finite and >= 0");
+  }
+  if (options.dim == 2 && options.gravity != 0.0) {
+    throw std::invalid_argument("BulletWorld: gravity must be 0 in 2D scenes");
+  }
+  for (size_t i = 0; i < robots.size(); ++i) {
+    const PhysicsRobot& r = robots[i];
+    const std::string robot = " (robot " + std::to_string(i) + ")";
+    if (!(r.radius > 0.0) || !std::isfinite(r.radius)) {
+      throw std::invalid_argument("BulletWorld: radius must be positive and finite" + robot);
+    }
+    if (!(r.mass > 0.0) || !std::isfinite(r.mass)) {
+      throw std::invalid_argument("BulletWorld: mass must be positive and finite" + robot);
+    }
+    if (!r.position.allFinite() || !r.velocity.allFinite()) {
+      throw std::invalid_argument("BulletWorld: position and velocity must be finite" + robot);
+    }
+    if (options.dim == 2 && (r.position.z() != 0.0 || r.velocity.z() != 0.0)) {
+      throw std::invalid_argument("BulletWorld: z must be exactly 0 in 2D scenes" + robot);
+    }
+  }
+}
+
+}  // namespace
+
+// Members are declared in construction order and destroyed in reverse order, except the world,
+// which ~Impl destroys first (before the bodies it holds and the parts it points to).
+struct BulletWorld::Impl {
+  BulletWorldOptions options;
+  std::unique_ptr<btDefaultCollisionConfiguration> configuration;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btBroadphaseInterface> broadphase;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> world;
+  std::vector<std::unique_ptr<btSphereShape>> shapes;
+  std::vector<std::unique_ptr<btRigidBody>> bodies;
+
+  // Fast teardown. Bullet's removeRigidBody searches its body array linearly, and removing a
+  // proxy scans every overlapping pair, so removing N bodies one by one is O(N^2) (0.5 s for
+  // 10,000 robots in contact). Instead: drop all overlapping pairs (O(1) each), then destroy
+  // the world while bodies, broadphase and dispatcher are still alive; its destructor releases
+  // each body's proxy, which now scans no pair.
+  ~Impl() {
+    if (!world) return;
+    btOverlappingPairCache* pairs = world->getPairCache();
+    while (pairs->getNumOverlappingPairs() > 0) {
+      btBroadphasePair& last =
+          pairs->getOverlappingPairArray()[pairs->getNumOverlappingPairs() - 1];
+      pairs->removeOverlappingPair(last.m_pProxy0, last.m_pProxy1, dispatcher.get());
+    }
+    world.reset();
+  }
+};
+
+BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const PhysicsRobot> robots)
+    : impl_(std::make_unique<Impl>()) {
+  Validate(options, robots);
+  Impl& m = *impl_;
+  m.options = options;
+
+  // collision configuration: pools of four broadphase pairs per robot (a dense planar crowd),
+  // between 64 and Bullet's default 4,096 (beyond the pool Bullet allocates from the heap).
+  // Preparing the pools costs about 9 us per entry (measured: 36 ms for the default 4,096, 0.9 ms
+  // for 128), which would dominate building a small world.
+  btDefaultCollisionConstructionInfo info;
+  const int pool = std::clamp(4 * static_cast<int>(robots.size()), 64, 4096);
+  info.m_defaultMaxPersistentManifoldPoolSize = pool;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = pool;
+  m.configuration = std::make_unique<btDefaultCollisionConfiguration>(info);
+  m.dispatcher = std::make_unique<btCollisionDispatcher>(m.configuration.get());
+  // broadphase: a dynamic AABB tree (btDbvtBroadphase) needs no world bounds and scales to
+  // 10,000 moving bodies (see tests/physics/physics_benchmark.cpp)
+  m.broadphase = std::make_unique<btDbvtBroadphase>();
+  m.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+  m.world = std::make_unique<btDiscreteDynamicsWorld>(m.dispatcher.get(), m.broadphase.get(),
+                                                      m.solver.get(), m.configuration.get());
+  // one solver group for all contacts instead of one per island: robots never sleep, so
+  // islands buy nothing and sorting them costs (measured 4% of a 2,000-robot step)
+  m.world->getSimulationIslandManager()->setSplitIslands(false);
+  // the world's default gravity is (0, -10, 0): set ours before adding bodies, which copy it
+  m.world->setGravity(btVector3(0.0, 0.0, options.dim == 3 ? -options.gravity : 0.0));
+
+  // one sphere per robot, inserted in index order (insertion order matters for determinism)
+  m.shapes.reserve(robots.size());
+  m.bodies.reserve(robots.size());
+  const btVector3 linear_factor = options.dim == 2 ? btVector3(1, 1, 0) : btVector3(1, 1, 1);
+  for (const PhysicsRobot& r : robots) {
+    auto shape = std::make_unique<btSphereShape>(r.radius);
+    btVector3 inertia(0, 0, 0);
+    shape->calculateLocalInertia(r.mass, inertia);
+    btRigidBody::btRigidBodyConstructionInfo body_info(r.mass, nullptr, shape.get(), inertia);
+    body_info.m_startWorldTransform.setIdentity();
+    body_info.m_startWorldTransform.setOrigin(ToBt(r.position));
+    body_info.m_linearDamping = 0.0;
+    body_info.m_angularDamping = 0.0;
+    body_info.m_friction = kFriction;
+    body_info.m_restitution = kRestitution;
+    auto body = std::make_unique<btRigidBody>(body_info);
+    body->setLinearFactor(linear_factor);
+    body->setAngularFactor(0.0);
+    body->setLinearVelocity(ToBt(r.velocity));
+    body->setAngularVelocity(btVector3(0, 0, 0));
+    body->setDamping(0.0, 0.0);
+    body->setActivationState(DISABLE_DEACTIVATION);  // a sleeping body has its velocity zeroed
+    // no gyroscopic term (on by default): the bodies never rotate, and it cost 18% of a step
+    body->setFlags(0);
+    if (options.contacts) {
+      m.world->addRigidBody(body.get());
+    } else {
+      m.world->addRigidBody(body.get(), kNoContactGroup, kNoContactMask);
+    }
+    m.shapes.push_back(std::move(shape));
+    m.bodies.push_back(std::move(body));
+  }
+}
+
+BulletWorld::~BulletWorld() = default;
+BulletWorld::BulletWorld(BulletWorld&&) noexcept = default;
+BulletWorld& BulletWorld::operator=(BulletWorld&&) noexcept = default;
+
+void BulletWorld::ReadState(std::span<Vec3> positions, std::span<Vec3> velocities) const {
+  const auto& bodies = impl_->bodies;
+  Demand(positions.size() == bodies.size(), "ReadState: positions must have size() entries");
+  Demand(velocities.size() == bodies.size(), "ReadState: velocities must have size() entries");
+  for (size_t i = 0; i < bodies.size(); ++i) {
+    positions[i] = FromBt(bodies[i]->getCenterOfMassTransform().getOrigin());
+    velocities[i] = FromBt(bodies[i]->getLinearVelocity());
+  }
+}
+
+void BulletWorld::ApplyForces(std::span<const Vec3> forces) {
+  const auto& bodies = impl_->bodies;
+  Demand(forces.size() == bodies.size(), "ApplyForces: forces must have size() entries");
+  for (size_t i = 0; i < bodies.size(); ++i) {
+    // replace, not accumulate; gravity is added by stepSimulation itself
+    bodies[i]->clearForces();
+    bodies[i]->applyCentralForce(ToBt(forces[i]));  // scaled by the linear factor (z = 0 in 2D)
+  }
+}
+
+void BulletWorld::Step() { impl_->world->stepSimulation(impl_->options.dt, 0); }
+
+int BulletWorld::size() const { return static_cast<int>(impl_->bodies.size()); }
+
+const BulletWorldOptions& BulletWorld::options() const { return impl_->options; }
+
+}  // namespace rt

@@ -1,0 +1,199 @@
+#include "physics/separation_monitor.h"
+
+// The one file of regiontrack that includes FCL.
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace rt {
+namespace {
+
+using Object = fcl::CollisionObject<double>;
+
+// Each broadphase sphere is inflated by half the margin, times this factor. Two spheres whose
+// clearance is below the margin have overlapping inflated spheres, hence overlapping AABBs; the
+// factor adds a little slack so that rounding in the AABB bounds can never drop such a pair.
+// Extra candidates cost only a clearance evaluation each: the exact filter is clearance < margin.
+constexpr double kInflationSlack = 1.0 + 1e-6;
+
+int IndexOf(const Object* object) {
+  return static_cast<int>(reinterpret_cast<std::intptr_t>(object->getUserData()));
+}
+
+// Surface clearance of spheres i and j, m: the closed form that Check uses for every candidate.
+double Clearance(std::span<const Vec3> centres, const std::vector<double>& radii, int i, int j) {
+  return (centres[i] - centres[j]).norm() - radii[i] - radii[j];
+}
+
+// Running result of one Check, filled by the collide() callback.
+struct Accumulator {
+  std::span<const Vec3> centres;
+  const std::vector<double>* radii = nullptr;
+  double margin = 0.0;
+  SeparationReport report;
+};
+
+// collide() callback: one candidate pair (AABBs of inflated spheres overlap). Returns false so
+// that the broadphase never stops early. The result is independent of the order of the calls:
+// the minimum is taken on (clearance, i, j), and the tree reports each unordered pair once.
+bool AccumulatePair(Object* a, Object* b, void* data) {
+  auto& acc = *static_cast<Accumulator*>(data);
+  int i = IndexOf(a);
+  int j = IndexOf(b);
+  if (i > j) std::swap(i, j);
+  const double c = Clearance(acc.centres, *acc.radii, i, j);
+  if (c < 0.0) ++acc.report.penetrating_pairs;
+  if (c < acc.margin) {
+    SeparationReport& r = acc.report;
+    const bool better = !r.exact || c < r.min_clearance ||
+                        (c == r.min_clearance && std::pair(i, j) < std::pair(r.pair_i, r.pair_j));
+    if (better) {
+      r.exact = true;
+      r.min_clearance = c;
+      r.pair_i = i;
+      r.pair_j = j;
+    }
+  }
+  return false;
+}
+
+// collide() callback of the cross-check: collects the candidate pairs (i < j).
+bool CollectPair(Object* a, Object* b, void* data) {
+  auto& pairs = *static_cast<std::vector<std::pair<int, int>>*>(data);
+  const int i = IndexOf(a);
+  const int j = IndexOf(b);
+  pairs.emplace_back(std::min(i, j), std::max(i, j));
+  return false;
+}
+
+}  // namespace
+
+// Broadphase: fcl::DynamicAABBTreeCollisionManager, refitted each Check (update()). Measured
+// with FCL 0.7 on this machine for collide() over 10,000 moving spheres on a grid: dynamic AABB
+// tree refitted 4.4 ms (its array variant the same), rebuilt each call 14 ms, SaP 17 ms, SSaP
+// 23 ms, interval tree 1.9 s. Objects stay at identity rotation: FCL gives a rotated sphere a
+// loose bounding box.
+//
+// Radius 0 (points, the T-space check): the broadphase spheres always have radius
+// r_i + margin/2 > 0, so FCL never sees a degenerate radius-0 sphere in Check, and clearances
+// are computed here in closed form, |c_i - c_j| - r_i - r_j, which is exact for points too (and
+// signed: FCL's sphere-sphere distance returns -1 for any penetrating pair instead of the depth).
+struct SeparationMonitor::Impl {
+  std::vector<double> radii;
+  double margin = 0.0;
+  std::vector<std::unique_ptr<Object>> objects;  // inflated spheres, user data = index
+  fcl::DynamicAABBTreeCollisionManager<double> manager;
+  bool registered = false;
+
+  void Update(std::span<const Vec3> centres) {
+    if (centres.size() != radii.size()) {
+      // a programming error aborts loudly
+      std::fprintf(stderr, "regiontrack: SeparationMonitor: centres must have size() entries\n");
+      std::abort();
+    }
+    for (size_t i = 0; i < centres.size(); ++i) {
+      if (!centres[i].allFinite()) {
+        throw std::domain_error("SeparationMonitor::Check: centre of sphere " + std::to_string(i) +
+                                " is not finite");
+      }
+      objects[i]->setTranslation(centres[i]);
+      objects[i]->computeAABB();
+    }
+    if (!registered) {
+      // first call: one bulk build of the tree, in index order
+      std::vector<Object*> raw;
+      raw.reserve(objects.size());
+      for (auto& o : objects) raw.push_back(o.get());
+      manager.registerObjects(raw);
+      manager.setup();
+      registered = true;
+    } else {
+      manager.update();  // refit all leaves, then rebalance
+    }
+  }
+};
+
+SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margin)
+    : impl_(std::make_unique<Impl>()) {
+  if (!(margin > 0.0) || !std::isfinite(margin)) {
+    throw std::invalid_argument("SeparationMonitor: margin must be positive and finite");
+  }
+  for (size_t i = 0; i < radii.size(); ++i) {
+    if (!(radii[i] >= 0.0) || !std::isfinite(radii[i])) {
+      throw std::invalid_argument("SeparationMonitor: radius must be >= 0 and finite (sphere " +
+                                  std::to_string(i) + ")");
+    }
+  }
+  Impl& m = *impl_;
+  m.radii.assign(radii.begin(), radii.end());
+  m.margin = margin;
+  m.objects.reserve(radii.size());
+  const double inflation = 0.5 * margin * kInflationSlack;
+  for (size_t i = 0; i < radii.size(); ++i) {
+    auto sphere = std::make_shared<fcl::Sphere<double>>(radii[i] + inflation);
+    auto object = std::make_unique<Object>(sphere, fcl::Transform3<double>::Identity());
+    object->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
+    m.objects.push_back(std::move(object));
+  }
+}
+
+SeparationMonitor::~SeparationMonitor() = default;
+SeparationMonitor::SeparationMonitor(SeparationMonitor&&) noexcept = default;
+SeparationMonitor& SeparationMonitor::operator=(SeparationMonitor&&) noexcept = default;
+
+SeparationReport SeparationMonitor::Check(std::span<const Vec3> centres) {
+  Impl& m = *impl_;
+  m.Update(centres);
+
+  // candidates from the broadphase, each measured exactly as it is reported
+  Accumulator acc;
+  acc.centres = centres;
+  acc.radii = &m.radii;
+  acc.margin = m.margin;
+  if (!m.objects.empty()) m.manager.collide(&acc, AccumulatePair);
+
+  // no pair within the margin: the clearance is at least the margin
+  if (!acc.report.exact) acc.report.min_clearance = m.margin;
+  return acc.report;
+}
+
+FclCrossCheck SeparationMonitor::CrossCheckWithFclDistance(std::span<const Vec3> centres) {
+  Impl& m = *impl_;
+  m.Update(centres);
+  std::vector<std::pair<int, int>> pairs;
+  if (!m.objects.empty()) m.manager.collide(&pairs, CollectPair);
+
+  // exact FCL distances between the un-inflated spheres of the separated candidates
+  FclCrossCheck check;
+  fcl::DistanceRequest<double> request;
+  for (const auto& [i, j] : pairs) {
+    const double c = Clearance(centres, m.radii, i, j);
+    if (!(c > 0.0 && c < m.margin)) continue;
+    Object a(std::make_shared<fcl::Sphere<double>>(m.radii[i]),
+             fcl::Transform3<double>(Eigen::Translation3d(centres[i])));
+    Object b(std::make_shared<fcl::Sphere<double>>(m.radii[j]),
+             fcl::Transform3<double>(Eigen::Translation3d(centres[j])));
+    fcl::DistanceResult<double> result;
+    const double d = fcl::distance(&a, &b, request, result);
+    ++check.pairs;
+    check.max_difference = std::max(check.max_difference, std::abs(d - c));
+  }
+  return check;
+}
+
+int SeparationMonitor::size() const { return static_cast<int>(impl_->radii.size()); }
+
+double SeparationMonitor::margin() const { return impl_->margin; }
+
+}  // namespace rt

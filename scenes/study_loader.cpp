@@ -1,0 +1,563 @@
+#include "scenes/study_loader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <utility>
+
+#include "scenes/scene_loader.h"
+#include "scenes/yaml_reader.h"
+#include "scenes/yaml_tree.h"
+
+namespace rt {
+namespace {
+
+namespace fs = std::filesystem;
+using yaml::ChildPath;
+using yaml::Location;
+using yaml::MapReader;
+using yaml::Node;
+using yaml::Ref;
+
+constexpr int64_t kMaxRuns = 1'000'000'000;
+/// A truncated normal is drawn by rejection: refuse intervals that would need too many tries.
+constexpr double kMinTruncatedMass = 1.0e-3;
+
+const std::vector<std::string> kDistributionWords = {
+    "uniform",       "normal",       "log_normal",       "truncated_normal",       "choice",
+    "scale_uniform", "scale_normal", "scale_log_normal", "scale_truncated_normal", "scale_choice"};
+
+std::string Num(double value) { return yaml::FormatNumber(value); }
+
+uint64_t Fnv1a(const std::string& text) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : text) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+void SetFlow(Node& node) {
+  if (node.kind == Node::Kind::kSequence || node.kind == Node::Kind::kMap) node.flow = true;
+  for (Node& item : node.items) SetFlow(item);
+  for (yaml::Entry& entry : node.entries) SetFlow(entry.value);
+}
+
+/// A node as one line of YAML (flow style), the value of a "key=value" override.
+std::string FlowText(const Node& node) {
+  Node copy = node;
+  SetFlow(copy);
+  std::string text = yaml::Emit(copy, {});
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return text;
+}
+
+/// The node at a dotted path (list entries by index), nullptr when absent.
+const Node* FindPath(const Node& root, const std::string& path) {
+  const Node* node = &root;
+  size_t begin = 0;
+  for (;;) {
+    const size_t dot = path.find('.', begin);
+    const std::string segment = path.substr(begin, dot - begin);
+    const Node* next = nullptr;
+    if (node->kind == Node::Kind::kMap) {
+      next = node->Find(segment);
+    } else if (node->kind == Node::Kind::kSequence && !segment.empty() && segment.size() < 10 &&
+               std::all_of(segment.begin(), segment.end(),
+                           [](char c) { return c >= '0' && c <= '9'; })) {
+      const size_t index = std::stoul(segment);
+      if (index < node->items.size()) next = &node->items[index];
+    }
+    if (!next) return nullptr;
+    node = next;
+    if (dot == std::string::npos) return node;
+    begin = dot + 1;
+  }
+}
+
+/// The numbers of a scalar or a list of scalars, nullopt when the node is anything else.
+std::optional<std::vector<double>> NumbersOf(const Node& node, const std::string& path) {
+  try {
+    if (node.kind == Node::Kind::kScalar) return std::vector<double>{yaml::ReadNumber({&node, path})};
+    if (node.kind == Node::Kind::kSequence && !node.items.empty())
+      return yaml::ReadNumberList({&node, path});
+  } catch (const SceneError&) {
+  }
+  return std::nullopt;
+}
+
+/// A key path "a.b.0.c": non-empty parts.
+void CheckKeyPath(const std::string& key, const Location& where, const std::string& path) {
+  if (key.empty() || key.front() == '.' || key.back() == '.' ||
+      key.find("..") != std::string::npos)
+    yaml::Fail(where, path, "a scene key path has no empty parts (robots.mass, disturbance.bound)");
+  if (key == "seed")
+    yaml::Fail(where, path,
+               "every run's scene seed is derived from the study's seed and the run index; set "
+               "the study's `seed` instead");
+  if (key == "controller.type")
+    yaml::Fail(where, path, "the controllers are compared through the study's `controllers` list");
+}
+
+/// True when one key path is the other or lies inside it.
+bool Overlaps(const std::string& a, const std::string& b) {
+  auto inside = [](const std::string& outer, const std::string& inner) {
+    return inner.size() > outer.size() && inner.compare(0, outer.size(), outer) == 0 &&
+           inner[outer.size()] == '.';
+  };
+  return a == b || inside(a, b) || inside(b, a);
+}
+
+/// Whether a SceneError raised by an override says that the key or the shape of its value does
+/// not fit the scene at all (as opposed to one drawn value breaking a rule).
+bool IsStructuralError(const SceneError& e, const std::string& label) {
+  if (e.file != label) return false;
+  const std::string& r = e.rule;
+  return r.rfind("unknown key", 0) == 0 || r.rfind("expected ", 0) == 0 ||
+         r.find(" is a list: address") != std::string::npos ||
+         r.find(" is out of range: ") != std::string::npos ||
+         r.find(" is a single value") != std::string::npos ||
+         r.rfind("an override", 0) == 0;
+}
+
+/// Text of an inline base scene that keeps the study file's lines and columns: every line
+/// outside the `base` value is blanked, so that errors in the scene point into the study file.
+/// Falls back to re-emitting the node (locations of the emitted text) when the slice does not
+/// parse back to the same map (a study written in flow style).
+std::pair<std::string, std::string> InlineBaseText(const std::string& study_text,
+                                                   const std::string& source, const Node& root,
+                                                   size_t entry_index) {
+  const Node& base = root.entries[entry_index].value;
+  const int first_line = base.where.line;
+  const int first_column = base.where.column;
+  const int end_line = entry_index + 1 < root.entries.size()
+                           ? root.entries[entry_index + 1].key_where.line
+                           : 1 << 30;
+  if (first_line > 0) {
+    std::string out;
+    std::istringstream in(study_text);
+    std::string line;
+    for (int number = 1; std::getline(in, line) && number < end_line; ++number) {
+      if (number == first_line)
+        out += std::string(static_cast<size_t>(std::max(0, first_column - 1)), ' ') +
+               line.substr(std::min(line.size(), static_cast<size_t>(first_column - 1)));
+      else if (number > first_line)
+        out += line;
+      out += '\n';
+    }
+    try {
+      const Node slice = yaml::Parse(out, source);
+      if (slice.kind == Node::Kind::kMap && slice.entries.size() == base.entries.size())
+        return {out, source};
+    } catch (const SceneError&) {
+    }
+  }
+  return {yaml::Emit(base, {}), source + " (inline base scene, re-emitted)"};
+}
+
+/// Reads `{uniform: ...}`, `{scale_normal: ...}`, ... plus the optional `per_entry`.
+void ReadDistribution(const Ref& ref, StudyParameter& p) {
+  if (!ref.IsMap())
+    ref.Fail("expected a distribution such as {uniform: [lo, hi]} or {scale_uniform: [0.5, 1.5]}"
+             " (a fixed value goes in `set`), got " +
+             yaml::Describe(*ref.node));
+  std::vector<std::string> allowed = kDistributionWords;
+  allowed.push_back("per_entry");
+  const MapReader m(ref, allowed);
+  std::string word;
+  for (const yaml::Entry& e : ref.node->entries)
+    if (e.key != "per_entry") {
+      if (!word.empty())
+        yaml::Fail(e.key_where, ChildPath(ref.path, e.key),
+                   "a parameter has exactly one distribution (already given: " + word + ")");
+      word = e.key;
+    }
+  if (word.empty())
+    ref.Fail("needs a distribution: uniform, normal, log_normal, truncated_normal or choice "
+             "(scale_... to multiply the base scene's value)");
+  p.per_entry = m.Bool("per_entry", true);
+  p.relative = word.rfind("scale_", 0) == 0;
+  const std::string kind = p.relative ? word.substr(6) : word;
+  const Ref body = m.Require(word);
+  Distribution& d = p.distribution;
+
+  if (kind == "uniform") {
+    d.kind = DistributionKind::kUniform;
+    const std::vector<double> range = yaml::ReadNumberList(body);
+    if (range.size() != 2)
+      body.Fail("expected [lo, hi], got " + std::to_string(range.size()) + " entries");
+    if (!(range[1] >= range[0]))
+      body.Fail("needs lo <= hi, got [" + Num(range[0]) + ", " + Num(range[1]) + "]");
+    d.lo = range[0];
+    d.hi = range[1];
+  } else if (kind == "normal") {
+    d.kind = DistributionKind::kNormal;
+    const MapReader n(body, {"mean", "std"});
+    d.mean = yaml::ReadNumber(n.Require("mean"));
+    d.std = yaml::ReadNonNegative(n.Require("std"));
+  } else if (kind == "log_normal") {
+    d.kind = DistributionKind::kLogNormal;
+    const MapReader n(body, {"mu", "sigma"});
+    d.mu = yaml::ReadNumber(n.Require("mu"));
+    d.sigma = yaml::ReadNonNegative(n.Require("sigma"));
+  } else if (kind == "truncated_normal") {
+    d.kind = DistributionKind::kTruncatedNormal;
+    const MapReader n(body, {"mean", "std", "min", "max"});
+    d.mean = yaml::ReadNumber(n.Require("mean"));
+    d.std = yaml::ReadPositive(n.Require("std"));
+    if (!n.Has("min") && !n.Has("max")) body.Fail("needs min, max or both (else use normal)");
+    d.lo = n.Number("min", -std::numeric_limits<double>::infinity());
+    d.hi = n.Number("max", std::numeric_limits<double>::infinity());
+    if (!(d.lo < d.hi)) body.Fail("needs min < max, got " + Num(d.lo) + " >= " + Num(d.hi));
+    auto cdf = [&](double x) { return 0.5 * std::erfc(-(x - d.mean) / (d.std * std::sqrt(2.0))); };
+    const double mass = cdf(d.hi) - cdf(d.lo);
+    if (!(mass >= kMinTruncatedMass))
+      body.Fail("[min, max] holds only " + Num(mass) +
+                " of the normal's probability (at least 0.001 is needed): move the mean inside "
+                "or use uniform");
+  } else {
+    d.kind = DistributionKind::kChoice;
+    std::vector<Ref> values;
+    std::optional<Ref> weights_ref;
+    if (body.IsMap()) {
+      const MapReader n(body, {"values", "weights"});
+      values = yaml::ReadList(n.Require("values"), 1);
+      weights_ref = n.Get("weights");
+    } else if (body.IsSequence()) {
+      values = yaml::ReadList(body, 1);
+    } else {
+      body.Fail("expected a list of values or {values: [...], weights: [...]}, got " +
+                yaml::Describe(*body.node));
+    }
+    bool all_numbers = true;
+    for (const Ref& v : values) {
+      d.choices.push_back(FlowText(*v.node));
+      if (const auto numbers = NumbersOf(*v.node, v.path); numbers && v.IsScalar())
+        d.numbers.push_back(numbers->front());
+      else
+        all_numbers = false;
+    }
+    if (!all_numbers) d.numbers.clear();
+    if (weights_ref) {
+      d.weights = yaml::ReadNumberList(*weights_ref);
+      if (d.weights.size() != values.size())
+        weights_ref->Fail("has " + std::to_string(d.weights.size()) + " entries, values has " +
+                          std::to_string(values.size()));
+      double total = 0.0;
+      const std::vector<Ref> items = yaml::ReadList(*weights_ref);
+      for (size_t i = 0; i < d.weights.size(); ++i) {
+        if (!(d.weights[i] >= 0.0)) items[i].Fail("must be >= 0, got " + Num(d.weights[i]));
+        total += d.weights[i];
+      }
+      if (!(total > 0.0)) weights_ref->Fail("must not all be zero");
+      for (double& w : d.weights) w /= total;
+    } else {
+      d.weights.assign(values.size(), 1.0 / static_cast<double>(values.size()));
+    }
+    if (p.relative && d.numbers.empty())
+      body.Fail("scale_choice multiplies the base value: every value must be a number");
+  }
+}
+
+/// A value of the distribution's centre (a representative draw for checking the key).
+double Centre(const Distribution& d) {
+  switch (d.kind) {
+    case DistributionKind::kUniform:
+      return 0.5 * (d.lo + d.hi);
+    case DistributionKind::kNormal:
+      return d.mean;
+    case DistributionKind::kLogNormal:
+      return std::exp(d.mu);
+    case DistributionKind::kTruncatedNormal:
+      return std::clamp(d.mean, d.lo, d.hi);
+    case DistributionKind::kChoice:
+      return d.numbers.empty() ? 0.0 : d.numbers.front();
+  }
+  return 0.0;
+}
+
+std::string DescribeForFingerprint(const StudyParameter& p) {
+  const Distribution& d = p.distribution;
+  std::string text = p.key + (p.relative ? " scale " : " ") +
+                     std::to_string(static_cast<int>(d.kind)) +
+                     (p.per_entry ? " per_entry" : " shared");
+  for (double v : {d.lo, d.hi, d.mean, d.std, d.mu, d.sigma}) text += " " + Num(v);
+  for (const std::string& c : d.choices) text += " [" + c + "]";
+  for (double w : d.weights) text += " " + Num(w);
+  return text;
+}
+
+class StudyCompiler {
+ public:
+  StudyCompiler(const std::string& text, std::string source, std::string base_dir)
+      : text_(text), source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+
+  Study Compile();
+
+ private:
+  void ReadBase(const MapReader& top);
+  void ReadSet(const Ref& ref);
+  void CompileBase();
+  void ReadParameters(const Ref& ref);
+  void CheckParameter(const StudyParameter& p, const yaml::Entry& entry) const;
+  const Node* BaseValue(const std::string& key) const;
+
+  const std::string& text_;
+  std::string source_, base_dir_;
+  Node root_;
+  Study study_;
+  bool inline_base_ = false;
+  std::vector<std::pair<std::string, Location>> set_keys_;  // key, where its value is
+  Node base_tree_, resolved_tree_, set_tree_;
+  std::vector<double> base_mass_, base_damping_;
+};
+
+Study StudyCompiler::Compile() {
+  root_ = yaml::Parse(text_, source_);
+  const Ref root{&root_, ""};
+  if (root.IsNull())
+    yaml::Fail(Location{source_, 0, 0}, "",
+               "the study is empty: expected a map with base, runs and parameters");
+  if (!root.IsMap()) root.Fail("a study is a map of keys, got " + yaml::Describe(root_));
+  const MapReader top(root, {"name", "base", "runs", "seed", "controllers", "set", "parameters"});
+  study_.source = source_;
+
+  study_.name = fs::path(source_).stem().string();
+  if (const std::optional<Ref> name = top.Get("name")) {
+    study_.name = yaml::ReadString(*name);
+    if (study_.name.empty()) name->Fail("must not be empty");
+  }
+  if (study_.name.empty()) study_.name = "study";
+  study_.runs = yaml::ReadInteger(top.Require("runs"), 1, kMaxRuns);
+  if (const std::optional<Ref> seed = top.Get("seed")) study_.seed = yaml::ReadUnsigned(*seed);
+
+  if (const std::optional<Ref> controllers = top.Get("controllers")) {
+    for (const Ref& item : yaml::ReadList(*controllers, 1)) {
+      const std::string kind = yaml::ReadChoice(item, {"proposed", "conventional"});
+      if (std::find(study_.controllers.begin(), study_.controllers.end(), kind) !=
+          study_.controllers.end())
+        item.Fail("'" + kind + "' is listed twice");
+      study_.controllers.push_back(kind);
+    }
+  } else {
+    study_.controllers = {"proposed", "conventional"};
+  }
+
+  ReadBase(top);
+  if (const std::optional<Ref> set = top.Get("set")) ReadSet(*set);
+  CompileBase();
+  if (const std::optional<Ref> parameters = top.Get("parameters")) ReadParameters(*parameters);
+
+  std::string canonical = "regiontrack study v1\nseed " + std::to_string(study_.seed) + "\n";
+  for (const std::string& c : study_.controllers) canonical += "controller " + c + "\n";
+  for (const std::string& s : study_.set) canonical += "set " + s + "\n";
+  for (const StudyParameter& p : study_.parameters)
+    canonical += "parameter " + DescribeForFingerprint(p) + "\n";
+  canonical += "base\n" + study_.base_yaml;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(Fnv1a(canonical)));
+  study_.fingerprint = hex;
+  return study_;
+}
+
+void StudyCompiler::ReadBase(const MapReader& top) {
+  const Ref base = top.Require("base");
+  if (base.IsScalar()) {
+    const std::string given = yaml::ReadString(base);
+    if (given.empty()) base.Fail("must name a scene file");
+    fs::path path(given);
+    if (path.is_relative()) path = fs::path(base_dir_) / path;
+    path = path.lexically_normal();
+    std::ifstream in(path, std::ios::binary);
+    if (!in)
+      base.Fail("cannot open the base scene " + path.string() +
+                " (a relative path is relative to the study file)");
+    std::ostringstream text;
+    text << in.rdbuf();
+    study_.base_yaml = text.str();
+    study_.base_source = path.string();
+    base_tree_ = yaml::Parse(study_.base_yaml, study_.base_source);
+  } else if (base.IsMap()) {
+    inline_base_ = true;
+    size_t index = 0;
+    while (root_.entries[index].key != "base") ++index;
+    std::tie(study_.base_yaml, study_.base_source) = InlineBaseText(text_, source_, root_, index);
+    base_tree_ = *base.node;
+  } else {
+    base.Fail("expected a scene file (relative to the study file) or an inline scene map, got " +
+              yaml::Describe(*base.node));
+  }
+}
+
+void StudyCompiler::ReadSet(const Ref& ref) {
+  if (!ref.IsMap())
+    ref.Fail("expected a map of scene key paths to values (duration: 5), got " +
+             yaml::Describe(*ref.node));
+  set_tree_ = Node::Map();
+  const std::vector<yaml::Entry>& entries = ref.node->entries;
+  for (size_t a = 0; a < entries.size(); ++a) {
+    const yaml::Entry& e = entries[a];
+    const std::string path = ChildPath(ref.path, e.key);
+    CheckKeyPath(e.key, e.key_where, path);
+    for (size_t b = 0; b < a; ++b)
+      if (Overlaps(entries[b].key, e.key))
+        yaml::Fail(e.key_where, path,
+                   "overlaps with " + entries[b].key + " (one override would replace the other)");
+    study_.set.push_back(e.key + "=" + FlowText(e.value));
+    set_keys_.emplace_back(e.key, e.value.where);
+    set_tree_.Add(e.key, e.value);
+  }
+}
+
+void StudyCompiler::CompileBase() {
+  try {
+    const Scene scene = LoadSceneString(study_.base_yaml, study_.base_source, study_.set);
+    study_.base_robots = scene.n_robots();
+    for (const RobotSpec& r : scene.robots) {
+      base_mass_.push_back(r.mass);
+      base_damping_.push_back(r.damping);
+    }
+    resolved_tree_ = yaml::Parse(scene.resolved_yaml, "<resolved base scene>");
+  } catch (const SceneError& e) {
+    // an error in a `set` override points at the study's set entry
+    for (size_t i = 0; i < study_.set.size(); ++i)
+      if (e.file == "--set " + study_.set[i])
+        yaml::Fail(set_keys_[i].second, ChildPath("set", e.key_path.empty() ? set_keys_[i].first
+                                                                             : e.key_path),
+                   e.rule);
+    if (inline_base_ && e.file == source_)
+      throw SceneError(e.file, e.line, e.column, ChildPath("base", e.key_path), e.rule);
+    throw;
+  }
+}
+
+const Node* StudyCompiler::BaseValue(const std::string& key) const {
+  if (const Node* node = set_tree_.Find(key)) return node;
+  if (const Node* node = FindPath(resolved_tree_, key)) return node;
+  return FindPath(base_tree_, key);
+}
+
+void StudyCompiler::ReadParameters(const Ref& ref) {
+  if (!ref.IsMap())
+    ref.Fail("expected a map of scene key paths to distributions, got " +
+             yaml::Describe(*ref.node));
+  const std::vector<yaml::Entry>& entries = ref.node->entries;
+  for (size_t a = 0; a < entries.size(); ++a) {
+    const yaml::Entry& e = entries[a];
+    const std::string path = ChildPath(ref.path, e.key);
+    CheckKeyPath(e.key, e.key_where, path);
+    for (size_t b = 0; b < a; ++b)
+      if (Overlaps(entries[b].key, e.key))
+        yaml::Fail(e.key_where, path,
+                   "overlaps with " + entries[b].key + " (one override would replace the other)");
+    for (const auto& [key, where] : set_keys_)
+      if (Overlaps(key, e.key))
+        yaml::Fail(e.key_where, path, "overlaps with set." + key + " (fixed and sampled)");
+
+    StudyParameter p;
+    p.key = e.key;
+    p.stream = Fnv1a(e.key);
+    const Ref value{&e.value, path};
+    ReadDistribution(value, p);
+    const Distribution& d = p.distribution;
+    const bool choice = d.kind == DistributionKind::kChoice;
+
+    // the shape of the value at the key in the base scene
+    const Node* base = BaseValue(e.key);
+    const std::optional<std::vector<double>> base_numbers =
+        base ? NumbersOf(*base, e.key) : std::nullopt;
+    if (IsPerRobotKey(e.key)) {
+      p.shape = ParameterShape::kPerRobot;
+      if (choice && d.numbers.empty())
+        value.Fail(e.key + " holds one number per robot: every choice must be a number");
+    } else if (base && base->kind == Node::Kind::kSequence && base_numbers &&
+               !(choice && !p.relative)) {
+      p.shape = ParameterShape::kList;
+    } else {
+      p.shape = ParameterShape::kScalar;
+    }
+    if (p.shape == ParameterShape::kScalar && value.node->Find("per_entry"))
+      value.Fail("per_entry applies to numeric draws on lists and per-robot keys; here " + e.key +
+                 " takes one value");
+    if (p.relative && p.shape != ParameterShape::kPerRobot) {
+      if (!base_numbers)
+        value.Fail("a scale_ draw multiplies the base scene's value, but the base scene has no "
+                   "number (or list of numbers) at " + e.key);
+      p.base = *base_numbers;
+    }
+
+    // columns of runs.csv
+    if (p.shape == ParameterShape::kPerRobot) {
+      p.columns = {e.key + ".mean", e.key + ".min", e.key + ".max"};
+    } else if (p.shape == ParameterShape::kList) {
+      for (size_t k = 0; k < base_numbers->size(); ++k)
+        p.columns.push_back(e.key + "." + std::to_string(k));
+    } else {
+      p.columns = {e.key};
+    }
+    CheckParameter(p, e);
+    study_.parameters.push_back(std::move(p));
+  }
+}
+
+/// Compiles the base scene with a representative value of the parameter, to catch a key that
+/// the scene does not have or a value shape it cannot take (every run would fail).
+void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& entry) const {
+  const Distribution& d = p.distribution;
+  const double centre = Centre(d);
+  std::string value;
+  if (p.shape == ParameterShape::kPerRobot) {
+    const std::vector<double>& base = p.key == "robots.mass" ? base_mass_ : base_damping_;
+    value = "[";
+    for (size_t i = 0; i < base.size(); ++i)
+      value += (i ? ", " : "") + Num(p.relative ? centre * base[i] : centre);
+    value += "]";
+  } else if (d.kind == DistributionKind::kChoice && !p.relative) {
+    value = d.choices.front();
+  } else if (p.shape == ParameterShape::kList) {
+    value = "[";
+    for (size_t i = 0; i < p.columns.size(); ++i)
+      value += (i ? ", " : "") + Num(p.relative ? centre * p.base[i] : centre);
+    value += "]";
+  } else {
+    value = Num(p.relative ? centre * p.base.front() : centre);
+  }
+  std::vector<std::string> overrides = study_.set;
+  overrides.push_back(p.key + "=" + value);
+  try {
+    (void)LoadSceneString(study_.base_yaml, study_.base_source, overrides);
+  } catch (const SceneError& e) {
+    if (IsStructuralError(e, "--set " + overrides.back()))
+      yaml::Fail(entry.key_where, ChildPath("parameters", e.key_path.empty() ? p.key : e.key_path),
+                 e.rule);
+    // any other error depends on the drawn value: such a run becomes a failed row
+  }
+}
+
+}  // namespace
+
+bool IsPerRobotKey(const std::string& key) {
+  return key == "robots.mass" || key == "robots.damping";
+}
+
+Study LoadStudyString(const std::string& yaml_text, const std::string& source_name,
+                      const std::string& base_dir) {
+  StudyCompiler compiler(yaml_text, source_name, base_dir);
+  return compiler.Compile();
+}
+
+Study LoadStudyFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(path, 0, 0, "", "cannot open the study file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const fs::path dir = fs::path(path).parent_path();
+  return LoadStudyString(text.str(), path, dir.empty() ? "." : dir.string());
+}
+
+}  // namespace rt

@@ -1,0 +1,77 @@
+#pragma once
+/// Study loader: a Monte-Carlo study YAML -> a validated, plain Study.
+///
+/// A study names a base scene, a run count, a master seed, the controllers to compare and the
+/// scene keys to sample, each with a distribution. Parsing is as strict as the scene loader's
+/// (unknown keys, wrong types and broken rules are errors) and errors are the same
+/// rt::SceneError, "file:line:column: key.path: rule". The schema is documented in
+/// scenes/studies/README.md; the draws of one run are made by scenes/study_sampler.h.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace rt {
+
+enum class DistributionKind { kUniform, kNormal, kLogNormal, kTruncatedNormal, kChoice };
+
+/// A distribution of one sampled value.
+struct Distribution {
+  DistributionKind kind = DistributionKind::kUniform;
+  double lo = 0.0, hi = 0.0;      ///< uniform [lo, hi); truncated normal bounds (may be +-inf)
+  double mean = 0.0, std = 0.0;   ///< normal and truncated normal
+  double mu = 0.0, sigma = 0.0;   ///< log-normal: ln x ~ N(mu, sigma^2)
+  std::vector<std::string> choices;  ///< choice: each value as one-line YAML text
+  std::vector<double> numbers;       ///< choice: the values as numbers, when all are numbers
+  std::vector<double> weights;       ///< choice: one per value, normalised to sum 1
+};
+
+/// What kind of value a sampled key holds in the base scene.
+enum class ParameterShape {
+  kScalar,    ///< one number (or any YAML value for a choice)
+  kList,      ///< a list of numbers (frequencies_hz, a vector); numeric draws per entry
+  kPerRobot,  ///< robots.mass, robots.damping: one value per robot, passed as a list override
+};
+
+/// One sampled scene key.
+struct StudyParameter {
+  std::string key;  ///< scene key path ("disturbance.bound", "robots.mass")
+  Distribution distribution;
+  bool relative = false;   ///< scale_*: the draw multiplies the base scene's value
+  bool per_entry = true;   ///< lists and per-robot keys: one draw per entry (false: one for all)
+  ParameterShape shape = ParameterShape::kScalar;
+  std::vector<double> base;  ///< kScalar / kList and relative: the base scene's value(s)
+  uint64_t stream = 0;       ///< random stream of the key: FNV-1a 64 of `key`
+  std::vector<std::string> columns;  ///< its runs.csv columns
+};
+
+/// A validated study: everything a run needs, as plain data.
+struct Study {
+  std::string source;       ///< the study file (or the source name of a string)
+  std::string name;         ///< `name`, default the file's stem
+  std::string base_yaml;    ///< the base scene's YAML text
+  std::string base_source;  ///< where the base scene came from (its file, or the study file)
+  int base_robots = 0;      ///< robots of the base scene (with `set` applied)
+  int64_t runs = 0;
+  uint64_t seed = 1;                     ///< master seed
+  std::vector<std::string> controllers;  ///< "proposed", "conventional", in comparison order
+  std::vector<std::string> set;          ///< fixed overrides "key=value", applied first
+  std::vector<StudyParameter> parameters;
+  /// 16 hex digits of FNV-1a 64 over everything that decides a run's result (base scene text,
+  /// set, seed, controllers, parameters; not `runs` or `name`): resume refuses a mismatch.
+  std::string fingerprint;
+};
+
+/// Scene keys that hold one value per robot.
+bool IsPerRobotKey(const std::string& key);
+
+/// Loads a study file; a relative `base` path is relative to the file's directory.
+/// Throws SceneError (scenes/scene_loader.h).
+Study LoadStudyFile(const std::string& path);
+
+/// Loads a study from YAML text; `source_name` stands in for the file in errors and
+/// `base_dir` resolves a relative `base` path. Throws SceneError.
+Study LoadStudyString(const std::string& yaml_text, const std::string& source_name,
+                      const std::string& base_dir = ".");
+
+}  // namespace rt
