@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "core/region_metrics.h"
+
 namespace rt {
 namespace {
 
@@ -103,6 +105,12 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
       "min_clearance_world,max_s,max_dzeta\n",
       timeseries_.handle);
+  if (scene.dim == 2) {
+    // the region's boundary at seven instants, for plots (tools/plot_run.py)
+    Open(outline_, "region.csv");
+    std::fputs("t,row,x,y\n", outline_.handle);
+    outline_every_ = std::max(1L, scene.steps() / 6);
+  }
   if (write_robots_) {
     Open(robots_, "robots.csv");
     const bool d3 = scene.dim == 3;
@@ -116,6 +124,7 @@ RunRecorder::~RunRecorder() {
   // an unfinished recorder (exception) leaves no file under a final name
   Close(timeseries_, false);
   Close(robots_, false);
+  Close(outline_, false);
 }
 
 void RunRecorder::Open(File& f, const std::string& name) {
@@ -144,6 +153,12 @@ void RunRecorder::Close(File& f, bool keep) {
 void RunRecorder::OnStep(const Simulation& sim) {
   const StepMetrics& m = sim.metrics();
   const long k = static_cast<long>(std::llround(m.time / scene_.dt));
+  if (outline_.handle && (k % outline_every_ == 0 || k + 1 == scene_.steps())) {
+    const Region& region = scene_.controller.region;
+    for (size_t row = 0; row < region.rows.size(); ++row)
+      for (const Vec3& p : RowOutline2d(region.rows[row], sim.controller().frame, 121))
+        fmt::print(outline_.handle, "{},{},{},{}\n", m.time, row, p.x(), p.y());
+  }
   if (k % scene_.output.record_every != 0) return;
   // shortest round-trip formatting: deterministic and exact
   fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
@@ -170,6 +185,7 @@ void RunRecorder::OnStep(const Simulation& sim) {
 void RunRecorder::Finish(const RunSummary& summary) {
   Close(timeseries_, true);
   Close(robots_, true);
+  Close(outline_, true);
   WriteFileAtomically(dir_ / "scene.resolved.yaml", scene_.resolved_yaml);
   WriteFileAtomically(dir_ / "summary.json", SummaryJson(summary));
 }

@@ -1,5 +1,6 @@
 #pragma once
-/// The run directory: timeseries.csv, robots.csv, summary.json, scene.resolved.yaml.
+/// The run directory: timeseries.csv, robots.csv, region.csv (2D), summary.json,
+/// scene.resolved.yaml.
 ///
 /// Every file is written to a temporary name in the same directory and renamed into place
 /// when complete, so a reader (or a killed run) never sees a half-written file under its
@@ -40,7 +41,8 @@ class RunRecorder : public RunObserver {
   std::filesystem::path dir_;
   const Scene& scene_;
   bool write_robots_;
-  File timeseries_, robots_;
+  File timeseries_, robots_, outline_;
+  long outline_every_ = 1;
   std::string buffer_;
 };
 

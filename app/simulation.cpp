@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <thread>
 
 #include "core/random.h"
 #include "core/region_metrics.h"
@@ -39,8 +40,15 @@ double MinSafeDistance(const Scene& scene) {
 
 }  // namespace
 
-Simulation::Simulation(const Scene& scene) : scene_(scene) {
+Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options) : scene_(scene) {
   const int n = scene.n_robots();
+  const int threads = sim_options.threads > 0
+                          ? sim_options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (threads > 1 && n >= sim_options.parallel_min_robots) {
+    pool_ = std::make_unique<ThreadPool>(threads);
+    parallel_ = pool_->AsParallelFor();
+  }
   std::vector<PhysicsRobot> bodies(n);
   std::vector<double> radii(n);
   for (int i = 0; i < n; ++i) {
@@ -55,10 +63,11 @@ Simulation::Simulation(const Scene& scene) : scene_(scene) {
   options.contacts = scene.physics.contacts;
   world_ = std::make_unique<BulletWorld>(options, bodies);
 
-  // the world monitor finds every pair closer than a few radii exactly; the T-space monitor
-  // every pair closer than R (> r), so neither can miss a violation
+  // the world monitor measures every pair closer than one robot diameter exactly (so any
+  // contact is found; farther pairs count as "at least the margin"); the T-space monitor every
+  // pair closer than R (> r), so neither can miss a violation
   world_monitor_ =
-      std::make_unique<SeparationMonitor>(radii, std::max(4.0 * MaxRadius(scene), 1e-3));
+      std::make_unique<SeparationMonitor>(radii, std::max(2.0 * MaxRadius(scene), 1e-3));
   t_monitor_ =
       std::make_unique<SeparationMonitor>(std::vector<double>(n, 0.0), MaxSensingRadius(scene));
   disturbance_ = MakeDisturbances(scene.disturbance, n, scene.dim, DeriveSeed(scene.seed, 0xd157));
@@ -73,49 +82,69 @@ Simulation::Simulation(const Scene& scene) : scene_(scene) {
   ReadState();
   x_step_ = x_;
   v_step_ = v_;
-  CheckSeparation();
 }
 
 Simulation::~Simulation() = default;
 
 void Simulation::ReadState() { world_->ReadState(x_, v_); }
 
-void Simulation::CheckSeparation() {
-  // separation of the current state x(time_), independent of the controller and of Bullet
-  const bool due = step_ % scene_.monitor.check_every == 0;
-  if (!due) return;
-  const SeparationReport world = world_monitor_->Check(x_);
-  separation_.min_clearance_world = world.min_clearance;
-  separation_.clearance_exact = world.exact;
-  separation_.penetrating_pairs = world.penetrating_pairs;
+Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x, double t,
+                                                     std::optional<std::string>& reason) {
+  // independent of the controller and of Bullet: FCL on the positions read back
+  Separation out;
+  const SeparationReport world = world_monitor_->Check(x);
+  out.min_clearance_world = world.min_clearance;
+  out.clearance_exact = world.exact;
+  out.penetrating_pairs = world.penetrating_pairs;
   RegionFrame frame;
   try {
-    frame = EvaluateMotion(scene_.controller.motion, time_);
+    frame = EvaluateMotion(scene_.controller.motion, t);
   } catch (const SingularTransformError& e) {
-    stop_reason_ = e.what();
-    return;
+    reason = e.what();
+    return out;
   }
-  for (size_t i = 0; i < x_.size(); ++i) T_after_[i] = frame.A * (x_[i] - frame.origin);
+  for (size_t i = 0; i < x.size(); ++i) T_after_[i] = frame.A * (x[i] - frame.origin);
   const SeparationReport t_space = t_monitor_->Check(T_after_);
-  separation_.min_sep_T = t_space.min_clearance;
+  out.min_sep_T = t_space.min_clearance;
   const double r = MinSafeDistance(scene_);
   if (t_space.exact && t_space.min_clearance <= r)
-    stop_reason_ = "robots " + std::to_string(t_space.pair_i) + " and " +
-                   std::to_string(t_space.pair_j) +
-                   " came within the safe distance r = " + Format(r) + " in T space (distance " +
-                   Format(t_space.min_clearance) + ") at t = " + Format(time_) + " s";
+    reason = "robots " + std::to_string(t_space.pair_i) + " and " + std::to_string(t_space.pair_j) +
+             " came within the safe distance r = " + Format(r) + " in T space (distance " +
+             Format(t_space.min_clearance) + ") at t = " + Format(t) + " s";
+  return out;
+}
+
+void Simulation::CheckFinalSeparation() {
+  std::optional<std::string> reason;
+  separation_ = MeasureSeparation(x_, time_, reason);
+  if (reason && !stop_reason_) stop_reason_ = reason;
 }
 
 bool Simulation::Step() {
   metrics_fresh_ = false;
   if (stop_reason_) return false;
+  x_step_ = x_;
+  v_step_ = v_;
+  const bool ok = ControlAndPhysics();
+  if (pool_) pool_->WaitAsync();  // the separation check of x(t) overlapped the physics step
+  if (!ok) return false;
+  if (monitor_reason_) stop_reason_ = monitor_reason_;
+  metrics_.min_sep_T = separation_.min_sep_T;
+  metrics_.min_clearance_world = separation_.min_clearance_world;
+  metrics_.clearance_exact = separation_.clearance_exact;
+  metrics_.penetrating_pairs = separation_.penetrating_pairs;
+  metrics_fresh_ = true;
+  return !stop_reason_;
+}
+
+bool Simulation::ControlAndPhysics() {
   const double t = time_;
   const ControllerModel& model = scene_.controller;
   const int n = scene_.n_robots();
 
   // compute control: tracking terms at (t, x, v), adaptive laws, input
   try {
-    ComputeTrackingTerms(model, t, x_, v_, ctrl_);
+    ComputeTrackingTerms(model, t, x_, v_, ctrl_, parallel_);
   } catch (const SingularTransformError& e) {
     stop_reason_ = e.what();
     return false;
@@ -127,8 +156,21 @@ bool Simulation::Step() {
                    ") at t = " + Format(t) + " s";
     return false;
   }
-  IntegrateAdaptiveLaws(model, scene_.dt, ctrl_);
-  ComputeControlInput(model, ctrl_);
+  IntegrateAdaptiveLaws(model, scene_.dt, ctrl_, parallel_);
+  ComputeControlInput(model, ctrl_, parallel_);
+
+  // check the separation of x(t): on a worker thread, when there is one, while the physics
+  // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
+  if (step_ % scene_.monitor.check_every == 0) {
+    auto check = [this, t] {
+      monitor_reason_.reset();
+      separation_ = MeasureSeparation(x_step_, t, monitor_reason_);
+    };
+    if (pool_)
+      pool_->Async(check);
+    else
+      check();
+  }
 
   // apply forces: the paper's model M xdd + eta xd + tau_d = tau
   for (int i = 0; i < n; ++i) {
@@ -140,11 +182,9 @@ bool Simulation::Step() {
     tau_d_[i] = disturbance_[i].Eval(t);
     force_[i] = ctrl_.tau[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
   }
-  x_step_ = x_;
-  v_step_ = v_;
   UpdateMetrics();
 
-  // step Bullet, read the new state, check separation
+  // step Bullet and read the new state
   world_->ApplyForces(force_);
   world_->Step();
   ++step_;
@@ -163,8 +203,7 @@ bool Simulation::Step() {
       return false;
     }
   }
-  CheckSeparation();
-  return !stop_reason_;
+  return true;
 }
 
 void Simulation::UpdateMetrics() {
@@ -194,15 +233,11 @@ void Simulation::UpdateMetrics() {
                                               dt * dt / scene_.robots[i].mass);
   }
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
-  m.min_sep_T = separation_.min_sep_T;
-  m.min_clearance_world = separation_.min_clearance_world;
-  m.clearance_exact = separation_.clearance_exact;
-  m.penetrating_pairs = separation_.penetrating_pairs;
-  metrics_ = m;
-  metrics_fresh_ = true;
+  metrics_ = m;  // the separation fields are filled in when the monitor has finished
 }
 
-RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers) {
+RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
+                    const SimulationOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   RunSummary summary;
   summary.scene = scene.name;
@@ -218,7 +253,7 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers) {
   summary.min_sep_T_controller = std::numeric_limits<double>::infinity();
   summary.min_clearance_world = std::numeric_limits<double>::infinity();
 
-  Simulation sim(scene);
+  Simulation sim(scene, options);
   const long total = scene.steps();
   std::optional<double> last_not_inside, last_not_inside_strict;
   bool warned_adaptation = false;
@@ -261,7 +296,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers) {
   summary.wall_seconds = std::chrono::duration<double>(end - start).count();
   summary.realtime_factor = summary.wall_seconds > 0.0 ? sim.time() / summary.wall_seconds : 0.0;
   summary.completed = !sim.stop_reason() && sim.step_index() >= total;
-  // the separation of the final state, measured after the last step
+  // the separation of the final state, which no step checked
+  if (summary.completed) sim.CheckFinalSeparation();
+  if (sim.stop_reason()) summary.completed = false;
   const Simulation::Separation& final_sep = sim.separation();
   summary.min_sep_T = std::min(summary.min_sep_T, final_sep.min_sep_T);
   if (final_sep.min_clearance_world < summary.min_clearance_world) {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "app/thread_pool.h"
 #include "core/controller.h"
 #include "core/disturbance.h"
 #include "physics/bullet_world.h"
@@ -69,9 +70,15 @@ struct RunSummary {
   std::vector<std::string> warnings;
 };
 
+/// How a simulation uses the machine. Results are bit-identical for every setting.
+struct SimulationOptions {
+  int threads = 0;                 ///< threads for one run; 0: all cores
+  int parallel_min_robots = 2000;  ///< below this a run stays on one thread (sync costs more)
+};
+
 class Simulation {
  public:
-  explicit Simulation(const Scene& scene);
+  explicit Simulation(const Scene& scene, const SimulationOptions& options = {});
   ~Simulation();
 
   /// One closed-loop step of dt. Returns false when the run must stop (reason in stop_reason()).
@@ -100,13 +107,21 @@ class Simulation {
     int penetrating_pairs = 0;
   };
   const Separation& separation() const { return separation_; }
+  /// Measures the separation of the current state (after the last step): the final state of
+  /// a run, which no further step would check.
+  void CheckFinalSeparation();
 
  private:
   void ReadState();
-  void CheckSeparation();
+  /// Both monitors on positions x at time t; a T-space violation goes to `reason`.
+  Separation MeasureSeparation(const std::vector<Vec3>& x, double t,
+                               std::optional<std::string>& reason);
+  bool ControlAndPhysics();
   void UpdateMetrics();
 
   const Scene& scene_;
+  std::unique_ptr<ThreadPool> pool_;
+  ParallelFor parallel_ = SerialFor;
   std::unique_ptr<BulletWorld> world_;
   std::unique_ptr<SeparationMonitor> world_monitor_, t_monitor_;
   std::vector<RobotDisturbance> disturbance_;
@@ -118,6 +133,7 @@ class Simulation {
   StepMetrics metrics_;
   bool metrics_fresh_ = false;
   Separation separation_;
+  std::optional<std::string> monitor_reason_;
   std::optional<std::string> stop_reason_;
 };
 
@@ -129,6 +145,7 @@ class RunObserver {
 };
 
 /// Runs a scene to its end or to a stop, keeping the summary's running figures.
-RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers = {});
+RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers = {},
+                    const SimulationOptions& options = {});
 
 }  // namespace rt

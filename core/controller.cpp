@@ -69,11 +69,15 @@ ControllerData MakeControllerData(const ControllerModel& model) {
   data.region_potential.assign(n, 0.0);
   data.collision_potential.assign(n, 0.0);
   data.max_row.assign(n, 0.0);
+  data.nearest_q.assign(n, 0.0);
+  data.nearest_j.assign(n, -1);
+  data.too_close.assign(n, 0);
   return data;
 }
 
 void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<const Vec3> x,
-                          std::span<const Vec3> v, ControllerData& data) {
+                          std::span<const Vec3> v, ControllerData& data,
+                          const ParallelFor& parallel) {
   const int n = static_cast<int>(model.gains.size());
   const int dim = model.dim;
   const RegionPotentialKind potential_kind = model.kind == ControllerKind::kProposed
@@ -89,70 +93,90 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
   const Mat3 C = B * A_inv;                       // A^-1 Adot A^-1 = -d(A^-1)/dt
 
   // normalised coordinates and their rates
-  for (int i = 0; i < n; ++i) {
-    data.dx[i] = x[i] - fr.origin;
-    data.T[i] = fr.A * data.dx[i];
-    data.T_dot[i] = fr.A_dot * data.dx[i] + fr.A * (v[i] - fr.origin_dot);
-  }
+  parallel(n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      data.dx[i] = x[i] - fr.origin;
+      data.T[i] = fr.A * data.dx[i];
+      data.T_dot[i] = fr.A_dot * data.dx[i] + fr.A * (v[i] - fr.origin_dot);
+    }
+  });
 
   // neighbours within the largest sensing radius
   double max_R = 0.0;
   for (const RobotGains& g : model.gains) max_R = std::max(max_R, g.R);
-  data.grid.Find(data.T, max_R, dim, data.neighbors);
+  data.grid.Find(data.T, max_R, dim, data.neighbors, parallel);
 
+  parallel(n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const RobotGains& g = model.gains[i];
+
+      // region force dxi and its rate H_P Tdot
+      const RegionPotentialEval region =
+          EvaluateRegionPotential(model.region, potential_kind, g.k_g, data.T[i]);
+      data.dxi[i] = region.force;
+      data.max_row[i] = region.max_row;
+      data.region_potential[i] = g.alpha * region.potential;
+
+      // collision force drho and its rate
+      const CollisionGains cg{g.k_p, g.R, g.r};
+      const double R2 = g.R * g.R, r2 = g.r * g.r;
+      Vec3 drho = Vec3::Zero(), drho_dot = Vec3::Zero();
+      double collision = 0.0;
+      double nearest_q = std::numeric_limits<double>::infinity();
+      int nearest_j = -1;
+      uint8_t too_close = 0;
+      for (const int j : data.neighbors.Of(i)) {
+        const Vec3 u = data.T[i] - data.T[j];
+        const double q = u.squaredNorm();
+        if (j > i && q < nearest_q) {
+          nearest_q = q;
+          nearest_j = j;
+        }
+        if (q >= R2) continue;
+        if (q <= r2) {  // outside the potential's domain: a safety violation, never integrated
+          too_close = 1;
+          continue;
+        }
+        const double phi = CollisionPhi(cg, q);
+        const double phi_prime = CollisionPhiDerivative(cg, q);
+        const Vec3 du = data.T_dot[i] - data.T_dot[j];
+        drho += phi * u;
+        drho_dot += phi * du + (2.0 * phi_prime * u.dot(du)) * u;  // Hess_u U (Tdot_i - Tdot_j)
+        collision += CollisionPotential(cg, q);
+      }
+      data.drho[i] = drho;
+      data.collision_potential[i] = collision;
+      data.nearest_q[i] = nearest_q;
+      data.nearest_j[i] = nearest_j;
+      data.too_close[i] = too_close;
+
+      // tracking index, reference velocity and acceleration, sliding variable
+      const Vec3 dzeta = g.alpha * region.force + drho;
+      const Vec3 dzeta_dot = g.alpha * (region.hessian * data.T_dot[i]) + drho_dot;
+      const Vec3 rel_v = v[i] - fr.origin_dot;
+      data.dzeta[i] = dzeta;
+      data.dzeta_dot[i] = dzeta_dot;
+      data.xdot_r[i] = fr.origin_dot - B * data.dx[i] - A_inv * dzeta;
+      data.xddot_r[i] =
+          fr.origin_ddot - B_dot * data.dx[i] - B * rel_v + C * dzeta - A_inv * dzeta_dot;
+      data.s[i] = v[i] - data.xdot_r[i];
+    }
+  });
+
+  // safety reduction, serially in index order (deterministic whatever the split)
   data.min_sep_T = std::numeric_limits<double>::infinity();
   data.min_sep_pair[0] = data.min_sep_pair[1] = -1;
   data.safety_violated = false;
-
+  double min_q = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
-    const RobotGains& g = model.gains[i];
-
-    // region force dxi and its rate H_P Tdot
-    const RegionPotentialEval region =
-        EvaluateRegionPotential(model.region, potential_kind, g.k_g, data.T[i]);
-    data.dxi[i] = region.force;
-    data.max_row[i] = region.max_row;
-    data.region_potential[i] = g.alpha * region.potential;
-
-    // collision force drho and its rate
-    const CollisionGains cg{g.k_p, g.R, g.r};
-    const double R2 = g.R * g.R, r2 = g.r * g.r;
-    Vec3 drho = Vec3::Zero(), drho_dot = Vec3::Zero();
-    double collision = 0.0;
-    for (const int j : data.neighbors.Of(i)) {
-      const Vec3 u = data.T[i] - data.T[j];
-      const double q = u.squaredNorm();
-      if (j > i && q < data.min_sep_T * data.min_sep_T) {
-        data.min_sep_T = std::sqrt(q);
-        data.min_sep_pair[0] = i;
-        data.min_sep_pair[1] = j;
-      }
-      if (q >= R2) continue;
-      if (q <= r2) {  // outside the potential's domain: a safety violation, never integrated
-        data.safety_violated = true;
-        continue;
-      }
-      const double phi = CollisionPhi(cg, q);
-      const double phi_prime = CollisionPhiDerivative(cg, q);
-      const Vec3 du = data.T_dot[i] - data.T_dot[j];
-      drho += phi * u;
-      drho_dot += phi * du + (2.0 * phi_prime * u.dot(du)) * u;  // Hess_u U (Tdot_i - Tdot_j)
-      collision += CollisionPotential(cg, q);
+    data.safety_violated = data.safety_violated || data.too_close[i];
+    if (data.nearest_q[i] < min_q) {
+      min_q = data.nearest_q[i];
+      data.min_sep_pair[0] = i;
+      data.min_sep_pair[1] = data.nearest_j[i];
     }
-    data.drho[i] = drho;
-    data.collision_potential[i] = collision;
-
-    // tracking index, reference velocity and acceleration, sliding variable
-    const Vec3 dzeta = g.alpha * region.force + drho;
-    const Vec3 dzeta_dot = g.alpha * (region.hessian * data.T_dot[i]) + drho_dot;
-    const Vec3 rel_v = v[i] - fr.origin_dot;
-    data.dzeta[i] = dzeta;
-    data.dzeta_dot[i] = dzeta_dot;
-    data.xdot_r[i] = fr.origin_dot - B * data.dx[i] - A_inv * dzeta;
-    data.xddot_r[i] =
-        fr.origin_ddot - B_dot * data.dx[i] - B * rel_v + C * dzeta - A_inv * dzeta_dot;
-    data.s[i] = v[i] - data.xdot_r[i];
   }
+  data.min_sep_T = std::sqrt(min_q);
 }
 
 Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,
@@ -164,30 +188,36 @@ Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const Contro
   return Y;
 }
 
-void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerData& data) {
+void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerData& data,
+                           const ParallelFor& parallel) {
   const int n = static_cast<int>(model.gains.size());
-  for (int i = 0; i < n; ++i) {
-    const RobotGains& g = model.gains[i];
-    const Eigen::Matrix<double, 3, 2> Y = Regressor(model, data, i);
-    data.theta_hat[i] -= dt * g.k_theta * (Y.transpose() * data.s[i]);
-    data.beta_hat[i] += dt * g.k_beta * data.s[i].norm();
-    data.delta[i] *= std::exp(-g.k_delta * dt);
-  }
+  parallel(n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const RobotGains& g = model.gains[i];
+      const Eigen::Matrix<double, 3, 2> Y = Regressor(model, data, i);
+      data.theta_hat[i] -= dt * g.k_theta * (Y.transpose() * data.s[i]);
+      data.beta_hat[i] += dt * g.k_beta * data.s[i].norm();
+      data.delta[i] *= std::exp(-g.k_delta * dt);
+    }
+  });
 }
 
-void ComputeControlInput(const ControllerModel& model, ControllerData& data) {
+void ComputeControlInput(const ControllerModel& model, ControllerData& data,
+                         const ParallelFor& parallel) {
   const int n = static_cast<int>(model.gains.size());
   const Mat3 A_T = data.frame.A.transpose();
-  for (int i = 0; i < n; ++i) {
-    const RobotGains& g = model.gains[i];
-    const Vec3& s = data.s[i];
-    const double beta_hat = data.beta_hat[i];
-    const double denominator = beta_hat * s.norm() + data.delta[i];
-    data.v_robust[i] =
-        denominator > 0.0 ? Vec3(-(beta_hat * beta_hat / denominator) * s) : Vec3::Zero();
-    data.tau[i] = -g.k_s * s - A_T * data.dzeta[i] + Regressor(model, data, i) * data.theta_hat[i] +
-                  data.v_robust[i];
-  }
+  parallel(n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const RobotGains& g = model.gains[i];
+      const Vec3& s = data.s[i];
+      const double beta_hat = data.beta_hat[i];
+      const double denominator = beta_hat * s.norm() + data.delta[i];
+      data.v_robust[i] =
+          denominator > 0.0 ? Vec3(-(beta_hat * beta_hat / denominator) * s) : Vec3::Zero();
+      data.tau[i] = -g.k_s * s - A_T * data.dzeta[i] +
+                    Regressor(model, data, i) * data.theta_hat[i] + data.v_robust[i];
+    }
+  });
 }
 
 double LyapunovFunction(const ControllerModel& model, const ControllerData& data,

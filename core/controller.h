@@ -31,11 +31,13 @@
 ///   k_theta |Y|^2 dt^2 / M < 4 - 2 k_s dt / M,
 /// which the simulator monitors (it knows the true M) and reports as `adaptation_step_ratio`.
 /// delta is integrated exactly (delta_{k+1} = delta_k exp(-k_delta dt)).
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "core/neighbors.h"
+#include "core/parallel.h"
 #include "core/potentials.h"
 #include "core/region.h"
 #include "core/region_motion.h"
@@ -105,19 +107,28 @@ struct ControllerData {
   bool safety_violated = false;  ///< some pair at T-distance <= r (term skipped, run must stop)
 
   NeighborGrid grid;  // reused search storage
+
+  // per-robot parts of the safety reduction (merged serially, in index order)
+  std::vector<double> nearest_q;   ///< smallest q = |T_i - T_j|^2 over neighbours j > i
+  std::vector<int> nearest_j;      ///< that neighbour, -1 if none
+  std::vector<uint8_t> too_close;  ///< 1 if some neighbour is at T-distance <= r
 };
 
 /// Data sized for the model's robots with the initial estimates.
 ControllerData MakeControllerData(const ControllerModel& model);
 
 /// Stage 1: tracking terms at time t for positions x and velocities v (m, m/s).
-/// Throws SingularTransformError if Abar(t) is singular.
+/// Throws SingularTransformError if Abar(t) is singular. `parallel` may split the loops over
+/// robots across threads; the result is bit-identical whatever the split.
 void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<const Vec3> x,
-                          std::span<const Vec3> v, ControllerData& data);
+                          std::span<const Vec3> v, ControllerData& data,
+                          const ParallelFor& parallel = SerialFor);
 /// Stage 2: semi-implicit step of the adaptive laws over dt (s), from the stage-1 terms.
-void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerData& data);
+void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerData& data,
+                           const ParallelFor& parallel = SerialFor);
 /// Stage 3: tau_i from the stage-1 terms and the current estimates.
-void ComputeControlInput(const ControllerModel& model, ControllerData& data);
+void ComputeControlInput(const ControllerModel& model, ControllerData& data,
+                         const ParallelFor& parallel = SerialFor);
 
 /// Regressor Y_i = [xddot_r + g e_z, xdot_r] (n x 2) from the stage-1 terms.
 Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,

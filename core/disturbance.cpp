@@ -61,8 +61,9 @@ void ValidateDisturbance(const DisturbanceSpec& spec) {
   }
   if (spec.kind == DisturbanceKind::kRandom) {
     if (spec.components < 1) throw std::invalid_argument("components must be >= 1");
-    if (!(spec.frequency_min_hz >= 0.0) || !(spec.frequency_max_hz >= spec.frequency_min_hz))
-      throw std::invalid_argument("need 0 <= frequency_min <= frequency_max");
+    if (!(spec.frequency_min_hz >= 0.0) || !(spec.frequency_max_hz >= spec.frequency_min_hz) ||
+        !std::isfinite(spec.frequency_max_hz))
+      throw std::invalid_argument("need 0 <= frequency_min <= frequency_max, finite");
   }
 }
 

@@ -37,11 +37,14 @@ int NeighborGrid::Lookup(uint64_t key) const {
   }
 }
 
-void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out) {
+void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
+                        const ParallelFor& parallel) {
   const int n = static_cast<int>(points.size());
   out.offsets.assign(n + 1, 0);
-  out.indices.clear();
-  if (n == 0) return;
+  if (n == 0) {
+    out.indices.clear();
+    return;
+  }
   const double inv_cell = 1.0 / radius;
   const double radius2 = radius * radius;
 
@@ -51,7 +54,14 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
   cells_.resize(n);
   for (int i = 0; i < n; ++i) {
     std::array<int64_t, 3> c{0, 0, 0};
-    for (int k = 0; k < dim; ++k) c[k] = static_cast<int64_t>(std::floor(points[i][k] * inv_cell));
+    for (int k = 0; k < dim; ++k) {
+      // clamp before the cast (an out-of-range double-to-int cast is undefined, and so is the
+      // c + 1 of the scan below at the int64 limits); clamping keeps adjacent cells adjacent,
+      // so far points only share cells, which adds candidates that the distance check removes
+      constexpr double kMaxCell = 4.0e18;
+      c[k] = static_cast<int64_t>(
+          std::fmax(-kMaxCell, std::fmin(kMaxCell, std::floor(points[i][k] * inv_cell))));
+    }
     cells_[i] = c;
     point_key_[i] = PackCell(c[0], c[1], c[2]);
     sorted_[i] = {point_key_[i], i};
@@ -72,30 +82,53 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
     b = e;
   }
 
-  // scan the 3^dim cells around each point
+  // scan the 3^dim cells around each point; chunks of points may run on several threads,
+  // each into its own buffer, concatenated below in index order
   const int zr = dim == 3 ? 1 : 0;
-  for (int i = 0; i < n; ++i) {
-    scratch_.clear();
-    const auto& c = cells_[i];
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -zr; dz <= zr; ++dz) {
-          const int slot = Lookup(PackCell(c[0] + dx, c[1] + dy, c[2] + dz));
-          if (slot < 0) continue;
-          for (int e = table_[slot].begin; e < table_[slot].end; ++e) {
-            const int j = sorted_[e].second;
-            if (j == i) continue;
-            double d2 = 0.0;
-            for (int k = 0; k < dim; ++k)
-              d2 += (points[j][k] - points[i][k]) * (points[j][k] - points[i][k]);
-            if (d2 <= radius2) scratch_.push_back(j);
+  counts_.resize(n);
+  used_chunks_ = 0;
+  parallel(n, [&](int begin, int end) {
+    Chunk* chunk;
+    {
+      std::lock_guard<std::mutex> lock(chunk_mutex_);
+      if (used_chunks_ == chunks_.size()) chunks_.emplace_back();
+      chunk = &chunks_[used_chunks_++];
+    }
+    chunk->begin = begin;
+    chunk->indices.clear();
+    std::vector<int>& found = chunk->scratch;
+    for (int i = begin; i < end; ++i) {
+      found.clear();
+      const auto& c = cells_[i];
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -zr; dz <= zr; ++dz) {
+            const int slot = Lookup(PackCell(c[0] + dx, c[1] + dy, c[2] + dz));
+            if (slot < 0) continue;
+            for (int e = table_[slot].begin; e < table_[slot].end; ++e) {
+              const int j = sorted_[e].second;
+              if (j == i) continue;
+              double d2 = 0.0;
+              for (int k = 0; k < dim; ++k)
+                d2 += (points[j][k] - points[i][k]) * (points[j][k] - points[i][k]);
+              if (d2 <= radius2) found.push_back(j);
+            }
           }
-        }
-    std::sort(scratch_.begin(), scratch_.end());
-    // a wrapped key can list one cell twice: drop repeats
-    scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
-    out.indices.insert(out.indices.end(), scratch_.begin(), scratch_.end());
-    out.offsets[i + 1] = static_cast<int>(out.indices.size());
+      std::sort(found.begin(), found.end());
+      // a wrapped key can list one cell twice: drop repeats
+      found.erase(std::unique(found.begin(), found.end()), found.end());
+      chunk->indices.insert(chunk->indices.end(), found.begin(), found.end());
+      counts_[i] = static_cast<int>(found.size());
+    }
+  });
+
+  // offsets from the counts, then the chunks' lists in index order
+  for (int i = 0; i < n; ++i) out.offsets[i + 1] = out.offsets[i] + counts_[i];
+  out.indices.resize(out.offsets[n]);
+  for (size_t k = 0; k < used_chunks_; ++k) {
+    const Chunk& chunk = chunks_[k];
+    std::copy(chunk.indices.begin(), chunk.indices.end(),
+              out.indices.begin() + out.offsets[chunk.begin]);
   }
 }
 

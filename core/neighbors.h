@@ -7,10 +7,14 @@
 /// and for a fixed radius with points at least r apart a grid visits O(1) candidates per
 /// point, with no O(N log N) tree build.
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <deque>
+#include <mutex>
 #include <span>
 #include <vector>
 
+#include "core/parallel.h"
 #include "core/types.h"
 
 namespace rt {
@@ -27,8 +31,15 @@ struct NeighborList {
 
 class NeighborGrid {
  public:
+  NeighborGrid() = default;
+  // the grid is scratch storage: a copy starts empty (and gets its own mutex)
+  NeighborGrid(const NeighborGrid&) : NeighborGrid() {}
+  NeighborGrid& operator=(const NeighborGrid&) { return *this; }
+
   /// Fills `out` for `points` (only the first `dim` components are used). radius > 0.
-  void Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out);
+  /// `parallel` may scan chunks of points on several threads; the lists are the same.
+  void Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
+            const ParallelFor& parallel = SerialFor);
 
  private:
   struct Slot {
@@ -41,7 +52,14 @@ class NeighborGrid {
   std::vector<std::array<int64_t, 3>> cells_;
   std::vector<std::pair<uint64_t, int>> sorted_;  // (cell key, point index)
   std::vector<Slot> table_;
-  std::vector<int> scratch_;
+  struct Chunk {
+    int begin = 0;
+    std::vector<int> indices, scratch;
+  };
+  std::vector<int> counts_;
+  std::deque<Chunk> chunks_;  // reused across calls; a deque keeps chunks in place as it grows
+  size_t used_chunks_ = 0;
+  std::mutex chunk_mutex_;
 };
 
 }  // namespace rt

@@ -13,7 +13,8 @@ double PNorm(const Vec3& z, double p, int dim) {
   double largest = 0.0;
   for (int k = 0; k < dim; ++k) largest = std::max(largest, std::abs(z[k]));
   if (largest == 0.0) return 0.0;
-  if (p == 2.0) return z.head(dim).norm();
+  // plain 2-norm unless squaring would overflow or underflow (then the scaled sum below)
+  if (p == 2.0 && largest > 1e-150 && largest < 1e150) return z.head(dim).norm();
   double sum = 0.0;
   for (int k = 0; k < dim; ++k) sum += std::pow(std::abs(z[k]) / largest, p);
   return largest * std::pow(sum, 1.0 / p);

@@ -1,5 +1,6 @@
 #include "core/region_motion.h"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <sstream>
 

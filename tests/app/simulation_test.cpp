@@ -22,6 +22,8 @@ class StateHash : public RunObserver {
     for (const Vec3& x : sim.positions()) Mix(x);
     for (const Vec3& v : sim.velocities()) Mix(v);
     for (const Vec3& tau : sim.controller().tau) Mix(tau);
+    const StepMetrics& m = sim.metrics();
+    Mix(Vec3(m.min_sep_T, m.min_clearance_world, m.max_violation));
   }
   uint64_t hash = 1469598103934665603ULL;
 
@@ -48,6 +50,30 @@ TEST(Simulation, SameSceneAndSeedGiveBitIdenticalRuns) {
   StateHash c;
   RunScene(Smoke({"seed=99"}), {&c});
   EXPECT_NE(a.hash, c.hash);
+}
+
+// The same scene gives bit-identical trajectories and monitor figures whatever the thread
+// count (the parallel loops write disjoint per-robot entries, reductions run in index order,
+// and the separation monitor overlapping the physics step reads a snapshot).
+TEST(Simulation, BitIdenticalWhateverTheThreadCount) {
+  const Scene scene =
+      LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml", {"duration=1.5"});
+  std::vector<uint64_t> hashes;
+  std::vector<double> min_sep;
+  for (int threads : {1, 2, 3}) {
+    StateHash hash;
+    SimulationOptions options;
+    options.threads = threads;
+    options.parallel_min_robots = 1;  // force the parallel path even for 49 robots
+    const RunSummary s = RunScene(scene, {&hash}, options);
+    ASSERT_TRUE(s.completed);
+    hashes.push_back(hash.hash);
+    min_sep.push_back(s.min_sep_T);
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(hashes[0], hashes[2]);
+  EXPECT_EQ(min_sep[0], min_sep[1]);
+  EXPECT_EQ(min_sep[0], min_sep[2]);
 }
 
 TEST(Simulation, StepsAdvanceTimeExactlyAndMetricsDescribeTheStepStart) {
