@@ -31,5 +31,12 @@ else()
 endif()
 target_include_directories(regiontrack_app PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
+# off-screen frames and video (`regiontrack run --frames/--video`) when render/ is built
+if(TARGET regiontrack_render)
+  target_sources(regiontrack_app PRIVATE frame_recorder.cpp)
+  target_link_libraries(regiontrack_app PUBLIC regiontrack_render)
+  target_compile_definitions(regiontrack_app PUBLIC REGIONTRACK_HAVE_RENDER)
+endif()
+
 add_executable(regiontrack main.cpp)
 target_link_libraries(regiontrack PRIVATE regiontrack_app CLI11::CLI11 fmt::fmt)

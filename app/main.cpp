@@ -1,12 +1,21 @@
 // regiontrack: command-line scenario runner.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <string>
+
+#include <memory>
 #include <vector>
 
+#include "app/batch.h"
 #include "app/embedded_scenes.h"
+#ifdef REGIONTRACK_HAVE_RENDER
+#include "app/frame_recorder.h"
+#endif
 #include "app/run_outputs.h"
 #include "app/scene_checks.h"
 #include "app/simulation.h"
@@ -46,6 +55,13 @@ int main(int argc, char** argv) {
   run->add_option("--duration", duration, "override the duration (s)");
   run->add_flag("--quiet", quiet, "print nothing but errors");
   run->add_flag("--no-robots-csv", no_robots_csv, "skip the per-robot CSV (large swarms)");
+  std::string frames_dir, video_path, size = "1280x720";
+  double fps = 30.0;
+  run->add_option("--frames", frames_dir, "write off-screen frames frame_000000.png ... to DIR");
+  run->add_option("--video", video_path, "stream frames to ffmpeg: H.264 MP4 FILE");
+  run->add_option("--fps", fps, "frames per simulated second (default 30)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--size", size, "frame size WIDTHxHEIGHT (default 1280x720)");
 
   std::string validate_path;
   std::vector<std::string> validate_overrides;
@@ -53,11 +69,29 @@ int main(int argc, char** argv) {
   validate->add_option("scene", validate_path, "scene YAML")->required();
   validate->add_option("--set", validate_overrides, "override a scene key: key.path=value");
 
+  rt::BatchOptions batch_options;
+  int64_t batch_runs = 0;
+  CLI::App* batch =
+      app.add_subcommand("batch", "run a Monte-Carlo study (threads; MPI under mpirun)");
+  batch->add_option("study", batch_options.study_path, "study YAML")->required();
+  batch->add_option("--runs", batch_runs, "override the study's number of runs")
+      ->check(CLI::PositiveNumber);
+  batch->add_option("--jobs", batch_options.jobs, "threads per process (default: every core)")
+      ->check(CLI::PositiveNumber);
+  batch->add_option("--out", batch_options.out_dir, "output directory (default runs/study-<name>)");
+  batch->add_flag("--resume", batch_options.resume, "continue the study in --out from its journal");
+  batch->add_flag("--quiet", batch_options.quiet, "print nothing but errors");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  if (*batch) {
+    if (batch_runs > 0) batch_options.runs = batch_runs;
+    return rt::RunBatchCommand(batch_options);
   }
 
   try {
@@ -70,7 +104,7 @@ int main(int argc, char** argv) {
     }
 
     if (!controller.empty()) overrides.push_back("controller.type=" + controller);
-    if (duration > 0.0) overrides.push_back("duration=" + std::to_string(duration));
+    if (duration > 0.0) overrides.push_back(fmt::format("duration={}", duration));
     const rt::Scene scene = Load(scene_path, overrides);
     const std::string kind = rt::ControllerName(scene.controller.kind);
     if (out_dir.empty()) out_dir = "runs/" + scene.name + "-" + kind;
@@ -80,11 +114,47 @@ int main(int argc, char** argv) {
       std::cout.flush();
     }
 
+    std::vector<rt::RunObserver*> observers;
+#ifdef REGIONTRACK_HAVE_RENDER
+    std::unique_ptr<rt::FrameRecorder> frames;
+    if (!frames_dir.empty() || !video_path.empty()) {
+      rt::FrameOptions options;
+      options.frames_dir = frames_dir;
+      options.video_path = video_path;
+      options.fps = fps;
+      char x = 0;
+      std::istringstream in(size);
+      if (!(in >> options.width >> x >> options.height) || x != 'x' || !in.eof()) {
+        std::cerr << "error: --size must be WIDTHxHEIGHT, e.g. 1280x720, not '" << size << "'\n";
+        return kExitBadInput;
+      }
+      frames = std::make_unique<rt::FrameRecorder>(scene, options);
+      observers.push_back(frames.get());
+    }
+#else
+    if (!frames_dir.empty() || !video_path.empty()) {
+      std::cerr << "error: this regiontrack was built without render/ (REGIONTRACK_BUILD_RENDER)\n";
+      return kExitBadInput;
+    }
+#endif
     rt::RunRecorder recorder(out_dir, scene, !no_robots_csv);
     rt::ProgressLine progress(scene, !quiet);
-    const rt::RunSummary summary = rt::RunScene(scene, {&recorder, &progress});
+    observers.push_back(&recorder);
+    observers.push_back(&progress);
+    const rt::RunSummary summary = rt::RunScene(scene, observers);
     recorder.Finish(summary);
     if (!quiet) std::cout << rt::Verdict(summary, out_dir);
+#ifdef REGIONTRACK_HAVE_RENDER
+    if (frames) {
+      frames->Finish();
+      if (!quiet)
+        std::cout << fmt::format("  rendered {} frames ({}) at {:.1f} frames per second{}{}\n",
+                                 frames->frames(), size,
+                                 frames->frames() / std::max(frames->render_seconds(), 1e-9),
+                                 frames_dir.empty() ? "" : ", in " + frames_dir,
+                                 video_path.empty() ? "" : ", video " + video_path);
+    }
+#endif
     return summary.completed ? kExitOk : kExitStopped;
   } catch (const rt::SceneError& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -80,6 +82,12 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
                           const ParallelFor& parallel) {
   const int n = static_cast<int>(model.gains.size());
   const int dim = model.dim;
+  // a programming error, not bad input: abort loudly rather than read out of bounds
+  if (x.size() != static_cast<size_t>(n) || v.size() != static_cast<size_t>(n)) {
+    std::fprintf(stderr, "ComputeTrackingTerms: %zu positions and %zu velocities for %d robots\n",
+                 x.size(), v.size(), n);
+    std::abort();
+  }
   const RegionPotentialKind potential_kind = model.kind == ControllerKind::kProposed
                                                  ? RegionPotentialKind::kLnCosh
                                                  : RegionPotentialKind::kQuadratic;

@@ -35,12 +35,15 @@ DisturbanceKind ParseDisturbanceKind(const std::string& name) {
       name + "'");
 }
 
-void ValidateDisturbance(const DisturbanceSpec& spec) {
+void ValidateDisturbance(const DisturbanceSpec& spec, int dim) {
   if (!(spec.bound >= 0.0) || !std::isfinite(spec.bound))
     throw std::invalid_argument("bound must be >= 0 and finite");
   if (spec.kind == DisturbanceKind::kConstant || spec.kind == DisturbanceKind::kStep) {
-    if (!spec.random_direction && !(spec.direction.norm() > 0.0))
-      throw std::invalid_argument("direction must be a non-zero vector");
+    Vec3 direction = spec.direction;
+    ProjectToDim(dim, direction);
+    if (!spec.random_direction && !(direction.norm() > 0.0))
+      throw std::invalid_argument(dim == 2 ? "direction must have a non-zero x or y component"
+                                           : "direction must be a non-zero vector");
   }
   if (spec.kind == DisturbanceKind::kSinusoid) {
     if (spec.frequencies_hz.empty())

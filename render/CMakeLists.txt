@@ -1,1 +1,16 @@
-# render/: filled by a later change
+# render/: stage one, a plain frame description (frame.h, no GL); stage two, its OSMesa
+# rasteriser; PNG and video output. Knows nothing of YAML, Bullet or the app.
+#
+# OSMesa is found directly rather than through pkg-config: osmesa.pc also adds -lGL (glvnd),
+# whose gl* symbols we do not want in the process. rasterizer.cpp fetches every GL entry point
+# with OSMesaGetProcAddress, so only libOSMesa itself is linked.
+find_path(REGIONTRACK_OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
+find_library(REGIONTRACK_OSMESA_LIBRARY NAMES OSMesa REQUIRED)
+find_package(PNG REQUIRED)
+
+add_library(regiontrack_render STATIC
+  font.cpp frame.cpp mesh.cpp png_writer.cpp rasterizer.cpp video_writer.cpp)
+target_link_libraries(regiontrack_render
+  PUBLIC regiontrack_core
+  PRIVATE PNG::PNG ${REGIONTRACK_OSMESA_LIBRARY} Threads::Threads)
+target_include_directories(regiontrack_render PRIVATE ${REGIONTRACK_OSMESA_INCLUDE_DIR})

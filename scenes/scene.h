@@ -32,6 +32,14 @@ struct MonitorOptions {
   double bounds = 1.0e3;  ///< a robot farther than this from the origin (m) diverged
 };
 
+/// How `regiontrack run --frames/--video` draws the run (the camera frames the whole run
+/// automatically: robots' start and the region over time).
+struct RenderOptions {
+  std::string camera = "fixed";  ///< 3D: fixed | orbit (around the run) | follow (the region)
+  double orbit_period = 30.0;    ///< s per revolution of the orbiting camera
+  double trail_seconds = 3.0;    ///< s of fading trail behind each robot
+};
+
 struct OutputOptions {
   int record_every = 10;  ///< write timeseries/robots rows every k steps
 };
@@ -52,6 +60,7 @@ struct Scene {
   PhysicsOptions physics;
   MonitorOptions monitor;
   OutputOptions output;
+  RenderOptions render;
 
   /// The scene as YAML with every default filled in and every random draw resolved (explicit
   /// robot list), so that loading it reproduces the run exactly.

@@ -202,6 +202,7 @@ class SceneCompiler {
   void ReadPhysics(const Ref& ref);
   void ReadMonitor(const Ref& ref);
   void ReadOutput(const Ref& ref);
+  void ReadRender(const Ref& ref);
   void ReadRobots(const Ref& ref);
   void ReadLayout(const Ref& ref, double radius);
   std::vector<double> ReadPerRobot(const std::optional<Ref>& ref, double fallback, bool positive,
@@ -277,7 +278,7 @@ Scene SceneCompiler::Compile() {
   if (!root_.IsMap()) root_.Fail("a scene is a map of keys, got " + yaml::Describe(*root_.node));
   const MapReader top(
       root_, {"name", "dim", "duration", "dt", "seed", "inside_tolerance", "robots", "region",
-              "controller", "disturbance", "physics", "monitor", "output"});
+              "controller", "disturbance", "physics", "monitor", "output", "render"});
   scene_.source = source_;
 
   // dimension first: every vector's length depends on it
@@ -300,6 +301,7 @@ Scene SceneCompiler::Compile() {
   ReadPhysics(Section(top, "physics"));
   ReadMonitor(Section(top, "monitor"));
   ReadOutput(Section(top, "output"));
+  ReadRender(Section(top, "render"));
   ReadRobots(top.Require("robots"));
   ReadRegion(top.Require("region"));
   ReadController(Section(top, "controller"));
@@ -334,6 +336,14 @@ void SceneCompiler::ReadOutput(const Ref& ref) {
   const MapReader m(ref, {"record_every"});
   if (const std::optional<Ref> every = m.Get("record_every"))
     scene_.output.record_every = static_cast<int>(yaml::ReadInteger(*every, 1, INT_MAX));
+}
+
+void SceneCompiler::ReadRender(const Ref& ref) {
+  const MapReader m(ref, {"camera", "orbit_period", "trail_seconds"});
+  if (const std::optional<Ref> camera = m.Get("camera"))
+    scene_.render.camera = yaml::ReadChoice(*camera, {"fixed", "orbit", "follow"});
+  scene_.render.orbit_period = m.Positive("orbit_period", scene_.render.orbit_period);
+  scene_.render.trail_seconds = m.NonNegative("trail_seconds", scene_.render.trail_seconds);
 }
 
 void SceneCompiler::ReadRobots(const Ref& ref) {
@@ -894,7 +904,7 @@ void SceneCompiler::Validate() {
 
   // disturbance (core's rules)
   try {
-    ValidateDisturbance(scene_.disturbance);
+    ValidateDisturbance(scene_.disturbance, scene_.dim);
   } catch (const std::invalid_argument& e) {
     const std::string message = e.what();
     static const std::pair<const char*, const char*> kKeys[] = {
@@ -1037,6 +1047,12 @@ Node SceneCompiler::Resolve() const {
   Node output = Node::Map();
   output.Add("record_every", yaml::IntegerNode(scene_.output.record_every));
   root.Add("output", std::move(output));
+
+  Node render = Node::Map();
+  render.Add("camera", yaml::WordNode(scene_.render.camera));
+  render.Add("orbit_period", yaml::NumberNode(scene_.render.orbit_period));
+  render.Add("trail_seconds", yaml::NumberNode(scene_.render.trail_seconds));
+  root.Add("render", std::move(render));
   return root;
 }
 

@@ -12,14 +12,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
+struct RunResult {
   int status = -1;
   std::string output;  // stdout and stderr together
 };
 
-Result RunCli(const std::string& args) {
+RunResult RunCli(const std::string& args) {
   const std::string command = std::string(REGIONTRACK_BINARY) + " " + args + " 2>&1";
-  Result result;
+  RunResult result;
   std::FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return result;
   char buffer[4096];
@@ -59,7 +59,7 @@ class CliTest : public ::testing::Test {
 std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml"; }
 
 TEST_F(CliTest, VersionAndHelp) {
-  const Result r = RunCli("--version");
+  const RunResult r = RunCli("--version");
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.output.find("regiontrack"), std::string::npos);
   EXPECT_EQ(RunCli("run --help").status, 0);
@@ -67,14 +67,14 @@ TEST_F(CliTest, VersionAndHelp) {
 }
 
 TEST_F(CliTest, ValidateDescribesAGoodScene) {
-  const Result r = RunCli("validate " + Smoke());
+  const RunResult r = RunCli("validate " + Smoke());
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("3 robots"), std::string::npos) << r.output;
 }
 
 TEST_F(CliTest, RunWritesEveryOutputAtomically) {
   const fs::path out = dir_ / "run";
-  const Result r = RunCli("run " + Smoke() + " --quiet --out " + out.string());
+  const RunResult r = RunCli("run " + Smoke() + " --quiet --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* name : {"summary.json", "timeseries.csv", "robots.csv", "scene.resolved.yaml"})
     EXPECT_TRUE(fs::exists(out / name)) << name;
@@ -132,7 +132,7 @@ TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRu
 
 TEST_F(CliTest, OverridesAndControllerFlag) {
   const fs::path out = dir_ / "conv";
-  const Result r =
+  const RunResult r =
       RunCli("run " + Smoke() + " --quiet --controller conventional --set duration=0.5 --out " +
              out.string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -159,7 +159,7 @@ TEST_P(BadInput, ExitsWithStatus2NamingTheLineAndKeyAndWritesNothing) {
   text.replace(at, std::string(bad.replace).size(), bad.with);
   const fs::path scene = Write("bad.yaml", text);
   const fs::path out = dir_ / "out";
-  const Result r = RunCli("run " + scene.string() + " --quiet --out " + out.string());
+  const RunResult r = RunCli("run " + scene.string() + " --quiet --out " + out.string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find(scene.string() + ":"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(bad.expect), std::string::npos) << r.output;
@@ -180,10 +180,50 @@ INSTANTIATE_TEST_SUITE_P(
                       BadScene{"physical_overlap", "radius: 0.1", "radius: 0.6", "overlap"}),
     [](const auto& info) { return std::string(info.param.name); });
 
+#ifdef REGIONTRACK_HAVE_RENDER
+// Off-screen frames at simulated times k / fps, whatever dt is: 2 s at 10 fps is frames 0..19.
+TEST_F(CliTest, FramesAreWrittenAtKOverFpsWithoutADisplay) {
+  const fs::path frames = dir_ / "frames";
+  const RunResult r = RunCli("run " + Smoke() + " --quiet --fps 10 --size 320x240 --frames " +
+                             frames.string() + " --out " + (dir_ / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(frames))
+    count += entry.path().extension() == ".png";
+  EXPECT_EQ(count, 20);
+  EXPECT_TRUE(fs::exists(frames / "frame_000000.png"));
+  EXPECT_TRUE(fs::exists(frames / "frame_000019.png"));
+  const std::string png = ReadFile(frames / "frame_000000.png");
+  ASSERT_GT(png.size(), 24u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  // IHDR: width and height, big-endian, at bytes 16..23
+  auto be32 = [&](size_t at) {
+    return (static_cast<unsigned char>(png[at]) << 24) |
+           (static_cast<unsigned char>(png[at + 1]) << 16) |
+           (static_cast<unsigned char>(png[at + 2]) << 8) | static_cast<unsigned char>(png[at + 3]);
+  };
+  EXPECT_EQ(be32(16), 320u);
+  EXPECT_EQ(be32(20), 240u);
+}
+
+TEST_F(CliTest, VideoStreamsToFfmpegAndBadSizeIsAnInputError) {
+  const fs::path video = dir_ / "smoke.mp4";
+  const RunResult r = RunCli("run " + Smoke() + " --quiet --fps 10 --size 320x240 --video " +
+                             video.string() + " --out " + (dir_ / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_GT(fs::file_size(video), 1000u);
+  const RunResult bad = RunCli("run " + Smoke() + " --quiet --size 320by240 --frames " +
+                               (dir_ / "f").string() + " --out " + (dir_ / "out2").string());
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--size"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out2"));
+}
+#endif
+
 TEST_F(CliTest, ADivergingRunStopsWritesItsOutputsAndExits3) {
   // the region runs away at 200 m/s: the robots chase it out of the 50 m bounds
   const fs::path out = dir_ / "diverge";
-  const Result r =
+  const RunResult r =
       RunCli("run " + Smoke() +
              " --quiet --set 'region.motion.origin=[{ramp: {initial: 0, rate: 200}}, 0]'"
              " --set monitor.bounds=50 --out " +

@@ -1,0 +1,154 @@
+#include "app/frame_recorder.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <stdexcept>
+
+#include "core/region_metrics.h"
+#include "render/image.h"
+#include "render/png_writer.h"
+#include "render/rasterizer.h"
+#include "render/video_writer.h"
+
+namespace rt {
+namespace {
+
+/// Robots' start and the region over the whole run (the motion is known in advance).
+WorldBox RunBounds(const Scene& scene) {
+  WorldBox box;
+  for (const RobotSpec& r : scene.robots) {
+    box.Extend(Vec3(r.position - Vec3::Constant(r.radius)));
+    box.Extend(Vec3(r.position + Vec3::Constant(r.radius)));
+  }
+  const int samples = 200;
+  for (int k = 0; k <= samples; ++k) {
+    const double t = scene.duration * k / samples;
+    box.Extend(RegionWorldBox(scene.controller.region, EvaluateMotion(scene.controller.motion, t)));
+  }
+  if (scene.dim == 2) box.min.z() = box.max.z() = 0.0;
+  return box;
+}
+
+}  // namespace
+
+FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
+    : scene_(scene), options_(options) {
+  if (!(options_.fps > 0.0)) throw std::runtime_error("--fps must be positive");
+  if (options_.width < 16 || options_.height < 16)
+    throw std::runtime_error("--size must be at least 16x16");
+  if (!options_.frames_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options_.frames_dir, ec);
+    if (ec) throw std::runtime_error("cannot create the frames directory " + options_.frames_dir);
+  }
+  camera_ = FitCamera(scene.dim, RunBounds(scene), options_.width, options_.height);
+  renderer_ = std::make_unique<OffscreenRenderer>(options_.width, options_.height);
+  if (!options_.video_path.empty())
+    video_ = std::make_unique<VideoWriter>(options_.video_path, options_.width, options_.height,
+                                           options_.fps);
+  image_ = std::make_unique<Image>();
+  trails_.resize(scene.n_robots());
+  frame_.dim = scene.dim;
+  frame_.width = options_.width;
+  frame_.height = options_.height;
+  frame_.region = scene.controller.region;
+  frame_.robots.resize(scene.n_robots());
+}
+
+FrameRecorder::~FrameRecorder() = default;
+
+void FrameRecorder::OnStep(const Simulation& sim) {
+  const double t = sim.metrics().time;
+  const auto& x = sim.positions();
+  // every frame time k / fps in (previous step, this step]
+  for (;;) {
+    const double frame_time = frames_ / options_.fps;
+    if (frame_time > t + 1e-12) break;
+    const double span = t - previous_time_;
+    const double weight = previous_time_ < 0.0 || span <= 0.0
+                              ? 1.0
+                              : std::clamp((frame_time - previous_time_) / span, 0.0, 1.0);
+    Render(sim, frame_time, weight);
+  }
+  previous_ = x;
+  previous_time_ = t;
+}
+
+void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
+  const auto start = std::chrono::steady_clock::now();
+  const Scene& s = scene_;
+  const ControllerData& c = sim.controller();
+  const auto& x = sim.positions();
+  const int n = s.n_robots();
+
+  frame_.time = time;
+  frame_.region_frame = EvaluateMotion(s.controller.motion, time);
+  const RegionFrame& rf = frame_.region_frame;
+
+  // camera: fixed, orbiting the run's box, or following the region's centre (3D)
+  frame_.camera = camera_;
+  if (s.dim == 3 && s.render.camera != "fixed") {
+    const Vec3 offset = camera_.eye - camera_.target;
+    if (s.render.camera == "orbit") {
+      const double angle = 2.0 * std::numbers::pi * time / s.render.orbit_period;
+      const Eigen::AngleAxisd turn(angle, Vec3::UnitZ());
+      frame_.camera.eye = camera_.target + turn * offset;
+    } else {  // follow
+      frame_.camera.target = rf.origin;
+      frame_.camera.eye = rf.origin + offset;
+    }
+  }
+
+  // robots at the frame time, coloured by state
+  const double r_safe = s.controller.gains.front().r, R = s.controller.gains.front().R;
+  const double close = r_safe + 0.1 * (R - r_safe);  // in the steep part of the barrier
+  const size_t trail_points = static_cast<size_t>(s.render.trail_seconds * options_.fps) + 1;
+  int inside = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 p = previous_.empty() ? x[i] : Vec3((1.0 - weight) * previous_[i] + weight * x[i]);
+    FrameRobot& robot = frame_.robots[i];
+    robot.position = p;
+    robot.radius = s.robots[i].radius;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const int j : c.neighbors.Of(i)) nearest = std::min(nearest, (c.T[i] - c.T[j]).norm());
+    const bool in = RegionWorldDistance(s.controller.region, rf, p) <= s.inside_tolerance;
+    inside += in;
+    robot.state = nearest < close ? FrameRobot::State::kTooClose
+                  : in            ? FrameRobot::State::kInside
+                                  : FrameRobot::State::kOutside;
+    std::deque<Vec3>& trail = trails_[i];
+    trail.push_back(p);
+    while (trail.size() > trail_points) trail.pop_front();
+  }
+  frame_.trails.resize(n);
+  for (int i = 0; i < n; ++i) frame_.trails[i].assign(trails_[i].begin(), trails_[i].end());
+  centre_path_.push_back(rf.origin);
+  frame_.centre_path = centre_path_;
+
+  const StepMetrics& m = sim.metrics();
+  frame_.hud = fmt::format(
+      "t = {:6.2f} s   {}   max |tau| = {:.3g} N   inside {}/{}   min sep T {:.3f} (r {})", time,
+      ControllerName(s.controller.kind), m.max_tau, inside, n, m.min_sep_T, r_safe);
+
+  renderer_->RenderInto(frame_, *image_);
+  if (!options_.frames_dir.empty())
+    WritePng(*image_,
+             (std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_))
+                 .string());
+  if (video_) video_->Write(*image_);
+  ++frames_;
+  render_seconds_ +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void FrameRecorder::Finish() {
+  if (video_) video_->Close();
+}
+
+}  // namespace rt

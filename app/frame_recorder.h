@@ -1,0 +1,62 @@
+#pragma once
+/// Off-screen frames of a run: PNG files and/or an H.264 video, at simulated times k / fps.
+///
+/// Stage one (a plain FrameDescription) is built here from the simulation's data; stage two
+/// (OSMesa) is render/. Robot positions at k / fps are interpolated linearly between the two
+/// steps around it and the region is evaluated at exactly k / fps, so the frame times do not
+/// depend on dt. Only attached when the user asks for frames: a run that does not render pays
+/// nothing.
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/simulation.h"
+#include "render/frame.h"
+
+namespace rt {
+
+class OffscreenRenderer;
+class VideoWriter;
+struct Image;
+
+struct FrameOptions {
+  std::string frames_dir;  ///< write frame_000000.png ... here (empty: none)
+  std::string video_path;  ///< stream to ffmpeg, H.264 yuv420p (empty: none)
+  double fps = 30.0;
+  int width = 1280, height = 720;
+};
+
+class FrameRecorder : public RunObserver {
+ public:
+  /// Fits the camera to the whole run, creates the OSMesa context, starts ffmpeg. Throws
+  /// std::runtime_error (no OSMesa, no ffmpeg, unwritable directory) before the run starts.
+  FrameRecorder(const Scene& scene, const FrameOptions& options);
+  ~FrameRecorder() override;
+  void OnStep(const Simulation& sim) override;
+  /// Closes the video (checks ffmpeg's exit status).
+  void Finish();
+
+  int frames() const { return frames_; }
+  double render_seconds() const { return render_seconds_; }
+
+ private:
+  void Render(const Simulation& sim, double time, double weight);
+
+  const Scene& scene_;
+  FrameOptions options_;
+  Camera camera_;
+  std::unique_ptr<OffscreenRenderer> renderer_;
+  std::unique_ptr<VideoWriter> video_;
+  std::unique_ptr<Image> image_;
+  std::vector<Vec3> previous_;  // positions at the previous step
+  double previous_time_ = -1.0;
+  int frames_ = 0;
+  double render_seconds_ = 0.0;
+  std::vector<std::deque<Vec3>> trails_;
+  std::vector<Vec3> centre_path_;
+  FrameDescription frame_;
+};
+
+}  // namespace rt

@@ -1,0 +1,242 @@
+// Tests for core/neighbors: NeighborGrid::Find equals a brute-force search on random point
+// sets in 2D and 3D (sparse to dense, negative, huge and far-apart coordinates, duplicates,
+// points exactly at the radius, cells that alias modulo 2^21, empty and single-point sets),
+// with each list sorted ascending, symmetric and without self; storage is reused across calls.
+#include "core/neighbors.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "tests/core/test_util.h"
+
+namespace rt {
+namespace {
+
+/// N_i = { j != i : |p_j - p_i| <= radius } by checking every pair, with the same arithmetic.
+std::vector<std::vector<int>> BruteForce(const std::vector<Vec3>& p, double radius, int dim) {
+  const int n = static_cast<int>(p.size());
+  std::vector<std::vector<int>> out(n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double d2 = 0.0;
+      for (int k = 0; k < dim; ++k) d2 += (p[j][k] - p[i][k]) * (p[j][k] - p[i][k]);
+      if (d2 <= radius * radius) out[i].push_back(j);
+    }
+  return out;
+}
+
+/// Finds with `grid` and compares with brute force; returns the number of neighbour entries.
+size_t ExpectMatchesBruteForce(NeighborGrid& grid, const std::vector<Vec3>& points, double radius,
+                               int dim) {
+  NeighborList list;
+  grid.Find(points, radius, dim, list);
+  const auto expected = BruteForce(points, radius, dim);
+  const int n = static_cast<int>(points.size());
+  EXPECT_EQ(list.size(), n);
+  EXPECT_EQ(static_cast<int>(list.offsets.size()), n + 1);
+  if (list.size() != n) return 0;
+  EXPECT_EQ(list.offsets.front(), 0);
+  EXPECT_EQ(list.offsets.back(), static_cast<int>(list.indices.size()));
+  size_t total = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto row = list.Of(i);
+    const std::vector<int> got(row.begin(), row.end());
+    EXPECT_EQ(got, expected[i]) << "point " << i << " of " << n;  // same set, ascending
+    for (size_t k = 1; k < got.size(); ++k) EXPECT_LT(got[k - 1], got[k]);
+    for (int j : got) {
+      EXPECT_NE(j, i);
+      // symmetric
+      const auto other = list.Of(j);
+      EXPECT_TRUE(std::binary_search(other.begin(), other.end(), i));
+    }
+    total += got.size();
+  }
+  return total;
+}
+
+std::vector<Vec3> RandomPoints(SplitMix64& rng, int n, const Vec3& lo, double side, int dim) {
+  std::vector<Vec3> p(n, Vec3::Zero());
+  for (Vec3& x : p) {
+    for (int k = 0; k < dim; ++k) x[k] = lo[k] + side * rng.Uniform();
+    if (dim == 2) x.z() = rng.Uniform(-100.0, 100.0);  // ignored in 2D
+  }
+  return p;
+}
+
+TEST(NeighborGrid, MatchesBruteForceOnRandomSets) {
+  SplitMix64 rng(42);
+  NeighborGrid grid;  // one grid for every call: storage reuse must not leak state
+  for (const int dim : {2, 3}) {
+    for (const int n : {2, 3, 17, 150, 700}) {
+      for (const double radius : {0.05, 0.7, 3.0}) {
+        for (const double density : {0.01, 0.5, 5.0, 50.0}) {  // points per radius^dim
+          const double side = radius * std::pow(n / density, 1.0 / dim);
+          const Vec3 lo(-0.5 * side - 3.0, -side - 0.1, -0.3 * side);  // negative coordinates
+          const auto points = RandomPoints(rng, n, lo, side, dim);
+          SCOPED_TRACE(::testing::Message() << "dim " << dim << ", n " << n << ", radius " << radius
+                                            << ", density " << density);
+          ExpectMatchesBruteForce(grid, points, radius, dim);
+        }
+      }
+    }
+  }
+}
+
+// Scanning chunks of points (as the simulator's threads do) gives the very same lists.
+TEST(NeighborGrid, ChunkedScanEqualsSerialScan) {
+  SplitMix64 rng(7);
+  for (const int dim : {2, 3}) {
+    const auto points = RandomPoints(rng, 900, Vec3(-4.0, -4.0, -4.0), 8.0, dim);
+    NeighborGrid serial_grid, chunked_grid;
+    NeighborList serial, chunked;
+    serial_grid.Find(points, 0.6, dim, serial);
+    for (const int chunks : {2, 3, 7, 64}) {
+      chunked_grid.Find(points, 0.6, dim, chunked, test::ChunkedFor(chunks));
+      EXPECT_EQ(serial.offsets, chunked.offsets) << "chunks " << chunks;
+      EXPECT_EQ(serial.indices, chunked.indices) << "chunks " << chunks;
+    }
+  }
+}
+
+TEST(NeighborGrid, DenseSetsHaveManyNeighbours) {
+  // guards against a comparison that passes because nothing is found
+  SplitMix64 rng(5);
+  NeighborGrid grid;
+  for (const int dim : {2, 3}) {
+    const auto points = RandomPoints(rng, 400, Vec3(-1.0, -1.0, -1.0), 2.0, dim);
+    const size_t total = ExpectMatchesBruteForce(grid, points, 0.5, dim);
+    EXPECT_GT(total, 400u * 10u) << "dim " << dim;
+  }
+}
+
+TEST(NeighborGrid, EmptyAndSinglePoint) {
+  NeighborGrid grid;
+  NeighborList list;
+  list.indices = {1, 2, 3};  // stale content must be cleared
+  list.offsets = {0, 3};
+  grid.Find(std::vector<Vec3>{}, 1.0, 2, list);
+  EXPECT_EQ(list.size(), 0);
+  EXPECT_TRUE(list.indices.empty());
+  grid.Find(std::vector<Vec3>{Vec3(1.0, 2.0, 3.0)}, 1.0, 3, list);
+  EXPECT_EQ(list.size(), 1);
+  EXPECT_TRUE(list.Of(0).empty());
+  EXPECT_TRUE(list.indices.empty());
+}
+
+TEST(NeighborGrid, InclusiveRadiusDuplicatesAndLattice) {
+  NeighborGrid grid;
+  for (const int dim : {2, 3}) {
+    // a lattice with spacing exactly the radius: the 2*dim axis neighbours are at distance
+    // exactly radius (included), diagonals are not
+    std::vector<Vec3> lattice;
+    const int side = dim == 2 ? 12 : 6;
+    for (int a = 0; a < side; ++a)
+      for (int b = 0; b < side; ++b)
+        for (int c = 0; c < (dim == 3 ? side : 1); ++c)
+          lattice.push_back(0.25 * Vec3(a - 5.0, b - 3.0, dim == 3 ? c - 2.0 : 0.0));
+    NeighborList list;
+    ExpectMatchesBruteForce(grid, lattice, 0.25, dim);
+    grid.Find(lattice, 0.25, dim, list);
+    // an interior point has exactly 2 dim neighbours
+    const int interior = dim == 2 ? 3 * side + 3 : (3 * side + 3) * side + 3;
+    EXPECT_EQ(static_cast<int>(list.Of(interior).size()), 2 * dim);
+
+    // duplicates are neighbours of each other (distance 0)
+    std::vector<Vec3> dup(5, Vec3(-7.3, 2.2, 0.1));
+    dup.push_back(Vec3(100.0, 100.0, 100.0));
+    ExpectMatchesBruteForce(grid, dup, 0.1, dim);
+    grid.Find(dup, 0.1, dim, list);
+    EXPECT_EQ(list.Of(0).size(), 4u);
+    EXPECT_TRUE(list.Of(5).empty());
+  }
+}
+
+TEST(NeighborGrid, FarApartAndHugeCoordinates) {
+  SplitMix64 rng(9);
+  NeighborGrid grid;
+  for (const int dim : {2, 3}) {
+    // clusters separated by huge distances: cell coordinates far beyond 2^21 (they alias
+    // modulo 2^21 in the key; the distance check must remove the aliases)
+    std::vector<Vec3> points;
+    for (const double offset : {-3e9, -1e6, 0.0, 5e7, 4e11}) {
+      for (int k = 0; k < 30; ++k) {
+        Vec3 p = Vec3::Constant(offset) + testing::RandomVec(rng, -2.0, 2.0, dim);
+        if (dim == 2) p.z() = 0.0;
+        points.push_back(p);
+      }
+    }
+    SCOPED_TRACE(::testing::Message() << "dim " << dim);
+    ExpectMatchesBruteForce(grid, points, 1.0, dim);
+
+    // cells that alias exactly: x differs by 2^21 cells
+    const double radius = 0.5;
+    const double period = radius * static_cast<double>(1 << 21);
+    std::vector<Vec3> alias = {Vec3(0.1, 0.1, 0.1), Vec3(0.1 + period, 0.1, 0.1),
+                               Vec3(0.2 + period, 0.1 + period, 0.1), Vec3(0.3, 0.2, 0.1)};
+    ExpectMatchesBruteForce(grid, alias, radius, dim);
+
+    // huge magnitudes, up to and beyond the int64 range of cell indices
+    for (const double magnitude : {1e15, 1e18, 1e25, 1e300}) {
+      std::vector<Vec3> huge;
+      for (int k = 0; k < 20; ++k) {
+        Vec3 p = Vec3::Zero();
+        for (int a = 0; a < dim; ++a) p[a] = (k % 2 == 0 ? 1.0 : -1.0) * magnitude;
+        huge.push_back(p + testing::RandomVec(rng, 0.0, 3.0 * magnitude * 1e-16 + 3.0, dim));
+      }
+      huge.push_back(Vec3::Zero());
+      SCOPED_TRACE(::testing::Message() << "magnitude " << magnitude);
+      ExpectMatchesBruteForce(grid, huge, 2.0, dim);
+      // a radius of the coordinates' order (while its square stays finite)
+      if (magnitude < 1e100) ExpectMatchesBruteForce(grid, huge, 1e-3 * magnitude, dim);
+    }
+    // a tiny radius: cell indices overflow int64 for ordinary coordinates
+    std::vector<Vec3> fine = {Vec3(1.0, 2.0, 3.0), Vec3(1.0 + 1e-300, 2.0, 3.0),
+                              Vec3(-1.0, 2.0, 3.0)};
+    ExpectMatchesBruteForce(grid, fine, 1e-299, dim);
+  }
+}
+
+TEST(NeighborGrid, NonFinitePointsHaveNoNeighbours) {
+  NeighborGrid grid;
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<Vec3> points = {Vec3(0.0, 0.0, 0.0),  Vec3(std::nan(""), 0.0, 0.0),
+                                    Vec3(0.1, 0.0, 0.0),  Vec3(inf, 0.0, 0.0),
+                                    Vec3(-inf, 1.0, 0.0), Vec3(0.0, 0.2, 0.0)};
+  for (const int dim : {2, 3}) {
+    ExpectMatchesBruteForce(grid, points, 0.5, dim);
+    NeighborList list;
+    grid.Find(points, 0.5, dim, list);
+    EXPECT_TRUE(list.Of(1).empty());
+    EXPECT_TRUE(list.Of(3).empty());
+    EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{2, 5}));
+  }
+}
+
+TEST(NeighborGrid, TwoDimensionsIgnoreZ) {
+  NeighborGrid grid;
+  NeighborList list;
+  const std::vector<Vec3> points = {Vec3(0.0, 0.0, 0.0), Vec3(0.5, 0.0, 100.0),
+                                    Vec3(0.0, 0.5, -50.0)};
+  grid.Find(points, 1.0, 2, list);
+  EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1, 2}));
+  grid.Find(points, 1.0, 3, list);
+  EXPECT_TRUE(list.Of(0).empty());
+}
+
+TEST(NeighborGrid, ReusedGridShrinksAndGrows) {
+  SplitMix64 rng(1);
+  NeighborGrid grid;
+  for (const int n : {500, 3, 0, 50, 1, 800, 2}) {
+    const auto points = RandomPoints(rng, n, Vec3(-2.0, -2.0, -2.0), 4.0, 3);
+    SCOPED_TRACE(::testing::Message() << "n " << n);
+    ExpectMatchesBruteForce(grid, points, 0.6, 3);
+  }
+}
+
+}  // namespace
+}  // namespace rt

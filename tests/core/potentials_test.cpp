@@ -1,0 +1,316 @@
+// Tests for core/potentials: for both region potentials (ln cosh and quadratic) the force is
+// the gradient of the potential and the Hessian the Jacobian of the force (central
+// differences, away from the boundaries where the Hessian jumps), the potential vanishes
+// inside; the ln cosh force is bounded by k_g |grad f| per row while the quadratic one grows
+// with distance; LogCosh is accurate without overflow; and the collision potential's phi,
+// phi' and Hessian match differences, vanish beyond R and are infinite at or inside r.
+#include "core/potentials.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "tests/core/test_util.h"
+
+namespace rt {
+namespace {
+
+using testing::FdGradient;
+using testing::FdJacobian;
+using testing::RandomVec;
+using testing::RelErr;
+
+constexpr double kH = 1e-5;
+constexpr double kTol = 1e-6;
+
+struct NamedRegion {
+  std::string name;
+  Region region;
+};
+
+std::vector<NamedRegion> Regions() {
+  std::vector<NamedRegion> out;
+  Region ellipse;
+  ellipse.dim = 2;
+  ellipse.rows = {MakeEllipsoid(Vec3(0.5, -0.2, 0.0), Vec3(2.0, 1.0, 1.0))};
+  out.push_back({"ellipse 2D", ellipse});
+  Region capped;  // two rows that can be violated together
+  capped.dim = 2;
+  capped.rows = {MakeSuperellipsoid(Vec3::Zero(), Vec3(1.5, 1.0, 1.0), 4.0),
+                 MakeHalfSpace(Vec3(0.0, 0.3, 0.0), Vec3(1.0, 1.0, 0.0), 0.2)};
+  out.push_back({"superellipse and half-space 2D", capped});
+  Region ring;
+  ring.dim = 2;
+  ring.rows = MakeAnnulus(Vec3(-0.3, 0.4, 0.0), Vec3(1.0, 0.8, 1.0), Vec3(2.5, 2.0, 1.0));
+  out.push_back({"annulus 2D", ring});
+  Region ellipsoid;
+  ellipsoid.dim = 3;
+  ellipsoid.rows = {MakeEllipsoid(Vec3(0.1, 0.2, -0.4), Vec3(1.0, 2.0, 1.5)),
+                    MakeHalfSpace(Vec3::Zero(), Vec3(0.0, 1.0, 1.0), 0.5)};
+  out.push_back({"ellipsoid and half-space 3D", ellipsoid});
+  Region shell;
+  shell.dim = 3;
+  shell.rows = MakeAnnulus(Vec3::Zero(), Vec3(0.8, 0.8, 0.6), Vec3(2.0, 1.8, 1.5));
+  shell.rows.push_back(MakeSuperellipsoid(Vec3(0.5, 0.0, 0.0), Vec3(2.0, 2.0, 2.0), 7.0));
+  out.push_back({"shell and superellipsoid 3D", shell});
+  return out;
+}
+
+/// Distance (in f) of T from every row's boundary f = 0 and from every superellipsoid centre.
+bool AwayFromKinks(const Region& region, const Vec3& T, double margin) {
+  for (const RegionRow& row : region.rows) {
+    if (std::abs(RowValue(row, T, region.dim)) < margin) return false;
+    if (row.shape != RowShape::kSuperellipsoid) continue;
+    Vec3 offset = (T - row.centre).cwiseQuotient(row.semi_axes);
+    ProjectToDim(region.dim, offset);
+    if (offset.norm() < 0.1) return false;
+  }
+  return true;
+}
+
+TEST(RegionPotential, ForceIsGradientAndHessianIsJacobian) {
+  SplitMix64 rng(2024);
+  for (const RegionPotentialKind kind :
+       {RegionPotentialKind::kLnCosh, RegionPotentialKind::kQuadratic}) {
+    for (const NamedRegion& nr : Regions()) {
+      SCOPED_TRACE(nr.name + (kind == RegionPotentialKind::kLnCosh ? ", ln cosh" : ", quadratic"));
+      const Region& region = nr.region;
+      const int dim = region.dim;
+      const double k_g = 1.7;
+      int inside = 0, outside = 0;
+      while (inside < 15 || outside < 40) {
+        const Vec3 T = RandomVec(rng, -5.0, 5.0, dim);
+        if (!AwayFromKinks(region, T, 1e-3)) continue;
+        const RegionPotentialEval e = EvaluateRegionPotential(region, kind, k_g, T);
+        EXPECT_EQ(e.max_row, MaxRowValue(region, T));
+        if (e.max_row <= 0.0) {
+          if (inside >= 15) continue;
+          ++inside;
+          // inside: no potential, no force, no Hessian
+          EXPECT_EQ(e.potential, 0.0);
+          EXPECT_EQ(e.force, Vec3::Zero());
+          EXPECT_EQ(e.hessian, Mat3::Zero());
+          continue;
+        }
+        ++outside;
+        EXPECT_GT(e.potential, 0.0);
+        // the potential against its definition
+        double expected = 0.0;
+        for (const RegionRow& row : region.rows) {
+          const double f = std::max(0.0, RowValue(row, T, dim));
+          expected += kind == RegionPotentialKind::kLnCosh ? k_g * std::log(std::cosh(f))
+                                                           : 0.5 * k_g * f * f;
+        }
+        EXPECT_NEAR(e.potential, expected, 1e-12 * std::max(1.0, expected));
+        const Vec3 force_fd = FdGradient(
+            [&](const Vec3& p) { return EvaluateRegionPotential(region, kind, k_g, p).potential; },
+            T, dim, kH);
+        const Mat3 hess_fd = FdJacobian(
+            [&](const Vec3& p) { return EvaluateRegionPotential(region, kind, k_g, p).force; }, T,
+            dim, kH);
+        EXPECT_LT(RelErr(e.force, force_fd), kTol) << "T = " << T.transpose();
+        EXPECT_LT(RelErr(e.hessian, hess_fd), kTol) << "T = " << T.transpose() << "\n"
+                                                    << e.hessian << "\nvs FD\n"
+                                                    << hess_fd;
+        if (dim == 2) {
+          EXPECT_EQ(e.force.z(), 0.0);
+          EXPECT_EQ(e.hessian.row(2).cwiseAbs().maxCoeff(), 0.0);
+          EXPECT_EQ(e.hessian.col(2).cwiseAbs().maxCoeff(), 0.0);
+        }
+      }
+    }
+  }
+}
+
+TEST(RegionPotential, ForceIsContinuousAcrossTheBoundary) {
+  // the force vanishes on f = 0 from outside; only the Hessian jumps (by k_g grad f grad f^T)
+  Region region;
+  region.dim = 2;
+  region.rows = {MakeEllipsoid(Vec3::Zero(), Vec3(2.0, 1.0, 1.0))};
+  for (const RegionPotentialKind kind :
+       {RegionPotentialKind::kLnCosh, RegionPotentialKind::kQuadratic}) {
+    const Vec3 just_out(2.0 + 1e-9, 0.0, 0.0), just_in(2.0 - 1e-9, 0.0, 0.0);
+    const RegionPotentialEval out = EvaluateRegionPotential(region, kind, 3.0, just_out);
+    const RegionPotentialEval in = EvaluateRegionPotential(region, kind, 3.0, just_in);
+    EXPECT_LT(out.force.norm(), 1e-8);
+    EXPECT_EQ(in.force, Vec3::Zero());
+    // Hessian jump: k_g grad f grad f^T with grad f = (1/2, 0)
+    EXPECT_NEAR(out.hessian(0, 0), 3.0 * 0.25, 1e-8);
+    EXPECT_EQ(in.hessian(0, 0), 0.0);
+  }
+}
+
+TEST(RegionPotential, LnCoshForceIsBoundedQuadraticGrows) {
+  Region region;
+  region.dim = 2;
+  region.rows = {MakeEllipsoid(Vec3(1.0, 1.0, 0.0), Vec3(2.0, 0.5, 1.0))};
+  const double k_g = 2.0;
+  SplitMix64 rng(77);
+  for (int k = 0; k < 20; ++k) {
+    const double angle = rng.Uniform(0.0, 2.0 * std::numbers::pi);
+    const Vec3 dir(std::cos(angle), std::sin(angle), 0.0);
+    double previous_quadratic = 0.0;
+    for (double distance : {5.0, 20.0, 100.0, 1e3, 1e5}) {
+      const Vec3 T = region.rows[0].centre + distance * dir;
+      const RowEval f = EvaluateRow(region.rows[0], T, 2);
+      const double cap = k_g * f.gradient.norm();
+      const double lncosh =
+          EvaluateRegionPotential(region, RegionPotentialKind::kLnCosh, k_g, T).force.norm();
+      const double quadratic =
+          EvaluateRegionPotential(region, RegionPotentialKind::kQuadratic, k_g, T).force.norm();
+      // ln cosh: bounded by k_g |grad f| and saturating to it far away
+      EXPECT_LE(lncosh, cap * (1.0 + 1e-15));
+      if (distance >= 20.0) {
+        EXPECT_GT(lncosh, 0.99 * cap);
+      }
+      // quadratic: k_g f |grad f|, growing linearly with the distance
+      EXPECT_NEAR(quadratic, cap * f.value, 1e-9 * quadratic);
+      EXPECT_GT(quadratic, previous_quadratic * 3.0);
+      previous_quadratic = quadratic;
+    }
+    EXPECT_GT(previous_quadratic, 1e4);
+  }
+  // with two violated rows the bound is the sum of the rows' caps
+  Region two;
+  two.dim = 3;
+  two.rows = {MakeEllipsoid(Vec3::Zero(), Vec3(1.0, 1.0, 1.0)),
+              MakeHalfSpace(Vec3::Zero(), Vec3(0.0, 0.0, 1.0), 0.0)};
+  for (double distance : {3.0, 30.0, 3000.0}) {
+    const Vec3 T = distance * Vec3(0.3, 0.4, 1.0).normalized();
+    double cap = 0.0;
+    for (const RegionRow& row : two.rows) cap += k_g * EvaluateRow(row, T, 3).gradient.norm();
+    EXPECT_LE(EvaluateRegionPotential(two, RegionPotentialKind::kLnCosh, k_g, T).force.norm(),
+              cap * (1.0 + 1e-15));
+    EXPECT_GT(EvaluateRegionPotential(two, RegionPotentialKind::kQuadratic, k_g, T).force.norm(),
+              0.5 * (distance - 1.0) * k_g);
+  }
+}
+
+TEST(RegionPotential, LogCosh) {
+  for (double x : {0.0, 1e-8, 0.3, -0.7, 2.0, -5.5, 15.0}) {
+    EXPECT_NEAR(LogCosh(x), std::log(std::cosh(x)), 1e-15 * std::max(1.0, std::abs(x)))
+        << "x = " << x;
+  }
+  EXPECT_EQ(LogCosh(0.0), 0.0);
+  // large arguments: no overflow, ln cosh x = |x| - ln 2 + O(e^-2x)
+  for (double x : {800.0, -800.0, 1e6, 1e300}) {
+    EXPECT_TRUE(std::isfinite(LogCosh(x))) << x;
+    EXPECT_NEAR(LogCosh(x), std::abs(x) - std::log(2.0), 1e-12 * std::abs(x));
+  }
+  EXPECT_TRUE(std::isinf(std::log(std::cosh(800.0))));  // why LogCosh exists
+  // small arguments: x^2 / 2 (the formula cancels near 0: absolute error ~ 1e-16)
+  EXPECT_NEAR(LogCosh(1e-4), 0.5e-8, 1e-15);
+  EXPECT_GE(LogCosh(1e-4), 0.0);
+  // derivative is tanh
+  for (double x : {-3.0, -0.2, 0.5, 4.0}) {
+    EXPECT_NEAR((LogCosh(x + kH) - LogCosh(x - kH)) / (2.0 * kH), std::tanh(x), 1e-9);
+  }
+}
+
+// ---- collision potential ----
+
+const CollisionGains kGains{2.5, 1.2, 0.4};  // k_p, R, r
+
+double U_of_u(const CollisionGains& g, const Vec3& u) {
+  return CollisionPotential(g, u.squaredNorm());
+}
+Vec3 Grad_of_u(const CollisionGains& g, const Vec3& u) {
+  return CollisionPhi(g, u.squaredNorm()) * u;
+}
+
+TEST(CollisionPotential, PhiIsGradientOverU) {
+  SplitMix64 rng(31);
+  for (const int dim : {2, 3}) {
+    for (int k = 0; k < 200; ++k) {
+      // random direction, distance strictly inside (r, R)
+      Vec3 dir = RandomVec(rng, -1.0, 1.0, dim);
+      if (dir.norm() < 0.1) continue;
+      dir.normalize();
+      const double d = rng.Uniform(kGains.r + 0.03, kGains.R - 0.01);
+      const Vec3 u = d * dir;
+      const Vec3 grad_fd =
+          FdGradient([&](const Vec3& p) { return U_of_u(kGains, p); }, u, dim, 1e-6);
+      const Vec3 grad = Grad_of_u(kGains, u);
+      EXPECT_LT(RelErr(grad, grad_fd), kTol) << "d = " << d;
+      // repulsive: the gradient points towards the other robot (phi < 0)
+      EXPECT_LT(CollisionPhi(kGains, d * d), 0.0);
+      EXPECT_GT(CollisionPotential(kGains, d * d), 0.0);
+    }
+  }
+}
+
+TEST(CollisionPotential, PhiDerivativeMatchesDifferences) {
+  const double r2 = kGains.r * kGains.r, R2 = kGains.R * kGains.R;
+  for (int k = 1; k < 50; ++k) {
+    const double q = r2 + (R2 - r2) * (0.02 + 0.96 * k / 50.0);
+    const double h = 1e-6;
+    const double fd = (CollisionPhi(kGains, q + h) - CollisionPhi(kGains, q - h)) / (2.0 * h);
+    EXPECT_NEAR(CollisionPhiDerivative(kGains, q), fd, 1e-6 * std::max(1.0, std::abs(fd)))
+        << "q = " << q;
+    // phi = 2 dU/dq
+    const double dU =
+        (CollisionPotential(kGains, q + h) - CollisionPotential(kGains, q - h)) / (2.0 * h);
+    EXPECT_NEAR(CollisionPhi(kGains, q), 2.0 * dU, 1e-6 * std::max(1.0, std::abs(dU)));
+  }
+}
+
+TEST(CollisionPotential, HessianMatchesDifferences) {
+  SplitMix64 rng(8);
+  for (const int dim : {2, 3}) {
+    for (int k = 0; k < 100; ++k) {
+      Vec3 dir = RandomVec(rng, -1.0, 1.0, dim);
+      if (dir.norm() < 0.1) continue;
+      dir.normalize();
+      const double d = rng.Uniform(kGains.r + 0.03, kGains.R - 0.01);
+      const Vec3 u = d * dir;
+      const double q = u.squaredNorm();
+      Mat3 hess = CollisionPhi(kGains, q) * Mat3::Identity() +
+                  2.0 * CollisionPhiDerivative(kGains, q) * u * u.transpose();
+      ProjectToDim(dim, hess);
+      const Mat3 hess_fd =
+          FdJacobian([&](const Vec3& p) { return Grad_of_u(kGains, p); }, u, dim, 1e-6);
+      EXPECT_LT(RelErr(hess, hess_fd), kTol) << "d = " << d << "\n" << hess << "\nvs\n" << hess_fd;
+    }
+  }
+}
+
+TEST(CollisionPotential, ClosedForm) {
+  // U = k_p ((q - R^2)/(q - r^2))^2 at q = 0.64: (0.64 - 1.44)/(0.64 - 0.16) = -5/3
+  const double q = 0.64;
+  EXPECT_NEAR(CollisionPotential(kGains, q), 2.5 * 25.0 / 9.0, 1e-13);
+  EXPECT_NEAR(CollisionPhi(kGains, q),
+              4.0 * 2.5 * (1.44 - 0.16) * (0.64 - 1.44) / std::pow(0.48, 3), 1e-12);
+}
+
+TEST(CollisionPotential, ZeroBeyondRInfiniteInsideR) {
+  const double r2 = kGains.r * kGains.r, R2 = kGains.R * kGains.R;
+  for (double q : {R2, R2 * (1.0 + 1e-12), 2.0 * R2, 1e6}) {
+    EXPECT_EQ(CollisionPotential(kGains, q), 0.0) << q;
+    EXPECT_EQ(CollisionPhi(kGains, q), 0.0) << q;
+    EXPECT_EQ(CollisionPhiDerivative(kGains, q), 0.0) << q;
+  }
+  for (double q : {r2, 0.5 * r2, 0.0}) {
+    EXPECT_EQ(CollisionPotential(kGains, q), std::numeric_limits<double>::infinity()) << q;
+    // outside the domain the force terms are zero (the controller flags the violation)
+    EXPECT_EQ(CollisionPhi(kGains, q), 0.0) << q;
+    EXPECT_EQ(CollisionPhiDerivative(kGains, q), 0.0) << q;
+  }
+  // C1 at R: U and phi tend to zero from inside; U blows up towards r
+  EXPECT_LT(CollisionPotential(kGains, R2 * (1.0 - 1e-6)), 1e-10);
+  EXPECT_LT(std::abs(CollisionPhi(kGains, R2 * (1.0 - 1e-6))), 1e-4);
+  EXPECT_GT(CollisionPotential(kGains, r2 * (1.0 + 1e-6)), 1e10);
+  // monotone decreasing on (r^2, R^2)
+  double previous = std::numeric_limits<double>::infinity();
+  for (int k = 1; k < 100; ++k) {
+    const double u = CollisionPotential(kGains, r2 + (R2 - r2) * k / 100.0);
+    EXPECT_LT(u, previous);
+    previous = u;
+  }
+}
+
+}  // namespace
+}  // namespace rt
