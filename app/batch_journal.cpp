@@ -56,6 +56,7 @@ std::string RecordLine(const TaskRecord& r) {
   j["per_robot"] = r.per_robot;
   j["summary"] = r.summary_json.empty() ? Json(nullptr) : Json::parse(r.summary_json);
   j["error"] = r.error;
+  j["rank"] = r.rank;
   return Dump(j) + "\n";
 }
 
@@ -72,6 +73,7 @@ std::optional<TaskRecord> ParseRecordLine(const std::string& line) {
     r.per_robot = j.at("per_robot").get<std::vector<std::vector<double>>>();
     if (!j.at("summary").is_null()) r.summary_json = Dump(j.at("summary"));
     r.error = j.at("error").get<std::string>();
+    r.rank = j.value("rank", 0);
     return r;
   } catch (const Json::exception&) {
     return std::nullopt;

@@ -2,9 +2,10 @@
 /// The study journal, OUT/journal.jsonl: the durable record of every finished simulation.
 ///
 /// The first line is a header (the study's fingerprint); every further line is one finished
-/// (run, controller) task as compact JSON, written with a single write() and fsync()ed before
-/// the next, so that a SIGKILL at any moment loses at most the task being written: its line
-/// has no final newline and is dropped (and cut off) when the journal is read to resume.
+/// (run, controller) task as compact JSON, appended as soon as it finishes (together with any
+/// that finished at the same moment, in one write()) and fsync()ed, so that a SIGKILL at any
+/// moment loses at most the tasks being written: a line cut short has no final newline and is
+/// dropped (and cut off) when the journal is read to resume.
 /// Every output of a study is made from the journal's records, never from memory, so a study
 /// resumed any number of times ends with exactly the files of an uninterrupted one.
 #include <cstdint>
@@ -23,10 +24,11 @@ struct TaskRecord {
   /// success | failure (ran to the end, missed a criterion) | stopped (diverged, non-finite,
   /// safety stop) | invalid (the sampled scene did not load) | error (an exception)
   std::string status;
-  std::vector<std::string> values;              ///< the sample columns of runs.csv
-  std::vector<std::vector<double>> per_robot;   ///< per per-robot parameter
+  std::vector<std::string> values;             ///< the sample columns of runs.csv
+  std::vector<std::vector<double>> per_robot;  ///< per per-robot parameter
   std::string summary_json;  ///< the run's summary.json object (SummaryJson); empty if none
   std::string error;         ///< invalid / error: what went wrong
+  int rank = 0;              ///< the MPI rank that ran it (timing.csv only)
 };
 
 /// The record as one journal line (compact JSON, ending in '\n').
@@ -62,7 +64,8 @@ class Journal {
   Journal& operator=(Journal&&) = delete;
   ~Journal();
 
-  /// Appends one line (ending in '\n') and fsyncs. Throws std::runtime_error.
+  /// Appends whole lines (each ending in '\n') with one write and fsyncs.
+  /// Throws std::runtime_error.
   void Append(const std::string& line);
 
  private:

@@ -4,7 +4,7 @@
 # differs), so the peak-input comparison is fair.
 name: paper2d
 dim: 2
-duration: 30.0
+duration: 40.0
 dt: 0.001
 seed: 2023
 inside_tolerance: 0.1

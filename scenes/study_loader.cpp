@@ -7,6 +7,7 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "scenes/scene_loader.h"
@@ -83,7 +84,8 @@ const Node* FindPath(const Node& root, const std::string& path) {
 /// The numbers of a scalar or a list of scalars, nullopt when the node is anything else.
 std::optional<std::vector<double>> NumbersOf(const Node& node, const std::string& path) {
   try {
-    if (node.kind == Node::Kind::kScalar) return std::vector<double>{yaml::ReadNumber({&node, path})};
+    if (node.kind == Node::Kind::kScalar)
+      return std::vector<double>{yaml::ReadNumber({&node, path})};
     if (node.kind == Node::Kind::kSequence && !node.items.empty())
       return yaml::ReadNumberList({&node, path});
   } catch (const SceneError&) {
@@ -93,8 +95,7 @@ std::optional<std::vector<double>> NumbersOf(const Node& node, const std::string
 
 /// A key path "a.b.0.c": non-empty parts.
 void CheckKeyPath(const std::string& key, const Location& where, const std::string& path) {
-  if (key.empty() || key.front() == '.' || key.back() == '.' ||
-      key.find("..") != std::string::npos)
+  if (key.empty() || key.front() == '.' || key.back() == '.' || key.find("..") != std::string::npos)
     yaml::Fail(where, path, "a scene key path has no empty parts (robots.mass, disturbance.bound)");
   if (key == "seed")
     yaml::Fail(where, path,
@@ -121,8 +122,7 @@ bool IsStructuralError(const SceneError& e, const std::string& label) {
   return r.rfind("unknown key", 0) == 0 || r.rfind("expected ", 0) == 0 ||
          r.find(" is a list: address") != std::string::npos ||
          r.find(" is out of range: ") != std::string::npos ||
-         r.find(" is a single value") != std::string::npos ||
-         r.rfind("an override", 0) == 0;
+         r.find(" is a single value") != std::string::npos || r.rfind("an override", 0) == 0;
 }
 
 /// Text of an inline base scene that keeps the study file's lines and columns: every line
@@ -163,9 +163,10 @@ std::pair<std::string, std::string> InlineBaseText(const std::string& study_text
 /// Reads `{uniform: ...}`, `{scale_normal: ...}`, ... plus the optional `per_entry`.
 void ReadDistribution(const Ref& ref, StudyParameter& p) {
   if (!ref.IsMap())
-    ref.Fail("expected a distribution such as {uniform: [lo, hi]} or {scale_uniform: [0.5, 1.5]}"
-             " (a fixed value goes in `set`), got " +
-             yaml::Describe(*ref.node));
+    ref.Fail(
+        "expected a distribution such as {uniform: [lo, hi]} or {scale_uniform: [0.5, 1.5]}"
+        " (a fixed value goes in `set`), got " +
+        yaml::Describe(*ref.node));
   std::vector<std::string> allowed = kDistributionWords;
   allowed.push_back("per_entry");
   const MapReader m(ref, allowed);
@@ -178,8 +179,9 @@ void ReadDistribution(const Ref& ref, StudyParameter& p) {
       word = e.key;
     }
   if (word.empty())
-    ref.Fail("needs a distribution: uniform, normal, log_normal, truncated_normal or choice "
-             "(scale_... to multiply the base scene's value)");
+    ref.Fail(
+        "needs a distribution: uniform, normal, log_normal, truncated_normal or choice "
+        "(scale_... to multiply the base scene's value)");
   p.per_entry = m.Bool("per_entry", true);
   p.relative = word.rfind("scale_", 0) == 0;
   const std::string kind = p.relative ? word.substr(6) : word;
@@ -264,17 +266,19 @@ void ReadDistribution(const Ref& ref, StudyParameter& p) {
   }
 }
 
-/// A value of the distribution's centre (a representative draw for checking the key).
-double Centre(const Distribution& d) {
+/// A representative draw, for checking the key: off-centre by 1/pi of the spread, so that it
+/// is not a round number (an integer key then fails the check, as it would fail every run).
+double Representative(const Distribution& d) {
+  constexpr double kOffset = 0.3183098861837907;
   switch (d.kind) {
     case DistributionKind::kUniform:
-      return 0.5 * (d.lo + d.hi);
+      return d.lo + kOffset * (d.hi - d.lo);
     case DistributionKind::kNormal:
-      return d.mean;
+      return d.mean + kOffset * d.std;
     case DistributionKind::kLogNormal:
-      return std::exp(d.mu);
+      return std::exp(d.mu + kOffset * d.sigma);
     case DistributionKind::kTruncatedNormal:
-      return std::clamp(d.mean, d.lo, d.hi);
+      return std::clamp(d.mean + kOffset * d.std, d.lo, d.hi);
     case DistributionKind::kChoice:
       return d.numbers.empty() ? 0.0 : d.numbers.front();
   }
@@ -286,9 +290,19 @@ std::string DescribeForFingerprint(const StudyParameter& p) {
   std::string text = p.key + (p.relative ? " scale " : " ") +
                      std::to_string(static_cast<int>(d.kind)) +
                      (p.per_entry ? " per_entry" : " shared");
-  for (double v : {d.lo, d.hi, d.mean, d.std, d.mu, d.sigma}) text += " " + Num(v);
-  for (const std::string& c : d.choices) text += " [" + c + "]";
-  for (double w : d.weights) text += " " + Num(w);
+  for (double v : {d.lo, d.hi, d.mean, d.std, d.mu, d.sigma}) {
+    text += ' ';
+    text += Num(v);
+  }
+  for (const std::string& c : d.choices) {
+    text += " [";
+    text += c;
+    text += ']';
+  }
+  for (double w : d.weights) {
+    text += ' ';
+    text += Num(w);
+  }
   return text;
 }
 
@@ -427,9 +441,8 @@ void StudyCompiler::CompileBase() {
     // an error in a `set` override points at the study's set entry
     for (size_t i = 0; i < study_.set.size(); ++i)
       if (e.file == "--set " + study_.set[i])
-        yaml::Fail(set_keys_[i].second, ChildPath("set", e.key_path.empty() ? set_keys_[i].first
-                                                                             : e.key_path),
-                   e.rule);
+        yaml::Fail(set_keys_[i].second,
+                   ChildPath("set", e.key_path.empty() ? set_keys_[i].first : e.key_path), e.rule);
     if (inline_base_ && e.file == source_)
       throw SceneError(e.file, e.line, e.column, ChildPath("base", e.key_path), e.rule);
     throw;
@@ -486,8 +499,10 @@ void StudyCompiler::ReadParameters(const Ref& ref) {
                  " takes one value");
     if (p.relative && p.shape != ParameterShape::kPerRobot) {
       if (!base_numbers)
-        value.Fail("a scale_ draw multiplies the base scene's value, but the base scene has no "
-                   "number (or list of numbers) at " + e.key);
+        value.Fail(
+            "a scale_ draw multiplies the base scene's value, but the base scene has no "
+            "number (or list of numbers) at " +
+            e.key);
       p.base = *base_numbers;
     }
 
@@ -509,7 +524,7 @@ void StudyCompiler::ReadParameters(const Ref& ref) {
 /// the scene does not have or a value shape it cannot take (every run would fail).
 void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& entry) const {
   const Distribution& d = p.distribution;
-  const double centre = Centre(d);
+  const double centre = Representative(d);
   std::string value;
   if (p.shape == ParameterShape::kPerRobot) {
     const std::vector<double>& base = p.key == "robots.mass" ? base_mass_ : base_damping_;
@@ -534,7 +549,9 @@ void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& e
   } catch (const SceneError& e) {
     if (IsStructuralError(e, "--set " + overrides.back()))
       yaml::Fail(entry.key_where, ChildPath("parameters", e.key_path.empty() ? p.key : e.key_path),
-                 e.rule);
+                 e.rule + (d.kind == DistributionKind::kChoice && !p.relative
+                               ? std::string(" (the first choice)")
+                               : " (a representative draw; an integer key takes choice)"));
     // any other error depends on the drawn value: such a run becomes a failed row
   }
 }

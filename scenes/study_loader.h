@@ -18,9 +18,9 @@ enum class DistributionKind { kUniform, kNormal, kLogNormal, kTruncatedNormal, k
 /// A distribution of one sampled value.
 struct Distribution {
   DistributionKind kind = DistributionKind::kUniform;
-  double lo = 0.0, hi = 0.0;      ///< uniform [lo, hi); truncated normal bounds (may be +-inf)
-  double mean = 0.0, std = 0.0;   ///< normal and truncated normal
-  double mu = 0.0, sigma = 0.0;   ///< log-normal: ln x ~ N(mu, sigma^2)
+  double lo = 0.0, hi = 0.0;         ///< uniform [lo, hi); truncated normal bounds (may be +-inf)
+  double mean = 0.0, std = 0.0;      ///< normal and truncated normal
+  double mu = 0.0, sigma = 0.0;      ///< log-normal: ln x ~ N(mu, sigma^2)
   std::vector<std::string> choices;  ///< choice: each value as one-line YAML text
   std::vector<double> numbers;       ///< choice: the values as numbers, when all are numbers
   std::vector<double> weights;       ///< choice: one per value, normalised to sum 1
@@ -37,11 +37,11 @@ enum class ParameterShape {
 struct StudyParameter {
   std::string key;  ///< scene key path ("disturbance.bound", "robots.mass")
   Distribution distribution;
-  bool relative = false;   ///< scale_*: the draw multiplies the base scene's value
-  bool per_entry = true;   ///< lists and per-robot keys: one draw per entry (false: one for all)
+  bool relative = false;  ///< scale_*: the draw multiplies the base scene's value
+  bool per_entry = true;  ///< lists and per-robot keys: one draw per entry (false: one for all)
   ParameterShape shape = ParameterShape::kScalar;
-  std::vector<double> base;  ///< kScalar / kList and relative: the base scene's value(s)
-  uint64_t stream = 0;       ///< random stream of the key: FNV-1a 64 of `key`
+  std::vector<double> base;          ///< kScalar / kList and relative: the base scene's value(s)
+  uint64_t stream = 0;               ///< random stream of the key: FNV-1a 64 of `key`
   std::vector<std::string> columns;  ///< its runs.csv columns
 };
 

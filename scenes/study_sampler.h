@@ -22,11 +22,11 @@ namespace rt {
 /// What one run draws.
 struct RunDraw {
   int64_t run = 0;
-  uint64_t seed = 0;                   ///< the run seed, also the scene's `seed`
-  std::vector<std::string> overrides;  ///< set, "seed=...", then the samples, in order
-  std::vector<std::string> values;     ///< one text per sample column ("" when not drawn)
+  uint64_t seed = 0;                           ///< the run seed, also the scene's `seed`
+  std::vector<std::string> overrides;          ///< set, "seed=...", then the samples, in order
+  std::vector<std::string> values;             ///< one text per sample column ("" when not drawn)
   std::vector<std::vector<double>> per_robot;  ///< per kPerRobot parameter, in study order
-  std::optional<std::string> error;    ///< the sampled scene is invalid (a SceneError's text)
+  std::optional<std::string> error;  ///< the sampled scene is invalid (a SceneError's text)
 };
 
 /// s_k = DeriveSeed(study.seed, run).

@@ -31,7 +31,8 @@ for scene in sys.argv[1:]:
         inside = "never" if s["time_all_inside"] is None else f"{s['time_all_inside']:.2f}"
         cells = [scene, c, success, inside, f"{s['final_n_inside_strict']}/{s['n_robots']}",
                  f"{s['final_max_violation']:.3f}", f"{s['min_sep_T']:.3f} ({s['safe_distance_r']})",
-                 f"{s['min_clearance_world']:.3f}", str(s["collision_steps"]),
+                 ("" if s["min_clearance_exact"] else ">= ") + f"{s['min_clearance_world']:.3f}",
+                 str(s["collision_steps"]),
                  f"{s['peak_tau_norm']:.1f}", f"{ratio:.2f}" if c == "proposed" else "",
                  f"{s['final_max_s']:.3f}", f"{s['final_max_dzeta']:.3f}"]
         print("| " + " | ".join(cells) + " |")

@@ -1,0 +1,778 @@
+#include "app/batch.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "app/batch_cluster.h"
+#include "app/batch_journal.h"
+#include "app/batch_stats.h"
+#include "app/run_outputs.h"
+#include "app/simulation.h"
+#include "scenes/scene_loader.h"
+#include "scenes/study_loader.h"
+#include "scenes/study_sampler.h"
+
+namespace rt {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kExitOk = 0;
+constexpr int kExitError = 1;
+constexpr int kExitBadInput = 2;
+
+/// The metrics summarised per controller in summary.json.
+const std::vector<std::string> kMetrics = {"peak_tau_norm", "time_all_inside", "min_sep_T",
+                                           "min_clearance_world", "final_max_violation"};
+/// Summary keys that are not in runs.csv: wall-clock timing (timing.csv), and the two that
+/// runs.csv has as its leading columns.
+const std::set<std::string> kNotInRunsCsv = {"wall_seconds", "realtime_factor", "controller",
+                                             "seed"};
+
+/// line += separator + field (piecewise: GCC 12 warns falsely, -Wrestrict, on "," + string).
+void AppendField(std::string& line, const char* separator, const std::string& field) {
+  line += separator;
+  line += field;
+}
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+std::string Duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0.0) return "?";
+  const long s = std::lround(seconds);
+  if (s < 60) return fmt::format("{}s", s);
+  if (s < 3600) return fmt::format("{}m{:02}s", s / 60, s % 60);
+  return fmt::format("{}h{:02}m", s / 3600, (s % 3600) / 60);
+}
+
+// ---------------------------------------------------------------------------------------
+// one task: (run, controller) -> journal line
+
+TaskRecord ComputeTask(const Study& study, int64_t run, const std::string& controller) {
+  TaskRecord r;
+  r.run = run;
+  r.controller = controller;
+  r.seed = RunSeed(study, run);
+  try {
+    const RunDraw draw = DrawRun(study, run);
+    r.values = draw.values;
+    r.per_robot = draw.per_robot;
+    if (draw.error) {
+      r.status = "invalid";
+      r.error = "invalid sampled scene: " + *draw.error;
+      return r;
+    }
+    Scene scene;
+    try {
+      scene = CompileRunScene(study, draw, controller);
+    } catch (const SceneError& e) {
+      r.status = "invalid";
+      r.error = std::string("invalid sampled scene: ") + e.what();
+      return r;
+    }
+    // one thread per run: the study's parallelism is across runs
+    SimulationOptions options;
+    options.threads = 1;
+    const RunSummary summary = RunScene(scene, {}, options);
+    r.summary_json = SummaryJson(summary);
+    r.status = summary.success ? "success" : summary.completed ? "failure" : "stopped";
+  } catch (const std::exception& e) {
+    r.status = "error";
+    r.summary_json.clear();
+    r.error = e.what();
+  }
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// a pool of threads that turn task ids into journal lines
+
+class TaskPool {
+ public:
+  TaskPool(int threads, std::function<std::string(int64_t)> work) : work_(std::move(work)) {
+    for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { Loop(); });
+  }
+  ~TaskPool() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : threads_) t.join();
+  }
+  TaskPool(const TaskPool&) = delete;
+  TaskPool& operator=(const TaskPool&) = delete;
+
+  /// Called by one thread (the owner), as are Wait() and in_flight().
+  void Submit(int64_t task) {
+    {
+      std::lock_guard lock(mutex_);
+      tasks_.push_back(task);
+    }
+    ++in_flight_;
+    wake_.notify_one();
+  }
+  /// A finished task's line, or nullopt after `timeout`.
+  std::optional<std::string> Wait(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    done_.wait_for(lock, timeout, [this] { return !results_.empty(); });
+    if (results_.empty()) return std::nullopt;
+    std::string line = std::move(results_.front());
+    results_.pop_front();
+    --in_flight_;
+    return line;
+  }
+  /// Submitted and not yet returned by Wait().
+  int in_flight() const { return in_flight_; }
+
+ private:
+  void Loop() {
+    for (;;) {
+      int64_t task = 0;
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [this] { return stop_ || !tasks_.empty(); });
+        if (stop_) return;
+        task = tasks_.front();
+        tasks_.pop_front();
+      }
+      std::string line = work_(task);
+      {
+        std::lock_guard lock(mutex_);
+        results_.push_back(std::move(line));
+      }
+      done_.notify_one();
+    }
+  }
+
+  std::function<std::string(int64_t)> work_;
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  std::deque<int64_t> tasks_;
+  std::deque<std::string> results_;
+  bool stop_ = false;
+  int in_flight_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------
+// progress on a terminal
+
+class Progress {
+ public:
+  Progress(const Study& study, size_t total, bool enabled)
+      : study_(study),
+        total_(total),
+        enabled_(enabled && ::isatty(STDERR_FILENO)),
+        per_controller_(study.controllers.size()) {
+    start_ = last_ = Clock::now();
+  }
+  ~Progress() { Clear(); }
+
+  /// Removes the progress line (before other output).
+  void Clear() {
+    if (enabled_ && shown_) std::fputs("\r\033[K", stderr);
+    shown_ = false;
+  }
+
+  /// A finished task; `resumed`: read from the journal rather than run now.
+  void Add(const TaskRecord& r, bool resumed) {
+    const auto it = std::find(study_.controllers.begin(), study_.controllers.end(), r.controller);
+    if (it == study_.controllers.end()) return;
+    Counts& c = per_controller_[static_cast<size_t>(it - study_.controllers.begin())];
+    ++c.done;
+    c.success += r.status == "success";
+    ++done_;
+    failed_ += r.status != "success";
+    (resumed ? resumed_ : session_) += 1;
+  }
+
+  void Show(bool force = false) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    if (!force && Seconds(now - last_) < 0.5) return;
+    last_ = now;
+    const double wall = Seconds(now - start_);
+    const double rate = wall > 0.0 ? static_cast<double>(session_) / wall : 0.0;
+    const double eta = rate > 0.0 ? static_cast<double>(total_ - done_) / rate
+                                  : std::numeric_limits<double>::quiet_NaN();
+    std::string line = fmt::format("\r\033[K{}/{} simulations", done_, total_);
+    if (resumed_) line += fmt::format(" ({} resumed)", resumed_);
+    line += fmt::format(", {} failed | success", failed_);
+    for (size_t k = 0; k < per_controller_.size(); ++k) {
+      const Counts& c = per_controller_[k];
+      line += fmt::format(" {} {}", study_.controllers[k],
+                          c.done ? fmt::format("{:.1f}%", 100.0 * c.success / c.done) : "-");
+    }
+    line += fmt::format(" | {:.2f}/s | ETA {}", rate, session_ ? Duration(eta) : "?");
+    std::fputs(line.c_str(), stderr);
+    std::fflush(stderr);
+    shown_ = true;
+  }
+
+  size_t session() const { return session_; }
+
+ private:
+  struct Counts {
+    size_t done = 0, success = 0;
+  };
+  const Study& study_;
+  size_t total_;
+  bool enabled_, shown_ = false;
+  std::vector<Counts> per_controller_;
+  size_t done_ = 0, failed_ = 0, resumed_ = 0, session_ = 0;
+  Clock::time_point start_, last_;
+};
+
+// ---------------------------------------------------------------------------------------
+// outputs, made from the journal's records only
+
+std::string Csv(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+/// A JSON value as a CSV cell: numbers in shortest round-trip form, null (and non-finite)
+/// empty, lists joined with "; ".
+std::string Cell(const Json& v) {
+  switch (v.type()) {
+    case Json::value_t::null:
+      return "";
+    case Json::value_t::boolean:
+      return v.get<bool>() ? "true" : "false";
+    case Json::value_t::number_integer:
+      return std::to_string(v.get<int64_t>());
+    case Json::value_t::number_unsigned:
+      return std::to_string(v.get<uint64_t>());
+    case Json::value_t::number_float: {
+      const double d = v.get<double>();
+      return std::isfinite(d) ? fmt::format("{}", d) : "";
+    }
+    case Json::value_t::string:
+      return Csv(v.get<std::string>());
+    case Json::value_t::array: {
+      std::string joined;
+      for (const Json& item : v) {
+        if (!joined.empty()) joined += "; ";
+        joined += item.is_string() ? item.get<std::string>() : item.dump();
+      }
+      return Csv(joined);
+    }
+    default:
+      return Csv(v.dump());
+  }
+}
+
+Json Number(double value) { return std::isfinite(value) ? Json(value) : Json(nullptr); }
+
+Json StatsJson(const SampleStats& s) {
+  Json j;
+  j["n"] = s.n;
+  j["mean"] = Number(s.mean);
+  j["std"] = Number(s.std);
+  j["min"] = Number(s.min);
+  j["p5"] = Number(s.p5);
+  j["p50"] = Number(s.p50);
+  j["p95"] = Number(s.p95);
+  j["max"] = Number(s.max);
+  return j;
+}
+
+bool Completed(const TaskRecord& r) { return r.status == "success" || r.status == "failure"; }
+
+/// A finite number of a summary, if it has one.
+std::optional<double> Metric(const Json& summary, const std::string& key) {
+  if (!summary.is_object() || !summary.contains(key)) return std::nullopt;
+  const Json& v = summary.at(key);
+  if (!v.is_number()) return std::nullopt;
+  const double d = v.get<double>();
+  return std::isfinite(d) ? std::optional<double>(d) : std::nullopt;
+}
+
+std::string DescribeParameter(const StudyParameter& p) {
+  const Distribution& d = p.distribution;
+  std::string text;
+  switch (d.kind) {
+    case DistributionKind::kUniform:
+      text = fmt::format("uniform [{}, {}]", d.lo, d.hi);
+      break;
+    case DistributionKind::kNormal:
+      text = fmt::format("normal (mean {}, std {})", d.mean, d.std);
+      break;
+    case DistributionKind::kLogNormal:
+      text = fmt::format("log-normal (mu {}, sigma {})", d.mu, d.sigma);
+      break;
+    case DistributionKind::kTruncatedNormal:
+      text = fmt::format("normal (mean {}, std {}) in [{}, {}]", d.mean, d.std, d.lo, d.hi);
+      break;
+    case DistributionKind::kChoice: {
+      text = "one of";
+      for (const std::string& c : d.choices) AppendField(text, " ", c);
+      break;
+    }
+  }
+  if (p.relative) text = "base x " + text;
+  if (p.shape == ParameterShape::kPerRobot) text += p.per_entry ? " per robot" : " (all robots)";
+  if (p.shape == ParameterShape::kList) text += p.per_entry ? " per entry" : " (all entries)";
+  return p.key + " ~ " + text;
+}
+
+struct Outputs {
+  std::string headline;
+};
+
+/// Writes runs.csv, robot_samples.csv, summary.json and timing.csv from the journal.
+Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
+  const JournalContents journal = ReadJournal(journal_path);
+  const size_t n_controllers = study.controllers.size();
+  // the first record of every (run, controller)
+  std::map<std::pair<int64_t, size_t>, const TaskRecord*> index;
+  for (const TaskRecord& r : journal.records) {
+    const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
+    if (r.run < 0 || r.run >= study.runs || it == study.controllers.end()) continue;
+    index.emplace(std::pair{r.run, static_cast<size_t>(it - study.controllers.begin())}, &r);
+  }
+  const size_t expected = static_cast<size_t>(study.runs) * n_controllers;
+  if (index.size() != expected)
+    throw std::runtime_error(
+        fmt::format("the journal {} holds {} of the study's {} simulations; "
+                    "run the study again with --resume",
+                    journal_path.string(), index.size(), expected));
+
+  // summaries, parsed once
+  std::map<std::pair<int64_t, size_t>, Json> summaries;
+  for (const auto& [key, r] : index)
+    summaries[key] = r->summary_json.empty() ? Json(nullptr) : Json::parse(r->summary_json);
+
+  // runs.csv: the summary keys are those of summary.json, minus timing
+  const Json keys_of = Json::parse(SummaryJson(RunSummary{}));
+  std::vector<std::string> summary_keys;
+  for (const auto& item : keys_of.items())
+    if (!kNotInRunsCsv.count(item.key())) summary_keys.push_back(item.key());
+  const std::vector<std::string> sample_columns = SampleColumns(study);
+  std::string csv = "run,seed,controller,status";
+  for (const std::string& c : sample_columns) AppendField(csv, ",", Csv(c));
+  for (const std::string& k : summary_keys) AppendField(csv, ",", k);
+  csv += "\n";
+  std::string timing = "run,controller,status,rank,wall_seconds,realtime_factor\n";
+  for (const auto& [key, r] : index) {
+    const Json& s = summaries[key];
+    csv += fmt::format("{},{},{},{}", r->run, r->seed, r->controller, r->status);
+    for (size_t c = 0; c < sample_columns.size(); ++c)
+      AppendField(csv, ",", c < r->values.size() ? Csv(r->values[c]) : std::string());
+    for (const std::string& k : summary_keys) {
+      csv += ",";
+      if (s.is_object() && s.contains(k))
+        csv += Cell(s.at(k));
+      else if (k == "completed" || k == "success")
+        csv += "false";
+      else if (k == "failure_reason")
+        csv += Csv(r->error);
+    }
+    csv += "\n";
+    timing += fmt::format("{},{},{},{},{},{}\n", r->run, r->controller, r->status, r->rank,
+                          s.is_object() ? Cell(s.value("wall_seconds", Json(nullptr))) : "",
+                          s.is_object() ? Cell(s.value("realtime_factor", Json(nullptr))) : "");
+  }
+
+  // robot_samples.csv: the per-robot draws of every run (the same for every controller)
+  const std::vector<std::string> robot_keys = PerRobotKeys(study);
+  std::string robots;
+  if (!robot_keys.empty()) {
+    robots = "run,robot";
+    for (const std::string& k : robot_keys) AppendField(robots, ",", k);
+    robots += "\n";
+    for (int64_t run = 0; run < study.runs; ++run) {
+      const TaskRecord* r = nullptr;
+      for (size_t c = 0; c < n_controllers && !r; ++c) {
+        const TaskRecord* candidate = index.at({run, c});
+        if (candidate->per_robot.size() == robot_keys.size()) r = candidate;
+      }
+      if (!r) continue;  // the run's scene did not load before the per-robot draws
+      const size_t n = r->per_robot.front().size();
+      for (size_t i = 0; i < n; ++i) {
+        robots += fmt::format("{},{}", run, i);
+        for (const std::vector<double>& values : r->per_robot)
+          robots += i < values.size() ? fmt::format(",{}", values[i]) : std::string(",");
+        robots += "\n";
+      }
+    }
+  }
+
+  // summary.json
+  Json summary;
+  summary["study"] = study.name;
+  summary["source"] = study.source;
+  summary["fingerprint"] = study.fingerprint;
+  summary["base_scene"] = study.base_source;
+  summary["runs"] = study.runs;
+  summary["seed"] = study.seed;
+  summary["controllers"] = study.controllers;
+  Json parameters = Json::array();
+  for (const StudyParameter& p : study.parameters) parameters.push_back(DescribeParameter(p));
+  summary["parameters"] = parameters;
+  summary["statistics"] =
+      "metrics over the runs that ran to the end (status success or failure; n counts the "
+      "finite values); percentiles interpolate linearly; std is the sample standard deviation";
+  Json per_controller;
+  std::string headline = fmt::format(
+      "study {}: {} runs x {} controller(s), paired draws\n  {:<14} {:>18}  {:>28}  {:>10}  "
+      "{:>16}\n",
+      study.name, study.runs, n_controllers, "controller", "success", "peak |tau| median [p5, p95]",
+      "mean", "t all inside p50");
+  std::vector<std::vector<std::optional<double>>> peak(n_controllers);
+  for (size_t c = 0; c < n_controllers; ++c) {
+    std::map<std::string, size_t> status_counts = {
+        {"success", 0}, {"failure", 0}, {"stopped", 0}, {"invalid", 0}, {"error", 0}};
+    std::map<std::string, std::vector<double>> metric_values;
+    peak[c].assign(static_cast<size_t>(study.runs), std::nullopt);
+    for (int64_t run = 0; run < study.runs; ++run) {
+      const TaskRecord& r = *index.at({run, c});
+      ++status_counts[r.status];
+      if (!Completed(r)) continue;
+      const Json& s = summaries.at({run, c});
+      for (const std::string& m : kMetrics)
+        if (const std::optional<double> v = Metric(s, m)) metric_values[m].push_back(*v);
+      peak[c][static_cast<size_t>(run)] = Metric(s, "peak_tau_norm");
+    }
+    Json entry;
+    entry["runs"] = study.runs;
+    entry["successes"] = status_counts["success"];
+    entry["success_rate"] =
+        static_cast<double>(status_counts["success"]) / static_cast<double>(study.runs);
+    Json statuses;
+    for (const char* name : {"success", "failure", "stopped", "invalid", "error"})
+      statuses[name] = status_counts[name];
+    entry["status"] = statuses;
+    Json metrics;
+    for (const std::string& m : kMetrics) metrics[m] = StatsJson(Summarize(metric_values[m]));
+    entry["metrics"] = metrics;
+    per_controller[study.controllers[c]] = entry;
+
+    const SampleStats p = Summarize(metric_values["peak_tau_norm"]);
+    const SampleStats t = Summarize(metric_values["time_all_inside"]);
+    headline +=
+        fmt::format("  {:<14} {:>18}  {:>28}  {:>10}  {:>16}\n", study.controllers[c],
+                    fmt::format("{:.1f}% ({}/{})", 100.0 * status_counts["success"] / study.runs,
+                                status_counts["success"], study.runs),
+                    p.n ? fmt::format("{:.4g} [{:.4g}, {:.4g}] N", p.p50, p.p5, p.p95) : "-",
+                    p.n ? fmt::format("{:.4g} N", p.mean) : "-",
+                    t.n ? fmt::format("{:.3g} s (n={})", t.p50, t.n) : "-");
+  }
+  summary["per_controller"] = per_controller;
+
+  // paired differences of peak input, for every pair of controllers in the listed order
+  Json paired = Json::array();
+  for (size_t a = 0; a < n_controllers; ++a)
+    for (size_t b = a + 1; b < n_controllers; ++b) {
+      std::vector<double> va, vb;
+      for (size_t k = 0; k < static_cast<size_t>(study.runs); ++k)
+        if (peak[a][k] && peak[b][k]) {
+          va.push_back(*peak[a][k]);
+          vb.push_back(*peak[b][k]);
+        }
+      const PairedDifference d = PairedT(va, vb);
+      Json j;
+      j["metric"] = "peak_tau_norm";
+      j["difference"] = study.controllers[a] + " - " + study.controllers[b];
+      j["n"] = d.n;
+      j["mean"] = Number(d.mean);
+      j["std"] = Number(d.std);
+      j["ci95"] = Json::array({Number(d.ci_low), Number(d.ci_high)});
+      j["method"] = "paired t: mean -+ t(0.975, n - 1) std / sqrt(n), over runs both completed";
+      j["t_critical"] = Number(d.t_critical);
+      j["mean_" + study.controllers[a]] = Number(d.mean_a);
+      j["mean_" + study.controllers[b]] = Number(d.mean_b);
+      j["fraction_" + study.controllers[a] + "_lower"] = Number(d.fraction_a_lower);
+      paired.push_back(j);
+      if (d.n >= 2)
+        headline += fmt::format(
+            "  paired peak |tau| {} - {}: mean {:.4g} N, 95% CI [{:.4g}, {:.4g}] (n = {}); "
+            "{} lower in {:.1f}% of the pairs\n",
+            study.controllers[a], study.controllers[b], d.mean, d.ci_low, d.ci_high, d.n,
+            study.controllers[a], 100.0 * d.fraction_a_lower);
+    }
+  summary["paired"] = paired;
+
+  WriteFileAtomically(out / "runs.csv", csv);
+  if (!robot_keys.empty()) WriteFileAtomically(out / "robot_samples.csv", robots);
+  WriteFileAtomically(out / "summary.json",
+                      summary.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
+  WriteFileAtomically(out / "timing.csv", timing);
+  headline += "  outputs: " + out.string() + "/ (runs.csv, summary.json, " +
+              (robot_keys.empty() ? "" : "robot_samples.csv, ") + "timing.csv, journal.jsonl)\n";
+  return Outputs{headline};
+}
+
+// ---------------------------------------------------------------------------------------
+// rank 0: prepare the directory, coordinate, write the outputs
+
+struct Prepared {
+  fs::path out, journal_path;
+  std::optional<Journal> journal;
+  std::set<int64_t> done;  ///< task ids already in the journal
+  std::vector<TaskRecord> previous;
+};
+
+/// Checks the output directory and opens the journal. Returns an exit status and message on
+/// refusal (nothing written then).
+std::optional<std::pair<int, std::string>> Prepare(const Study& study, const BatchOptions& opt,
+                                                   Prepared& p) {
+  p.out = opt.out_dir.empty() ? fs::path("runs") / ("study-" + study.name) : fs::path(opt.out_dir);
+  p.journal_path = p.out / "journal.jsonl";
+  std::error_code ec;
+  const bool exists = fs::exists(p.journal_path, ec) && fs::file_size(p.journal_path, ec) > 0;
+  JournalContents contents;
+  if (exists) {
+    if (!opt.resume)
+      return std::pair{kExitBadInput,
+                       p.out.string() +
+                           " already holds a study journal: pass --resume to continue it, or "
+                           "choose another --out"};
+    contents = ReadJournal(p.journal_path);
+    if (!contents.header)
+      return std::pair{kExitBadInput, p.journal_path.string() +
+                                          " is not a regiontrack study journal: refusing to "
+                                          "touch it"};
+    if (contents.header->fingerprint != study.fingerprint)
+      return std::pair{kExitBadInput,
+                       fmt::format("{} was started from a different study ({}, fingerprint {}; "
+                                   "this study's is {}): refusing to mix their runs",
+                                   p.out.string(), contents.header->study,
+                                   contents.header->fingerprint, study.fingerprint)};
+  }
+  fs::create_directories(p.out, ec);
+  if (ec) throw std::runtime_error("cannot create the output directory " + p.out.string());
+  if (exists) {
+    p.journal.emplace(Journal::Continue(p.journal_path, contents.valid_bytes));
+  } else {
+    p.journal.emplace(Journal::Create(
+        p.journal_path, JournalHeader{study.fingerprint, study.source, REGIONTRACK_VERSION}));
+  }
+  const size_t n_controllers = study.controllers.size();
+  for (const TaskRecord& r : contents.records) {
+    const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
+    if (r.run < 0 || r.run >= study.runs || it == study.controllers.end()) continue;
+    const int64_t task =
+        r.run * static_cast<int64_t>(n_controllers) + (it - study.controllers.begin());
+    if (p.done.insert(task).second) p.previous.push_back(r);
+  }
+  if (exists && contents.header->version != REGIONTRACK_VERSION)
+    std::cerr << fmt::format(
+        "warning: {} was started by regiontrack {}, this is {}: runs of both versions will be "
+        "mixed\n",
+        p.out.string(), contents.header->version, REGIONTRACK_VERSION);
+  if (!opt.quiet && exists) {
+    std::cout << fmt::format("resuming {}: {} of {} simulations are in the journal", p.out.string(),
+                             p.done.size(), static_cast<size_t>(study.runs) * n_controllers);
+    if (contents.truncated_tail) std::cout << " (cut off an unfinished last line)";
+    if (contents.bad_lines)
+      std::cout << fmt::format(" ({} unreadable lines skipped)", contents.bad_lines);
+    std::cout << "\n";
+  }
+  return std::nullopt;
+}
+
+std::function<std::string(int64_t)> TaskWork(const Study& study, int rank) {
+  return [&study, rank](int64_t task) {
+    const int64_t c = static_cast<int64_t>(study.controllers.size());
+    TaskRecord r = ComputeTask(study, task / c, study.controllers[static_cast<size_t>(task % c)]);
+    r.rank = rank;
+    return RecordLine(r);
+  };
+}
+
+int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& cluster) {
+  Prepared p;
+  std::optional<std::pair<int, std::string>> refusal;
+  try {
+    refusal = Prepare(study, opt, p);
+  } catch (const std::exception& e) {
+    refusal = std::pair{kExitError, std::string(e.what())};
+  }
+  std::string status =
+      refusal ? "exit " + std::to_string(refusal->first) : "ok " + study.fingerprint;
+  cluster.Broadcast(status);
+  if (refusal) {
+    std::cerr << "error: " << refusal->second << "\n";
+    return refusal->first;
+  }
+
+  const size_t n_controllers = study.controllers.size();
+  const size_t total = static_cast<size_t>(study.runs) * n_controllers;
+  std::deque<int64_t> queue;
+  for (int64_t t = 0; t < static_cast<int64_t>(total); ++t)
+    if (!p.done.count(t)) queue.push_back(t);
+  if (!opt.quiet) {
+    std::cout << fmt::format("study {} ({}): {} runs x {} ({}) on {} ({} robots), master seed {}\n",
+                             study.name, study.source, study.runs, n_controllers,
+                             fmt::join(study.controllers, ", "), study.base_source,
+                             study.base_robots, study.seed);
+    for (const StudyParameter& param : study.parameters)
+      std::cout << "  " << DescribeParameter(param) << "\n";
+    std::cout << fmt::format("  {} simulations to run on {} process(es) x {} thread(s) -> {}/\n",
+                             queue.size(), cluster.size(), jobs, p.out.string());
+    std::cout.flush();
+  }
+
+  Progress progress(study, total, !opt.quiet);
+  for (const TaskRecord& r : p.previous) progress.Add(r, true);
+  // results that arrived together are written and fsynced together (one fsync per batch
+  // rather than per line: rank 0 of a large job on a network file system)
+  std::string unsaved;
+  auto record = [&](const std::string& line) {
+    unsaved += line;
+    if (const std::optional<TaskRecord> r = ParseRecordLine(line)) progress.Add(*r, false);
+  };
+
+  const auto start = Clock::now();
+  {
+    TaskPool pool(jobs, TaskWork(study, cluster.rank()));
+    size_t outstanding = queue.size();
+    int active_workers = cluster.size() - 1;
+    const auto idle_wait = std::chrono::milliseconds(cluster.size() > 1 ? 2 : 250);
+    while (outstanding > 0 || active_workers > 0) {
+      while (pool.in_flight() < jobs && !queue.empty()) {
+        pool.Submit(queue.front());
+        queue.pop_front();
+      }
+      bool busy = false;
+      while (std::optional<Cluster::Message> m = cluster.Poll()) {
+        busy = true;
+        if (m->is_request) {
+          std::vector<int64_t> tasks;
+          while (static_cast<int>(tasks.size()) < m->count && !queue.empty()) {
+            tasks.push_back(queue.front());
+            queue.pop_front();
+          }
+          cluster.SendTasks(m->source, tasks);
+          if (tasks.empty()) --active_workers;
+        } else {
+          record(m->line);
+          --outstanding;
+        }
+      }
+      for (std::optional<std::string> line =
+               pool.Wait(busy ? std::chrono::milliseconds(0) : idle_wait);
+           line; line = pool.Wait(std::chrono::milliseconds(0))) {
+        record(*line);
+        --outstanding;
+      }
+      if (!unsaved.empty()) {
+        p.journal->Append(unsaved);
+        unsaved.clear();
+      }
+      progress.Show();
+    }
+  }
+  progress.Clear();
+  const double wall = Seconds(Clock::now() - start);
+  const size_t session = progress.session();
+
+  const Outputs outputs = WriteOutputs(study, p.out, p.journal_path);
+  if (!opt.quiet) {
+    if (session > 0) {
+      const double rate = static_cast<double>(session) / wall;
+      std::cout << fmt::format(
+          "ran {} simulations in {:.1f} s wall on {} process(es) x {} thread(s): {:.3g} "
+          "simulations/s, {:.3g} runs/s (a run = {} controller(s) on one draw)\n",
+          session, wall, cluster.size(), jobs, rate, rate / static_cast<double>(n_controllers),
+          n_controllers);
+    }
+    std::cout << outputs.headline;
+  }
+  return kExitOk;
+}
+
+int RunWorker(const Study& study, int jobs, Cluster& cluster) {
+  std::string status;
+  cluster.Broadcast(status);
+  if (status.rfind("exit ", 0) == 0) return std::stoi(status.substr(5));
+  if (status != "ok " + study.fingerprint) {
+    std::cerr << fmt::format(
+        "error: rank {} read a different study from {} than rank 0 (fingerprint {} vs {}); "
+        "every rank must see the same study and base scene files\n",
+        cluster.rank(), study.source, study.fingerprint, status.substr(3));
+    cluster.Abort(kExitBadInput);
+  }
+  TaskPool pool(jobs, TaskWork(study, cluster.rank()));
+  bool exhausted = false;
+  while (!exhausted || pool.in_flight() > 0) {
+    if (!exhausted && pool.in_flight() < jobs) {
+      const std::vector<int64_t> tasks = cluster.RequestTasks(jobs - pool.in_flight());
+      if (tasks.empty()) exhausted = true;
+      for (int64_t t : tasks) pool.Submit(t);
+      continue;
+    }
+    if (std::optional<std::string> line = pool.Wait(std::chrono::milliseconds(1000)))
+      cluster.SendResult(*line);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunBatchCommand(const BatchOptions& options) {
+  const bool talk = LauncherRank() == 0;
+  Study study;
+  try {
+    study = LoadStudyFile(options.study_path);
+  } catch (const SceneError& e) {
+    if (talk) std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  if (options.runs) {
+    if (*options.runs < 1) {
+      if (talk) std::cerr << "error: --runs must be >= 1\n";
+      return kExitBadInput;
+    }
+    study.runs = *options.runs;
+  }
+
+  std::unique_ptr<Cluster> cluster;
+  try {
+    cluster = StartCluster();
+  } catch (const std::exception& e) {
+    if (talk) std::cerr << "error: " << e.what() << "\n";
+    return kExitError;
+  }
+  int jobs = options.jobs;
+  if (jobs <= 0) {
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    jobs = std::max(1, cores / std::max(1, cluster->local_size()));
+  }
+  try {
+    if (cluster->rank() == 0) return RunRoot(study, options, jobs, *cluster);
+    return RunWorker(study, jobs, *cluster);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    if (cluster->size() > 1) cluster->Abort(kExitError);
+    return kExitError;
+  }
+}
+
+}  // namespace rt

@@ -1,0 +1,282 @@
+// Tests for scenes/study_loader: the schema (defaults, every distribution, shapes and columns),
+// the inline base scene, the fingerprint, one test per validation rule (each checking the
+// error's line, column and key path), and the shipped studies.
+#include "scenes/study_loader.h"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "scenes/scene_loader.h"
+
+namespace rt {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kScenes = std::string(REGIONTRACK_SOURCE_DIR) + "/scenes";
+
+/// Lines 1-2 of most test studies: the smoke scene as base (line 1), runs (line 2).
+std::string Head() { return "base: " + kScenes + "/smoke.yaml\nruns: 4\n"; }
+
+Study Load(const std::string& yaml) { return LoadStudyString(yaml, "study.yaml", kScenes); }
+
+SceneError LoadError(const std::string& yaml) {
+  try {
+    Load(yaml);
+  } catch (const SceneError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected a SceneError for:\n" << yaml;
+  return SceneError("", 0, 0, "", "");
+}
+
+void ExpectErrorAt(const SceneError& e, int line, int column, const std::string& key_path,
+                   const std::string& rule_part, const std::string& file = "study.yaml") {
+  EXPECT_EQ(e.file, file) << e.what();
+  EXPECT_EQ(e.line, line) << e.what();
+  EXPECT_EQ(e.column, column) << e.what();
+  EXPECT_EQ(e.key_path, key_path) << e.what();
+  EXPECT_NE(e.rule.find(rule_part), std::string::npos)
+      << "rule '" << e.rule << "' does not mention '" << rule_part << "'";
+}
+
+TEST(StudyLoader, DefaultsOfAMinimalStudy) {
+  const Study s = Load(Head());
+  EXPECT_EQ(s.name, "study");  // the source name's stem
+  EXPECT_EQ(s.runs, 4);
+  EXPECT_EQ(s.seed, 1u);
+  EXPECT_EQ(s.controllers, (std::vector<std::string>{"proposed", "conventional"}));
+  EXPECT_TRUE(s.parameters.empty());
+  EXPECT_TRUE(s.set.empty());
+  EXPECT_EQ(s.base_robots, 3);
+  EXPECT_EQ(s.base_source, kScenes + "/smoke.yaml");
+  EXPECT_EQ(s.fingerprint.size(), 16u);
+}
+
+TEST(StudyLoader, ARelativeBaseIsRelativeToTheStudyFile) {
+  const Study s = LoadStudyString("base: ../smoke.yaml\nruns: 1\n", "x.yaml", kScenes + "/studies");
+  EXPECT_EQ(s.base_source, kScenes + "/smoke.yaml");
+}
+
+TEST(StudyLoader, EveryDistributionAndShape) {
+  const Study s = Load(Head() + R"(seed: 9
+controllers: [conventional]
+set:
+  duration: 0.5
+  disturbance.type: sinusoid
+parameters:
+  disturbance.bound: {uniform: [0.1, 0.5]}
+  disturbance.frequencies_hz: {normal: {mean: 0.5, std: 0.1}}
+  controller.k_g: {log_normal: {mu: 1.0, sigma: 0.2}}
+  controller.k_s: {truncated_normal: {mean: 10, std: 2, min: 5}}
+  robots.mass: {scale_uniform: [0.5, 1.5]}
+  robots.damping: {choice: {values: [0.5, 1.0], weights: [1, 3]}, per_entry: false}
+  region.rows.0.semi_axes: {scale_uniform: [0.9, 1.1], per_entry: false}
+  disturbance.direction: {choice: [random, [1, 0]]}
+)");
+  EXPECT_EQ(s.seed, 9u);
+  EXPECT_EQ(s.controllers, std::vector<std::string>{"conventional"});
+  EXPECT_EQ(s.set, (std::vector<std::string>{"duration=0.5", "disturbance.type=sinusoid"}));
+  ASSERT_EQ(s.parameters.size(), 8u);
+  const auto& p = s.parameters;
+  EXPECT_EQ(p[0].distribution.kind, DistributionKind::kUniform);
+  EXPECT_EQ(p[0].shape, ParameterShape::kScalar);
+  EXPECT_EQ(p[0].columns, std::vector<std::string>{"disturbance.bound"});
+  // frequencies_hz is a list (smoke: [0.5]): one draw per entry
+  EXPECT_EQ(p[1].distribution.kind, DistributionKind::kNormal);
+  EXPECT_EQ(p[1].shape, ParameterShape::kList);
+  EXPECT_EQ(p[1].columns, std::vector<std::string>{"disturbance.frequencies_hz.0"});
+  EXPECT_EQ(p[2].distribution.kind, DistributionKind::kLogNormal);
+  EXPECT_DOUBLE_EQ(p[2].distribution.mu, 1.0);
+  EXPECT_EQ(p[3].distribution.kind, DistributionKind::kTruncatedNormal);
+  EXPECT_EQ(p[3].distribution.lo, 5.0);
+  EXPECT_EQ(p[3].distribution.hi, std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(p[4].relative);
+  EXPECT_EQ(p[4].shape, ParameterShape::kPerRobot);
+  EXPECT_EQ(p[4].columns,
+            (std::vector<std::string>{"robots.mass.mean", "robots.mass.min", "robots.mass.max"}));
+  EXPECT_EQ(p[5].distribution.kind, DistributionKind::kChoice);
+  EXPECT_FALSE(p[5].per_entry);
+  EXPECT_EQ(p[5].distribution.numbers, (std::vector<double>{0.5, 1.0}));
+  EXPECT_EQ(p[5].distribution.weights, (std::vector<double>{0.25, 0.75}));
+  // a relative draw on a vector keeps the base's entries
+  EXPECT_EQ(p[6].shape, ParameterShape::kList);
+  EXPECT_EQ(p[6].base, (std::vector<double>{2.0, 1.5}));
+  // a choice of arbitrary values replaces the whole value: one column of YAML text
+  EXPECT_EQ(p[7].shape, ParameterShape::kScalar);
+  EXPECT_EQ(p[7].distribution.choices, (std::vector<std::string>{"random", "[1, 0]"}));
+  EXPECT_TRUE(p[7].distribution.numbers.empty());
+}
+
+TEST(StudyLoader, ARelativeScalarTakesItsBaseFromTheScene) {
+  const Study s = Load(Head() +
+                       "parameters:\n  controller.k_g: {scale_uniform: [0.5, 2]}\n"
+                       "  controller.k_beta: {scale_uniform: [0.5, 2]}\n");
+  EXPECT_EQ(s.parameters[0].base, std::vector<double>{8.0});  // smoke.yaml
+  EXPECT_EQ(s.parameters[1].base, std::vector<double>{0.1});  // the default, resolved
+}
+
+TEST(StudyLoader, FingerprintCoversWhatDecidesARunButNotTheRunCount) {
+  const std::string params = "parameters:\n  disturbance.bound: {uniform: [0, 1]}\n";
+  const Study a = Load(Head() + params);
+  const Study more_runs = Load("base: " + kScenes + "/smoke.yaml\nruns: 400\n" + params);
+  const Study other_seed = Load(Head() + "seed: 2\n" + params);
+  const Study other_range = Load(Head() + "parameters:\n  disturbance.bound: {uniform: [0, 2]}\n");
+  EXPECT_EQ(a.fingerprint, more_runs.fingerprint);
+  EXPECT_NE(a.fingerprint, other_seed.fingerprint);
+  EXPECT_NE(a.fingerprint, other_range.fingerprint);
+}
+
+TEST(StudyLoader, AnInlineBaseKeepsTheStudyFileLocations) {
+  const std::string yaml = R"(runs: 2
+base:
+  name: inline
+  dim: 2
+  duration: 0.2
+  robots:
+    layout: {type: grid, counts: [2, 1], spacing: 1.0}
+  region:
+    rows: [{shape: ellipse, semi_axes: [2, 1]}]
+seed: 3
+)";
+  const Study s = Load(yaml);
+  EXPECT_EQ(s.base_robots, 2);
+  EXPECT_EQ(s.base_source, "study.yaml");
+  const Scene scene = LoadSceneString(s.base_yaml, s.base_source);
+  EXPECT_EQ(scene.name, "inline");
+
+  std::string bad = yaml;
+  bad.replace(bad.find("spacing: 1.0"), 12, "spacing: -1");
+  ExpectErrorAt(LoadError(bad), 7, 51, "base.robots.layout.spacing", "must be > 0");
+}
+
+// --- validation: one test per rule -------------------------------------------------------
+
+TEST(StudyLoaderErrors, UnknownTopLevelKey) {
+  ExpectErrorAt(LoadError(Head() + "sed: 3\n"), 3, 1, "sed", "unknown key (did you mean seed?)");
+}
+
+TEST(StudyLoaderErrors, RunsIsRequiredAndPositive) {
+  ExpectErrorAt(LoadError("base: " + kScenes + "/smoke.yaml\n"), 1, 1, "runs",
+                "required key is missing");
+  ExpectErrorAt(LoadError("base: " + kScenes + "/smoke.yaml\nruns: 0\n"), 2, 7, "runs",
+                "must be an integer in [1, 1000000000]");
+}
+
+TEST(StudyLoaderErrors, BaseMustOpen) {
+  ExpectErrorAt(LoadError("base: nosuch.yaml\nruns: 1\n"), 1, 7, "base",
+                "cannot open the base scene");
+}
+
+TEST(StudyLoaderErrors, AnErrorInTheBaseSceneNamesTheSceneFile) {
+  const fs::path dir = fs::temp_directory_path() / ("study_loader_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "bad.yaml") << "name: b\ndim: 2\nduration: -1\n";
+  try {
+    LoadStudyString("base: bad.yaml\nruns: 1\n", "study.yaml", dir.string());
+    ADD_FAILURE() << "expected an error";
+  } catch (const SceneError& e) {
+    ExpectErrorAt(e, 3, 11, "duration", "must be > 0", (dir / "bad.yaml").string());
+  }
+  fs::remove_all(dir);
+}
+
+TEST(StudyLoaderErrors, ControllersAreKnownAndDistinct) {
+  ExpectErrorAt(LoadError(Head() + "controllers: [proposed, proposd]\n"), 3, 25, "controllers.1",
+                "did you mean proposed?");
+  ExpectErrorAt(LoadError(Head() + "controllers: [proposed, proposed]\n"), 3, 25, "controllers.1",
+                "listed twice");
+}
+
+TEST(StudyLoaderErrors, SetKeysAreCheckedAgainstTheScene) {
+  ExpectErrorAt(LoadError(Head() + "set:\n  controller.kg: 2\n"), 4, 18, "set.controller.kg",
+                "unknown key (did you mean k_g?)");
+  ExpectErrorAt(LoadError(Head() + "set:\n  seed: 2\n"), 4, 3, "set.seed",
+                "derived from the study's seed");
+}
+
+TEST(StudyLoaderErrors, ParameterKeysAreCheckedAgainstTheScene) {
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  controller.kg: {uniform: [1, 2]}\n"), 4, 3,
+                "parameters.controller.kg", "unknown key (did you mean k_g?)");
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  controller.type: {choice: [proposed]}\n"), 4, 3,
+                "parameters.controller.type", "`controllers` list");
+}
+
+TEST(StudyLoaderErrors, ANumericDrawOnAnIntegerKey) {
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  output.record_every: {uniform: [1, 3]}\n"), 4, 3,
+                "parameters.output.record_every", "expected an integer");
+}
+
+TEST(StudyLoaderErrors, OverlappingKeys) {
+  ExpectErrorAt(LoadError(Head() + "set:\n  disturbance: {type: none}\nparameters:\n"
+                                   "  disturbance.bound: {uniform: [0, 1]}\n"),
+                6, 3, "parameters.disturbance.bound", "overlaps with set.disturbance");
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  disturbance: {choice: [{type: none}]}\n"
+                                   "  disturbance.bound: {uniform: [0, 1]}\n"),
+                5, 3, "parameters.disturbance.bound", "overlaps with disturbance");
+}
+
+TEST(StudyLoaderErrors, AParameterNeedsADistribution) {
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  disturbance.bound: 0.3\n"), 4, 22,
+                "parameters.disturbance.bound", "a fixed value goes in `set`");
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  disturbance.bound: {unifrm: [0, 1]}\n"), 4, 23,
+                "parameters.disturbance.bound.unifrm", "did you mean uniform?");
+  ExpectErrorAt(
+      LoadError(Head() + "parameters:\n  disturbance.bound: {uniform: [0, 1], normal: {}}\n"), 4,
+      40, "parameters.disturbance.bound.normal", "exactly one distribution");
+}
+
+TEST(StudyLoaderErrors, DistributionRules) {
+  const std::string p = "parameters:\n  disturbance.bound: ";
+  ExpectErrorAt(LoadError(Head() + p + "{uniform: [2, 1]}\n"), 4, 32,
+                "parameters.disturbance.bound.uniform", "needs lo <= hi");
+  ExpectErrorAt(LoadError(Head() + p + "{uniform: [1]}\n"), 4, 32,
+                "parameters.disturbance.bound.uniform", "expected [lo, hi]");
+  ExpectErrorAt(LoadError(Head() + p + "{normal: {mean: 1, std: -1}}\n"), 4, 46,
+                "parameters.disturbance.bound.normal.std", "must be >= 0");
+  ExpectErrorAt(LoadError(Head() + p + "{log_normal: {mu: 0}}\n"), 4, 35,
+                "parameters.disturbance.bound.log_normal.sigma", "required key is missing");
+  ExpectErrorAt(LoadError(Head() + p + "{truncated_normal: {mean: 0, std: 1}}\n"), 4, 41,
+                "parameters.disturbance.bound.truncated_normal", "needs min, max or both");
+  ExpectErrorAt(LoadError(Head() + p + "{truncated_normal: {mean: 9, std: 1, min: 0, max: 1}}\n"),
+                4, 41, "parameters.disturbance.bound.truncated_normal", "holds only");
+  ExpectErrorAt(LoadError(Head() + p + "{choice: []}\n"), 4, 31,
+                "parameters.disturbance.bound.choice", "needs at least 1 entry");
+  ExpectErrorAt(LoadError(Head() + p + "{choice: {values: [1, 2], weights: [1]}}\n"), 4, 57,
+                "parameters.disturbance.bound.choice.weights", "has 1 entries");
+  ExpectErrorAt(LoadError(Head() + p + "{choice: {values: [1, 2], weights: [0, 0]}}\n"), 4, 57,
+                "parameters.disturbance.bound.choice.weights", "must not all be zero");
+  ExpectErrorAt(LoadError(Head() + p + "{scale_choice: [a, 2]}\n"), 4, 37,
+                "parameters.disturbance.bound.scale_choice", "must be a number");
+}
+
+TEST(StudyLoaderErrors, ShapeRules) {
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  robots.mass: {choice: [1, [2]]}\n"), 4, 16,
+                "parameters.robots.mass", "every choice must be a number");
+  ExpectErrorAt(
+      LoadError(Head() + "parameters:\n  disturbance.bound: {uniform: [0, 1], per_entry: false}\n"),
+      4, 22, "parameters.disturbance.bound", "per_entry applies to");
+  ExpectErrorAt(
+      LoadError(Head() + "parameters:\n  robots.layout.jitter: {scale_uniform: [0, 1]}\n"), 4, 25,
+      "parameters.robots.layout.jitter", "has no number");
+}
+
+TEST(StudyLoader, ShippedStudiesLoad) {
+  const Study d = LoadStudyFile(kScenes + "/studies/disturbance2d.yaml");
+  EXPECT_EQ(d.name, "disturbance2d");
+  EXPECT_EQ(d.base_robots, 49);
+  EXPECT_LE(d.runs, 200);
+  const Study m = LoadStudyFile(kScenes + "/studies/mass3d.yaml");
+  EXPECT_EQ(m.name, "mass3d");
+  EXPECT_LE(m.runs, 100);
+}
+
+}  // namespace
+}  // namespace rt
