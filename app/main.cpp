@@ -1,14 +1,12 @@
 // regiontrack: command-line scenario runner.
 #include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
-#include <chrono>
-#include <cstdio>
-#include <filesystem>
+#include <algorithm>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
-
-#include <memory>
 #include <vector>
 
 #include "app/batch.h"

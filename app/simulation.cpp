@@ -78,6 +78,8 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
   force_.assign(n, Vec3::Zero());
   T_after_.resize(n);
   violation_.assign(n, 0.0);
+  tau_norm_.assign(n, 0.0);
+  adaptation_ratio_.assign(n, 0.0);
 
   ReadState();
   x_step_ = x_;
@@ -159,6 +161,30 @@ bool Simulation::ControlAndPhysics() {
   IntegrateAdaptiveLaws(model, scene_.dt, ctrl_, parallel_);
   ComputeControlInput(model, ctrl_, parallel_);
 
+  // apply forces (the paper's model M xdd + eta xd + tau_d = tau) and the per-robot figures
+  // of the step's metrics, split across the pool like the controller
+  parallel_(n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      tau_d_[i] = disturbance_[i].Eval(t);
+      force_[i] = ctrl_.tau[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
+      tau_norm_[i] = ctrl_.tau[i].norm();
+      violation_[i] = ctrl_.max_row[i] > 0.0
+                          ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
+                          : 0.0;
+      const double dt = scene_.dt;
+      adaptation_ratio_[i] = scene_.controller.gains[i].k_theta *
+                             Regressor(scene_.controller, ctrl_, i).squaredNorm() * dt * dt /
+                             scene_.robots[i].mass;
+    }
+  });
+  for (int i = 0; i < n; ++i)
+    if (!ctrl_.tau[i].allFinite()) {
+      stop_reason_ =
+          "non-finite control input at robot " + std::to_string(i) + " at t = " + Format(t) + " s";
+      return false;
+    }
+  UpdateMetrics();
+
   // check the separation of x(t): on a worker thread, when there is one, while the physics
   // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
   if (step_ % scene_.monitor.check_every == 0) {
@@ -171,18 +197,6 @@ bool Simulation::ControlAndPhysics() {
     else
       check();
   }
-
-  // apply forces: the paper's model M xdd + eta xd + tau_d = tau
-  for (int i = 0; i < n; ++i) {
-    if (!ctrl_.tau[i].allFinite()) {
-      stop_reason_ =
-          "non-finite control input at robot " + std::to_string(i) + " at t = " + Format(t) + " s";
-      return false;
-    }
-    tau_d_[i] = disturbance_[i].Eval(t);
-    force_[i] = ctrl_.tau[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
-  }
-  UpdateMetrics();
 
   // step Bullet and read the new state
   world_->ApplyForces(force_);
@@ -207,30 +221,23 @@ bool Simulation::ControlAndPhysics() {
 }
 
 void Simulation::UpdateMetrics() {
-  // metrics of the state at the step's start time and the input held over the step
+  // metrics of the state at the step's start time and the input held over the step, reduced
+  // serially in index order from the per-robot figures
   const int n = scene_.n_robots();
   StepMetrics m;
   m.time = time_;
   m.max_row = -std::numeric_limits<double>::infinity();
   double sum_tau = 0.0;
   for (int i = 0; i < n; ++i) {
-    const double tau = ctrl_.tau[i].norm();
-    m.max_tau = std::max(m.max_tau, tau);
-    sum_tau += tau;
+    m.max_tau = std::max(m.max_tau, tau_norm_[i]);
+    sum_tau += tau_norm_[i];
     m.max_row = std::max(m.max_row, ctrl_.max_row[i]);
-    violation_[i] = ctrl_.max_row[i] > 0.0
-                        ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
-                        : 0.0;
     m.max_violation = std::max(m.max_violation, violation_[i]);
     m.n_inside += violation_[i] <= scene_.inside_tolerance;
     m.n_inside_strict += ctrl_.max_row[i] <= 0.0;
     m.max_s = std::max(m.max_s, ctrl_.s[i].norm());
     m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
-    const auto Y = Regressor(scene_.controller, ctrl_, i);
-    const double dt = scene_.dt;
-    m.adaptation_step_ratio =
-        std::max(m.adaptation_step_ratio, scene_.controller.gains[i].k_theta * Y.squaredNorm() *
-                                              dt * dt / scene_.robots[i].mass);
+    m.adaptation_step_ratio = std::max(m.adaptation_step_ratio, adaptation_ratio_[i]);
   }
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished

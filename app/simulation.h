@@ -127,7 +127,7 @@ class Simulation {
   std::vector<RobotDisturbance> disturbance_;
   ControllerData ctrl_;
   std::vector<Vec3> x_, v_, x_step_, v_step_, tau_d_, force_, T_after_;
-  std::vector<double> violation_;
+  std::vector<double> violation_, tau_norm_, adaptation_ratio_;
   double time_ = 0.0;
   long step_ = 0;
   StepMetrics metrics_;
