@@ -16,33 +16,17 @@
 #include <thread>
 #include <vector>
 
+#include "tests/cli_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
+using Result = rt::test::CliResult;
+using rt::test::ReadFile;
 
 Result RunCli(const std::string& args, const std::string& env = "") {
-  const std::string command = env + " " + REGIONTRACK_BINARY + " " + args + " 2>&1";
-  Result result;
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return result;
-  char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
-  const int raw = ::pclose(pipe);
-  result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return result;
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
+  return rt::test::RunBinary(REGIONTRACK_BINARY, args, env);
 }
 
 size_t CountLines(const fs::path& path) {
