@@ -40,7 +40,8 @@ double MinSafeDistance(const Scene& scene) {
 
 }  // namespace
 
-Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options) : scene_(scene) {
+Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
+    : scene_(scene), safe_distance_r_(MinSafeDistance(scene)) {
   const int n = scene.n_robots();
   const int threads = sim_options.threads > 0
                           ? sim_options.threads
@@ -108,7 +109,7 @@ Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x,
   for (size_t i = 0; i < x.size(); ++i) T_after_[i] = frame.A * (x[i] - frame.origin);
   const SeparationReport t_space = t_monitor_->Check(T_after_);
   out.min_sep_T = t_space.min_clearance;
-  const double r = MinSafeDistance(scene_);
+  const double r = safe_distance_r_;
   if (t_space.exact && t_space.min_clearance <= r)
     reason = "robots " + std::to_string(t_space.pair_i) + " and " + std::to_string(t_space.pair_j) +
              " came within the safe distance r = " + Format(r) + " in T space (distance " +

@@ -120,6 +120,7 @@ class Simulation {
   void UpdateMetrics();
 
   const Scene& scene_;
+  const double safe_distance_r_;  // smallest r over the robots, T units
   std::unique_ptr<ThreadPool> pool_;
   ParallelFor parallel_ = SerialFor;
   std::unique_ptr<BulletWorld> world_;
