@@ -19,23 +19,9 @@ using rt::test::ReadFile;
 
 RunResult RunCli(const std::string& args) { return rt::test::RunBinary(REGIONTRACK_BINARY, args); }
 
-class CliTest : public ::testing::Test {
+class CliTest : public rt::test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("regiontrack_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path Write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
-  fs::path dir_;
+  CliTest() : TempDirTest("regiontrack_cli_") {}
 };
 
 std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml"; }

@@ -68,22 +68,9 @@ parameters:
 )";
 }
 
-class BatchCliTest : public ::testing::Test {
+class BatchCliTest : public rt::test::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("regiontrack_batch_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path Write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
+  BatchCliTest() : TempDirTest("regiontrack_batch_") {}
   /// Runs a study into dir_/out; expects success.
   void RunStudy(const fs::path& study, const std::string& out, const std::string& args = "",
                 const std::string& env = "") {
@@ -98,7 +85,6 @@ class BatchCliTest : public ::testing::Test {
       EXPECT_EQ(ta, tb) << file << " differs between " << a << " and " << b;
     }
   }
-  fs::path dir_;
 };
 
 TEST_F(BatchCliTest, WritesEveryOutput) {
