@@ -26,7 +26,10 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DREGIONTRACK_WARNINGS_AS_ERRORS=ON >/dev/null
+launcher=()
+# ccache, when installed, makes rebuilds of an unchanged tree (or a second checkout) nearly free.
+command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DREGIONTRACK_WARNINGS_AS_ERRORS=ON "${launcher[@]}" >/dev/null
 cmake --build build -j "$jobs"
 
 if [ "${1:-}" != "--no-run" ]; then
