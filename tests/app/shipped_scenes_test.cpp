@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "app/simulation.h"
+#include "app/sim/simulation.h"
 #include "scenes/scene_loader.h"
 
 namespace rt {

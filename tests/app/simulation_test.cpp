@@ -1,5 +1,5 @@
 // The closed loop in process: determinism, the step's bookkeeping, and safety stops.
-#include "app/simulation.h"
+#include "app/sim/simulation.h"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "app/simulation.h"
+#include "app/sim/simulation.h"
 #include "scenes/scene_loader.h"
 
 namespace rt {

@@ -1,6 +1,6 @@
-// Tests for app/batch_journal: records round-trip exactly, and a journal cut anywhere (a
+// Tests for app/study/journal: records round-trip exactly, and a journal cut anywhere (a
 // SIGKILL in the middle of a write) reads back as its complete lines and is cut there on resume.
-#include "app/batch_journal.h"
+#include "app/study/journal.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

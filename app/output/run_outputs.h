@@ -10,7 +10,7 @@
 #include <memory>
 #include <string>
 
-#include "app/simulation.h"
+#include "app/sim/simulation.h"
 
 namespace rt {
 

@@ -1,4 +1,4 @@
-#include "app/simulation.h"
+#include "app/sim/simulation.h"
 
 #include <algorithm>
 #include <chrono>

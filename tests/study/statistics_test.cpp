@@ -1,6 +1,6 @@
-// Tests for app/batch_stats: percentiles as numpy's default, Student t quantiles against
+// Tests for app/study/statistics: percentiles as numpy's default, Student t quantiles against
 // tabulated values, and the paired t confidence interval.
-#include "app/batch_stats.h"
+#include "app/study/statistics.h"
 
 #include <gtest/gtest.h>
 

@@ -9,22 +9,23 @@
 #include <string>
 #include <vector>
 
-#include "app/batch.h"
-#include "app/embedded_scenes.h"
+#include "app/cli/embedded_scenes.h"
+#include "app/common/exit_status.h"
+#include "app/study/batch.h"
 #ifdef REGIONTRACK_HAVE_RENDER
-#include "app/frame_recorder.h"
+#include "app/output/frame_recorder.h"
 #endif
-#include "app/run_outputs.h"
-#include "app/scene_checks.h"
-#include "app/simulation.h"
+#include "app/output/run_outputs.h"
+#include "app/sim/scene_checks.h"
+#include "app/sim/simulation.h"
 #include "scenes/scene_loader.h"
 
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;     // I/O or internal error
-constexpr int kExitBadInput = 2;  // scene or command-line error; nothing written
-constexpr int kExitStopped = 3;   // the run diverged or hit a safety stop
+using rt::kExitBadInput;
+using rt::kExitError;
+using rt::kExitOk;
+using rt::kExitStopped;
 
 rt::Scene Load(const std::string& path, const std::vector<std::string>& overrides) {
   if (path.empty())

@@ -2,14 +2,14 @@
 # `regiontrack batch` end to end (threads, MPI, kill and resume, failures, bad files).
 regiontrack_add_test(study_loader_test SOURCES study_loader_test.cpp LIBS regiontrack_scenes)
 regiontrack_add_test(study_sampler_test SOURCES study_sampler_test.cpp LIBS regiontrack_scenes)
-regiontrack_add_test(batch_stats_test SOURCES batch_stats_test.cpp LIBS regiontrack_app)
-regiontrack_add_test(batch_journal_test SOURCES batch_journal_test.cpp LIBS regiontrack_app)
+regiontrack_add_test(statistics_test SOURCES statistics_test.cpp LIBS regiontrack_study)
+regiontrack_add_test(journal_test SOURCES journal_test.cpp LIBS regiontrack_study)
 
 find_program(REGIONTRACK_MPIRUN NAMES mpirun mpiexec)
 if(NOT REGIONTRACK_MPIRUN OR NOT REGIONTRACK_HAVE_MPI)
   set(REGIONTRACK_MPIRUN "")
 endif()
-regiontrack_add_test(batch_cli_test SOURCES batch_cli_test.cpp LIBS regiontrack_app)
+regiontrack_add_test(batch_cli_test SOURCES batch_cli_test.cpp LIBS regiontrack_study)
 target_compile_definitions(batch_cli_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>"
                                                   REGIONTRACK_MPIRUN="${REGIONTRACK_MPIRUN}")
 add_dependencies(batch_cli_test regiontrack)

@@ -1,4 +1,4 @@
-#include "app/frame_recorder.h"
+#include "app/output/frame_recorder.h"
 
 #include <fmt/format.h>
 

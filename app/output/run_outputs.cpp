@@ -1,4 +1,4 @@
-#include "app/run_outputs.h"
+#include "app/output/run_outputs.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "app/simulation.h"
+#include "app/sim/simulation.h"
 #include "render/frame.h"
 
 namespace rt {

@@ -1,7 +1,7 @@
 #pragma once
 /// The processes of a batch study: one process, or the ranks of an MPI job.
 ///
-/// Every MPI call of regiontrack lives in app/batch_mpi.cpp, behind this interface; it is
+/// Every MPI call of regiontrack lives in app/study/cluster_mpi.cpp, behind this interface; it is
 /// compiled with MPI when CMake finds it (REGIONTRACK_HAVE_MPI) and MPI is started only when
 /// the process was launched by mpirun/srun, so a plain `regiontrack batch` never needs MPI.
 ///

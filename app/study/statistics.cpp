@@ -1,4 +1,4 @@
-#include "app/batch_stats.h"
+#include "app/study/statistics.h"
 
 #include <algorithm>
 #include <cmath>

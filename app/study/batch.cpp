@@ -1,4 +1,4 @@
-#include "app/batch.h"
+#include "app/study/batch.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -20,11 +20,12 @@
 #include <thread>
 #include <vector>
 
-#include "app/batch_cluster.h"
-#include "app/batch_journal.h"
-#include "app/batch_stats.h"
-#include "app/run_outputs.h"
-#include "app/simulation.h"
+#include "app/common/exit_status.h"
+#include "app/output/run_outputs.h"
+#include "app/sim/simulation.h"
+#include "app/study/cluster.h"
+#include "app/study/journal.h"
+#include "app/study/statistics.h"
 #include "scenes/scene_loader.h"
 #include "scenes/study_loader.h"
 #include "scenes/study_sampler.h"
@@ -35,10 +36,6 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 using Clock = std::chrono::steady_clock;
-
-constexpr int kExitOk = 0;
-constexpr int kExitError = 1;
-constexpr int kExitBadInput = 2;
 
 /// The metrics summarised per controller in summary.json.
 const std::vector<std::string> kMetrics = {"peak_tau_norm", "time_all_inside", "min_sep_T",

@@ -1,4 +1,4 @@
-#include "app/batch_journal.h"
+#include "app/study/journal.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "app/thread_pool.h"
+#include "app/common/thread_pool.h"
 #include "core/controller.h"
 #include "core/disturbance.h"
 #include "physics/bullet_world.h"

@@ -1,8 +1,8 @@
-// The one file of regiontrack that makes MPI calls (see app/batch_cluster.h).
+// The one file of regiontrack that makes MPI calls (see app/study/cluster.h).
 #include <cstdlib>
 #include <stdexcept>
 
-#include "app/batch_cluster.h"
+#include "app/study/cluster.h"
 
 #ifdef REGIONTRACK_HAVE_MPI
 #define OMPI_SKIP_MPICXX 1

@@ -1,4 +1,4 @@
-#include "app/thread_pool.h"
+#include "app/common/thread_pool.h"
 
 namespace rt {
 
