@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include "core/random.h"
@@ -40,8 +41,52 @@ double MinSafeDistance(const Scene& scene) {
 
 }  // namespace
 
-Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
-    : scene_(scene), safe_distance_r_(MinSafeDistance(scene)) {
+const char* StageName(Stage stage) {
+  switch (stage) {
+    case Stage::kController:
+      return "controller";
+    case Stage::kAdaptiveLaws:
+      return "adaptive_laws";
+    case Stage::kForces:
+      return "forces";
+    case Stage::kPhysics:
+      return "physics";
+    case Stage::kMonitors:
+      return "monitors";
+    case Stage::kMetrics:
+      return "metrics";
+    case Stage::kRecording:
+      return "recording";
+    case Stage::kCount:
+      break;
+  }
+  return "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// Adds the wall time from its construction (or the last Lap) to a stage.
+class StageClock {
+ public:
+  explicit StageClock(StageSeconds& seconds) : seconds_(seconds), last_(Clock::now()) {}
+  void Lap(Stage stage) {
+    const Clock::time_point now = Clock::now();
+    seconds_[static_cast<int>(stage)] += std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  StageSeconds& seconds_;
+  Clock::time_point last_;
+};
+
+}  // namespace
+
+Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
+    : scene_(std::move(scene_in)), safe_distance_r_(MinSafeDistance(scene_)) {
+  const Scene& scene = scene_;
   const int n = scene.n_robots();
   const int threads = sim_options.threads > 0
                           ? sim_options.threads
@@ -77,6 +122,7 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
   v_.resize(n);
   tau_d_.assign(n, Vec3::Zero());
   force_.assign(n, Vec3::Zero());
+  tau_applied_.assign(n, Vec3::Zero());
   T_after_.resize(n);
   violation_.assign(n, 0.0);
   tau_norm_.assign(n, 0.0);
@@ -123,13 +169,92 @@ void Simulation::CheckFinalSeparation() {
   if (reason && !stop_reason_) stop_reason_ = reason;
 }
 
+bool Simulation::PrepareControl() {
+  if (control_ready_) return !control_failure_;
+  control_ready_ = true;
+  control_failure_.reset();
+  const ControllerModel& model = scene_.controller;
+  const double t = time_;
+  StageClock clock(stage_seconds_);
+  // tracking terms at (t, x, v), the adaptive laws, the input
+  try {
+    ComputeTrackingTerms(model, t, x_, v_, ctrl_, parallel_);
+  } catch (const SingularTransformError& e) {
+    control_failure_ = e.what();
+    return false;
+  }
+  if (ctrl_.safety_violated) {
+    control_failure_ = "the controller saw robots " + std::to_string(ctrl_.min_sep_pair[0]) +
+                       " and " + std::to_string(ctrl_.min_sep_pair[1]) +
+                       " within the safe distance in T space (" + Format(ctrl_.min_sep_T) +
+                       ") at t = " + Format(t) + " s";
+    return false;
+  }
+  clock.Lap(Stage::kController);
+  IntegrateAdaptiveLaws(model, scene_.dt, ctrl_, parallel_);
+  clock.Lap(Stage::kAdaptiveLaws);
+  ComputeControlInput(model, ctrl_, parallel_);
+  clock.Lap(Stage::kController);
+  return true;
+}
+
+const std::vector<Vec3>& Simulation::ComputeControl() {
+  if (stop_reason_) throw std::logic_error("the run has stopped: " + *stop_reason_);
+  if (!PrepareControl()) throw std::runtime_error(*control_failure_);
+  return ctrl_.tau;
+}
+
 bool Simulation::Step() {
   metrics_fresh_ = false;
   if (stop_reason_) return false;
+  if (!PrepareControl()) {
+    stop_reason_ = control_failure_;
+    return false;
+  }
+  const int n = scene_.n_robots();
+  for (int i = 0; i < n; ++i)
+    if (!ctrl_.tau[i].allFinite()) {
+      stop_reason_ = "non-finite control input at robot " + std::to_string(i) +
+                     " at t = " + Format(time_) + " s";
+      return false;
+    }
+  std::copy(ctrl_.tau.begin(), ctrl_.tau.end(), tau_applied_.begin());
+  return Advance();
+}
+
+bool Simulation::Step(std::span<const Vec3> tau) {
+  const int n = scene_.n_robots();
+  if (static_cast<int>(tau.size()) != n)
+    throw std::invalid_argument("Simulation::Step: tau has " + std::to_string(tau.size()) +
+                                " entries, the scene has " + std::to_string(n) + " robots");
+  for (int i = 0; i < n; ++i)
+    if (!tau[i].allFinite())
+      throw std::invalid_argument("Simulation::Step: non-finite input for robot " +
+                                  std::to_string(i));
+  metrics_fresh_ = false;
+  if (stop_reason_) return false;
+  // the built-in law's terms and estimates advance with the state whatever input is applied
+  if (!PrepareControl()) {
+    stop_reason_ = control_failure_;
+    return false;
+  }
+  if (tau.data() != tau_applied_.data()) std::copy(tau.begin(), tau.end(), tau_applied_.begin());
+  if (scene_.dim == 2)
+    for (Vec3& t : tau_applied_) t.z() = 0.0;
+  return Advance();
+}
+
+bool Simulation::Advance() {
+  const double t = time_;
   x_step_ = x_;
   v_step_ = v_;
-  const bool ok = ControlAndPhysics();
+  ApplyForces(t);
+  UpdateMetrics();
+  StartMonitors(t);
+  const bool ok = StepPhysics();
   if (pool_) pool_->WaitAsync();  // the separation check of x(t) overlapped the physics step
+  stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
+  monitor_seconds_ = 0.0;
   if (!ok) return false;
   if (monitor_reason_) stop_reason_ = monitor_reason_;
   metrics_.min_sep_T = separation_.min_sep_T;
@@ -140,91 +265,79 @@ bool Simulation::Step() {
   return !stop_reason_;
 }
 
-bool Simulation::ControlAndPhysics() {
-  const double t = time_;
-  const ControllerModel& model = scene_.controller;
+void Simulation::ApplyForces(double t) {
+  // the paper's model M xdd + eta xd + tau_d = tau, split across the pool like the controller
+  StageClock clock(stage_seconds_);
   const int n = scene_.n_robots();
-
-  // compute control: tracking terms at (t, x, v), adaptive laws, input
-  try {
-    ComputeTrackingTerms(model, t, x_, v_, ctrl_, parallel_);
-  } catch (const SingularTransformError& e) {
-    stop_reason_ = e.what();
-    return false;
-  }
-  if (ctrl_.safety_violated) {
-    stop_reason_ = "the controller saw robots " + std::to_string(ctrl_.min_sep_pair[0]) + " and " +
-                   std::to_string(ctrl_.min_sep_pair[1]) +
-                   " within the safe distance in T space (" + Format(ctrl_.min_sep_T) +
-                   ") at t = " + Format(t) + " s";
-    return false;
-  }
-  IntegrateAdaptiveLaws(model, scene_.dt, ctrl_, parallel_);
-  ComputeControlInput(model, ctrl_, parallel_);
-
-  // apply forces (the paper's model M xdd + eta xd + tau_d = tau) and the per-robot figures
-  // of the step's metrics, split across the pool like the controller
   parallel_(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       tau_d_[i] = disturbance_[i].Eval(t);
-      force_[i] = ctrl_.tau[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
-      tau_norm_[i] = ctrl_.tau[i].norm();
+      force_[i] = tau_applied_[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
+    }
+  });
+  clock.Lap(Stage::kForces);
+}
+
+void Simulation::StartMonitors(double t) {
+  // check the separation of x(t): on a worker thread, when there is one, while the physics
+  // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
+  if (step_ % scene_.monitor.check_every != 0) return;
+  auto check = [this, t] {
+    const Clock::time_point start = Clock::now();
+    monitor_reason_.reset();
+    separation_ = MeasureSeparation(x_step_, t, monitor_reason_);
+    monitor_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
+  };
+  if (pool_)
+    pool_->Async(check);
+  else
+    check();
+}
+
+bool Simulation::StepPhysics() {
+  // step Bullet and read the new state
+  StageClock clock(stage_seconds_);
+  const int n = scene_.n_robots();
+  world_->ApplyForces(force_);
+  world_->Step();
+  ++step_;
+  time_ = static_cast<double>(step_) * scene_.dt;
+  control_ready_ = false;
+  ReadState();
+  bool ok = true;
+  for (int i = 0; i < n && ok; ++i) {
+    if (!x_[i].allFinite() || !v_[i].allFinite()) {
+      stop_reason_ =
+          "non-finite state of robot " + std::to_string(i) + " at t = " + Format(time_) + " s";
+      ok = false;
+    } else if (x_[i].norm() > scene_.monitor.bounds) {
+      stop_reason_ = "robot " + std::to_string(i) + " left the bounds (" +
+                     Format(scene_.monitor.bounds) + " m from the origin) at t = " + Format(time_) +
+                     " s";
+      ok = false;
+    }
+  }
+  clock.Lap(Stage::kPhysics);
+  return ok;
+}
+
+void Simulation::UpdateMetrics() {
+  // metrics of the state at the step's start time and the input held over the step: per-robot
+  // figures split across the pool, reduced serially in index order
+  StageClock clock(stage_seconds_);
+  const int n = scene_.n_robots();
+  parallel_(n, [&](int begin, int end) {
+    const double dt = scene_.dt;
+    for (int i = begin; i < end; ++i) {
+      tau_norm_[i] = tau_applied_[i].norm();
       violation_[i] = ctrl_.max_row[i] > 0.0
                           ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
                           : 0.0;
-      const double dt = scene_.dt;
       adaptation_ratio_[i] = scene_.controller.gains[i].k_theta *
                              Regressor(scene_.controller, ctrl_, i).squaredNorm() * dt * dt /
                              scene_.robots[i].mass;
     }
   });
-  for (int i = 0; i < n; ++i)
-    if (!ctrl_.tau[i].allFinite()) {
-      stop_reason_ =
-          "non-finite control input at robot " + std::to_string(i) + " at t = " + Format(t) + " s";
-      return false;
-    }
-  UpdateMetrics();
-
-  // check the separation of x(t): on a worker thread, when there is one, while the physics
-  // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
-  if (step_ % scene_.monitor.check_every == 0) {
-    auto check = [this, t] {
-      monitor_reason_.reset();
-      separation_ = MeasureSeparation(x_step_, t, monitor_reason_);
-    };
-    if (pool_)
-      pool_->Async(check);
-    else
-      check();
-  }
-
-  // step Bullet and read the new state
-  world_->ApplyForces(force_);
-  world_->Step();
-  ++step_;
-  time_ = static_cast<double>(step_) * scene_.dt;
-  ReadState();
-  for (int i = 0; i < n; ++i) {
-    if (!x_[i].allFinite() || !v_[i].allFinite()) {
-      stop_reason_ =
-          "non-finite state of robot " + std::to_string(i) + " at t = " + Format(time_) + " s";
-      return false;
-    }
-    if (x_[i].norm() > scene_.monitor.bounds) {
-      stop_reason_ = "robot " + std::to_string(i) + " left the bounds (" +
-                     Format(scene_.monitor.bounds) + " m from the origin) at t = " + Format(time_) +
-                     " s";
-      return false;
-    }
-  }
-  return true;
-}
-
-void Simulation::UpdateMetrics() {
-  // metrics of the state at the step's start time and the input held over the step, reduced
-  // serially in index order from the per-robot figures
-  const int n = scene_.n_robots();
   StepMetrics m;
   m.time = time_;
   m.max_row = -std::numeric_limits<double>::infinity();
@@ -242,6 +355,7 @@ void Simulation::UpdateMetrics() {
   }
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
+  clock.Lap(Stage::kMetrics);
 }
 
 RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
@@ -265,6 +379,7 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   const long total = scene.steps();
   std::optional<double> last_not_inside, last_not_inside_strict;
   bool warned_adaptation = false;
+  double recording_seconds = 0.0;
   StepMetrics last;
   last.max_row = 0.0;
   while (sim.step_index() < total) {
@@ -294,13 +409,17 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
                                    Format(m.adaptation_step_ratio) + " at t = " + Format(m.time) +
                                    " s (the discrete adaptive law is stable below about 4)");
       }
+      const Clock::time_point recording = Clock::now();
       for (RunObserver* o : observers) o->OnStep(sim);
+      recording_seconds += std::chrono::duration<double>(Clock::now() - recording).count();
     }
     if (!ok) break;
   }
   const auto end = std::chrono::steady_clock::now();
 
   summary.steps = sim.step_index();
+  summary.stage_seconds = sim.stage_seconds();
+  summary.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_seconds;
   summary.wall_seconds = std::chrono::duration<double>(end - start).count();
   summary.realtime_factor = summary.wall_seconds > 0.0 ? sim.time() / summary.wall_seconds : 0.0;
   summary.completed = !sim.stop_reason() && sim.step_index() >= total;

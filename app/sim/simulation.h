@@ -7,9 +7,16 @@
 ///   -> integrate adaptive laws -> compute control input -> apply forces (tau - eta v - tau_d)
 ///   -> step Bullet -> check separation (FCL, world and T space) -> update metrics.
 /// Observers (recorder, renderer, progress) read a Simulation and never write it.
+///
+/// The step is split for callers that bring their own input (the Python module, tests):
+/// ComputeControl() gives the built-in law's input for the current state without advancing
+/// anything, Step(tau) applies any input through the same plant (Bullet, damping,
+/// disturbances, monitors, metrics), and Step() is Step(ComputeControl()) bit for bit.
+#include <array>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -40,6 +47,24 @@ struct StepMetrics {
   double adaptation_step_ratio = 0.0;  ///< max_i k_theta |Y_i|^2 dt^2 / M_i (stable below ~4)
 };
 
+/// The stages of a step whose wall time is accumulated (MuJoCo's timers): steady_clock reads
+/// only, no allocation. kRecording is the observers' time, kept by RunScene.
+enum class Stage : int {
+  kController,    ///< tracking terms and the control input (core stages 1 and 3)
+  kAdaptiveLaws,  ///< the semi-implicit adaptive step (core stage 2)
+  kForces,        ///< disturbances and tau - eta v - tau_d per robot
+  kPhysics,       ///< Bullet step, state read-back and its checks
+  kMonitors,      ///< both FCL separation monitors (on a worker thread when the pool has one)
+  kMetrics,       ///< per-robot figures and their reduction
+  kRecording,     ///< observers (recorder, progress, frames)
+  kCount
+};
+inline constexpr int kStageCount = static_cast<int>(Stage::kCount);
+/// Name of a stage as written to summary.json's stage_seconds.
+const char* StageName(Stage stage);
+/// Accumulated wall seconds per stage.
+using StageSeconds = std::array<double, kStageCount>;
+
 /// What a finished (or stopped) run reports: the keys of summary.json.
 struct RunSummary {
   std::string scene, controller;
@@ -68,6 +93,7 @@ struct RunSummary {
   bool success = false;
   std::optional<std::string> failure_reason;
   std::vector<std::string> warnings;
+  StageSeconds stage_seconds{};  ///< wall time per stage over the run (not deterministic)
 };
 
 /// How a simulation uses the machine. Results are bit-identical for every setting.
@@ -76,13 +102,33 @@ struct SimulationOptions {
   int parallel_min_robots = 2000;  ///< below this a run stays on one thread (sync costs more)
 };
 
+/// Holds its own copy of the scene: `Simulation sim(LoadSceneFile(...))` is safe.
 class Simulation {
  public:
-  explicit Simulation(const Scene& scene, const SimulationOptions& options = {});
+  explicit Simulation(Scene scene, const SimulationOptions& options = {});
   ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
 
-  /// One closed-loop step of dt. Returns false when the run must stop (reason in stop_reason()).
+  /// The built-in law's input tau_i (N, one per robot) for the current state x(time()),
+  /// v(time()): tracking terms, the semi-implicit adaptive step and the input, as Step()
+  /// computes them. Advances nothing: time, state, metrics and the estimates the next step
+  /// starts from stay as they are, and a second call returns the same values (the terms are
+  /// computed once per state and kept; controller() shows them). Throws std::runtime_error
+  /// when the law cannot be evaluated at this state (singular region transform, a pair within
+  /// r: Step() would stop the run with the same reason) and std::logic_error after a stop.
+  const std::vector<Vec3>& ComputeControl();
+  /// One closed-loop step of dt with the built-in law: Step(ComputeControl()), bit for bit,
+  /// except that a non-finite built-in input stops the run instead of throwing. Returns false
+  /// when the run must stop (reason in stop_reason()).
   bool Step();
+  /// One step of dt applying `tau` (N, one per robot, z ignored in 2D) through the same plant:
+  /// damping, disturbances, Bullet, both monitors, metrics. The built-in law's terms and
+  /// adaptive estimates still advance with the state exactly as in Step() (the estimates
+  /// follow the measured state, whatever input drove it), so switching back to Step() later
+  /// continues the adaptive law without a jump. Throws std::invalid_argument naming the robot
+  /// when tau has the wrong size or a non-finite entry (nothing is advanced then).
+  bool Step(std::span<const Vec3> tau);
 
   const Scene& scene() const { return scene_; }
   double time() const { return time_; }
@@ -93,8 +139,13 @@ class Simulation {
   const std::vector<Vec3>& velocities() const { return v_step_; }
   const std::vector<Vec3>& disturbances() const { return tau_d_; }  ///< of the last step
   const StepMetrics& metrics() const { return metrics_; }
-  /// Control input of the last step (ctrl_.tau) and the per-robot world distance to the region.
+  /// The input applied in the last step (the built-in law's ctrl_.tau unless Step(tau) was
+  /// given another one), N.
+  const std::vector<Vec3>& applied_input() const { return tau_applied_; }
+  /// Per-robot world distance to the region at the last step's start.
   const std::vector<double>& robot_violation() const { return violation_; }
+  /// Wall seconds per stage accumulated over the steps so far (kRecording stays 0 here).
+  const StageSeconds& stage_seconds() const { return stage_seconds_; }
   const std::optional<std::string>& stop_reason() const { return stop_reason_; }
   /// True when the last Step() got as far as computing the control input (metrics() is its).
   bool step_metrics_fresh() const { return metrics_fresh_; }
@@ -116,10 +167,17 @@ class Simulation {
   /// Both monitors on positions x at time t; a T-space violation goes to `reason`.
   Separation MeasureSeparation(const std::vector<Vec3>& x, double t,
                                std::optional<std::string>& reason);
-  bool ControlAndPhysics();
+  /// The built-in law at the current state, once per state; false (reason in
+  /// control_failure_) when it cannot be evaluated.
+  bool PrepareControl();
+  /// The stages of a step after the input is known (tau_applied_).
+  bool Advance();
+  void ApplyForces(double t);
   void UpdateMetrics();
+  void StartMonitors(double t);
+  bool StepPhysics();
 
-  const Scene& scene_;
+  Scene scene_;
   const double safe_distance_r_;  // smallest r over the robots, T units
   std::unique_ptr<ThreadPool> pool_;
   ParallelFor parallel_ = SerialFor;
@@ -127,12 +185,16 @@ class Simulation {
   std::unique_ptr<SeparationMonitor> world_monitor_, t_monitor_;
   std::vector<RobotDisturbance> disturbance_;
   ControllerData ctrl_;
-  std::vector<Vec3> x_, v_, x_step_, v_step_, tau_d_, force_, T_after_;
+  std::vector<Vec3> x_, v_, x_step_, v_step_, tau_d_, force_, T_after_, tau_applied_;
   std::vector<double> violation_, tau_norm_, adaptation_ratio_;
   double time_ = 0.0;
   long step_ = 0;
   StepMetrics metrics_;
   bool metrics_fresh_ = false;
+  bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
+  std::optional<std::string> control_failure_;
+  StageSeconds stage_seconds_{};
+  double monitor_seconds_ = 0.0;  // written by the monitor task, read after WaitAsync
   Separation separation_;
   std::optional<std::string> monitor_reason_;
   std::optional<std::string> stop_reason_;

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "scenes/scene_loader.h"
 
@@ -89,6 +91,95 @@ TEST(Simulation, StepsAdvanceTimeExactlyAndMetricsDescribeTheStepStart) {
   double max_tau = 0.0;
   for (const Vec3& tau : sim.controller().tau) max_tau = std::max(max_tau, tau.norm());
   EXPECT_EQ(sim.metrics().max_tau, max_tau);
+}
+
+Scene Paper2d(const std::vector<std::string>& overrides = {}) {
+  return LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml", overrides);
+}
+
+/// Everything a step leaves behind, bit for bit: state, input, estimates, metrics.
+uint64_t StepHash(const Simulation& sim) {
+  StateHash h;
+  h.OnStep(sim);
+  uint64_t bits[6];
+  const StepMetrics& m = sim.metrics();
+  const double more[6] = {m.max_tau, m.mean_tau,  m.max_row,
+                          m.max_s,   m.max_dzeta, m.adaptation_step_ratio};
+  std::memcpy(bits, more, sizeof bits);
+  uint64_t hash = h.hash;
+  for (uint64_t b : bits) hash = (hash ^ b) * 1099511628211ULL;
+  const ControllerData& c = sim.controller();
+  for (size_t i = 0; i < c.theta_hat.size(); ++i) {
+    const double est[4] = {c.theta_hat[i][0], c.theta_hat[i][1], c.beta_hat[i], c.delta[i]};
+    uint64_t e[4];
+    std::memcpy(e, est, sizeof e);
+    for (uint64_t b : e) hash = (hash ^ b) * 1099511628211ULL;
+  }
+  return hash;
+}
+
+// Step() is Step(ComputeControl()) bit for bit, adaptive estimates included, and
+// ComputeControl() advances nothing.
+TEST(Simulation, ApplyingComputeControlReproducesStepBitForBit) {
+  for (const char* controller : {"proposed", "conventional"}) {
+    const Scene scene = Paper2d({"duration=0.5", std::string("controller.type=") + controller});
+    Simulation builtin(scene), external(scene);
+    for (long k = 0; k < scene.steps(); ++k) {
+      const double t = external.time();
+      const std::vector<Vec3> first = external.ComputeControl();
+      const std::vector<Vec3>& second = external.ComputeControl();  // idempotent
+      ASSERT_EQ(first.size(), second.size());
+      for (size_t i = 0; i < first.size(); ++i) ASSERT_TRUE(first[i] == second[i]);
+      ASSERT_EQ(external.time(), t);  // nothing advanced
+      ASSERT_TRUE(builtin.Step());
+      ASSERT_TRUE(external.Step(first));
+      ASSERT_EQ(StepHash(builtin), StepHash(external)) << controller << " step " << k;
+      for (size_t i = 0; i < first.size(); ++i)
+        ASSERT_TRUE(builtin.applied_input()[i] == external.applied_input()[i]);
+    }
+  }
+}
+
+// An external input drives the plant; the built-in law's estimates still advance with the
+// measured state (documented in simulation.h).
+TEST(Simulation, ExternalInputDrivesThePlantAndTheEstimatesFollowTheState) {
+  const Scene scene = Smoke({"duration=0.2"});
+  Simulation sim(scene);
+  const std::vector<Vec3> push(scene.n_robots(), Vec3(2.0, 0.0, 0.0));
+  const Vec2 theta0 = sim.controller().theta_hat[0];
+  for (long k = 0; k < scene.steps(); ++k) ASSERT_TRUE(sim.Step(push));
+  EXPECT_EQ(sim.metrics().max_tau, 2.0);  // the metrics describe the applied input
+  EXPECT_TRUE(sim.applied_input()[1] == push[1]);
+  EXPECT_NE(sim.controller().theta_hat[0], theta0);
+  // a constant push against damping: every robot moved in +x from its start
+  for (int i = 0; i < scene.n_robots(); ++i)
+    EXPECT_GT(sim.velocities()[i].x(), scene.robots[i].velocity.x()) << i;
+}
+
+TEST(Simulation, ExternalInputIsValidatedNamingTheRobot) {
+  const Scene scene = Smoke();
+  Simulation sim(scene);
+  std::vector<Vec3> tau(scene.n_robots(), Vec3::Zero());
+  tau[2].y() = std::numeric_limits<double>::quiet_NaN();
+  try {
+    sim.Step(tau);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("robot 2"), std::string::npos) << e.what();
+  }
+  tau.pop_back();
+  EXPECT_THROW(sim.Step(tau), std::invalid_argument);
+  EXPECT_EQ(sim.step_index(), 0);  // nothing advanced
+}
+
+// A Simulation owns its scene, so one built from a temporary cannot dangle (ASan build:
+// `cmake --preset debug-asan`); the observers that keep a `const Scene&` refuse temporaries
+// (tests/app/lifetime_test.cpp).
+TEST(Simulation, OwnsItsSceneSoATemporaryIsSafe) {
+  static_assert(std::is_constructible_v<Simulation, Scene&&>);
+  Simulation sim(Smoke({"duration=0.05"}));
+  for (long k = 0; k < 50; ++k) ASSERT_TRUE(sim.Step());
+  EXPECT_EQ(sim.scene().name, Smoke().name);
 }
 
 TEST(Simulation, SmokeSceneSucceeds) {
