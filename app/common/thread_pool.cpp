@@ -1,5 +1,7 @@
 #include "app/common/thread_pool.h"
 
+#include <algorithm>
+
 namespace rt {
 
 ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
@@ -9,7 +11,11 @@ ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
 
 ThreadPool::~ThreadPool() {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [&] {
+      return std::none_of(workers_.begin(), workers_.end(),
+                          [](const Worker& w) { return w.has_job; });
+    });
     stop_ = true;
   }
   wake_.notify_all();
@@ -19,59 +25,101 @@ ThreadPool::~ThreadPool() {
 void ThreadPool::Loop(int index) {
   Worker& w = workers_[index];
   for (;;) {
-    std::function<void()> job;
+    TaskRef job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return stop_ || w.has_job; });
       if (!w.has_job) return;  // stop_ with nothing left to do
-      job = std::move(w.job);
+      job = w.job;
     }
-    job();
+    std::exception_ptr error;
+    try {
+      job();
+    } catch (...) {
+      error = std::current_exception();
+    }
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      w.error = error;
       w.has_job = false;
     }
     done_.notify_all();
   }
 }
 
-void ThreadPool::Post(int index, std::function<void()> job) {
+void ThreadPool::Start(int worker, TaskRef task) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    workers_[index].job = std::move(job);
-    workers_[index].has_job = true;
+    workers_[worker].job = task;
+    workers_[worker].has_job = true;
+    workers_[worker].error = nullptr;
   }
   wake_.notify_all();
 }
 
-void ThreadPool::Wait(int index) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_.wait(lock, [&] { return !workers_[index].has_job; });
+void ThreadPool::Wait(int worker) {
+  std::exception_ptr error;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [&] { return !workers_[worker].has_job; });
+    std::swap(error, workers_[worker].error);
+  }
+  if (error) std::rethrow_exception(error);
 }
 
-void ThreadPool::For(int n, const std::function<void(int, int)>& body) {
+namespace {
+
+/// One chunk of a For: what a worker runs (lives on the caller's stack until For returns).
+struct Chunk {
+  RangeBody* body;
+  int begin, end;
+  void operator()() const { (*body)(begin, end); }
+};
+
+}  // namespace
+
+void ThreadPool::For(int n, RangeBody body) {
   const int parts = std::min(size(), std::max(n, 1));
   if (parts <= 1) {
     if (n > 0) body(0, n);
     return;
   }
-  auto bound = [n, parts](int k) { return static_cast<int>(static_cast<long>(n) * k / parts); };
-  for (int k = 1; k < parts; ++k)
-    Post(k - 1, [&body, b = bound(k), e = bound(k + 1)] { body(b, e); });
-  body(0, bound(1));
-  for (int k = 1; k < parts; ++k) Wait(k - 1);
+  constexpr int kMaxInline = 64;  // chunks kept on the stack; more threads than this share
+  const int used = std::min(parts, kMaxInline);
+  auto bound = [n, used](int k) { return static_cast<int>(static_cast<long>(n) * k / used); };
+  Chunk chunks[kMaxInline];
+  for (int k = 1; k < used; ++k) {
+    chunks[k] = Chunk{&body, bound(k), bound(k + 1)};
+    Start(k - 1, TaskRef(chunks[k]));
+  }
+  std::exception_ptr first;
+  try {
+    body(0, bound(1));
+  } catch (...) {
+    first = std::current_exception();
+  }
+  for (int k = 1; k < used; ++k) {
+    try {
+      Wait(k - 1);
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
 }
 
 ParallelFor ThreadPool::AsParallelFor() {
-  return [this](int n, const std::function<void(int, int)>& body) { For(n, body); };
+  return ParallelFor{this, [](void* pool, int n, RangeBody body) {
+                       static_cast<ThreadPool*>(pool)->For(n, body);
+                     }};
 }
 
-void ThreadPool::Async(std::function<void()> task) {
+void ThreadPool::Async(TaskRef task) {
   if (workers_.empty()) {
     task();
     return;
   }
-  Post(static_cast<int>(workers_.size()) - 1, std::move(task));
+  Start(static_cast<int>(workers_.size()) - 1, task);
 }
 
 void ThreadPool::WaitAsync() {

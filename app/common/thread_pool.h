@@ -1,50 +1,82 @@
 #pragma once
-/// A small persistent thread pool for the per-step loops of one simulation.
+/// The one thread pool of regiontrack: the per-step loops of one simulation (core's
+/// ParallelFor), the separation monitor overlapping the physics step, and the workers of a
+/// study (app/common/task_queue.h).
 ///
-/// Hand-written rather than taken from a library: the step needs two things only, a blocking
-/// parallel-for over robots (core's ParallelFor) and one asynchronous task (the separation
-/// monitor overlapping the physics step), with a per-step synchronisation cost of a few
-/// microseconds; Debian's TBB would add a large dependency for that.
+/// Hand-written rather than taken from a library: the step needs a blocking parallel-for over
+/// robots and one asynchronous task with a per-step synchronisation cost of a few microseconds,
+/// and nothing on the step's path may allocate; Debian's TBB would add a large dependency for
+/// that. Tasks are non-owning references (function pointer + context, like Box2D's
+/// b2TaskCallback), so starting one never allocates. An exception thrown by a task is caught
+/// on its thread and rethrown to the caller by the call that waits for it (never
+/// std::terminate).
 #include <condition_variable>
-#include <functional>
+#include <exception>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "core/parallel.h"
 
 namespace rt {
 
+/// A non-owning reference to a callable `void()`; the callable must outlive the task.
+class TaskRef {
+ public:
+  TaskRef() = default;
+  template <class F, class = std::enable_if_t<!std::is_same_v<std::remove_cvref_t<F>, TaskRef> &&
+                                              std::is_invocable_v<F&>>>
+  TaskRef(F& task)  // NOLINT(google-explicit-constructor)
+      : object_(static_cast<void*>(&task)),
+        call_([](void* object) { (*static_cast<F*>(object))(); }) {}
+  TaskRef(void (*call)(void* context), void* context) : object_(context), call_(call) {}
+
+  void operator()() const { call_(object_); }
+  explicit operator bool() const { return call_ != nullptr; }
+
+ private:
+  void* object_ = nullptr;
+  void (*call_)(void* object) = nullptr;
+};
+
 class ThreadPool {
  public:
   /// `threads` >= 1 threads in all: the caller plus threads - 1 workers.
   explicit ThreadPool(int threads);
+  /// Waits for every started task (their exceptions are dropped), then joins the workers.
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int size() const { return static_cast<int>(workers_.size()) + 1; }
+  int workers() const { return static_cast<int>(workers_.size()); }
 
   /// Runs body over [0, n) split into size() contiguous chunks (the caller runs the first) and
-  /// returns when all are done. Must not be called while an Async task runs.
-  void For(int n, const std::function<void(int, int)>& body);
-  /// A ParallelFor bound to this pool.
+  /// returns when all are done; rethrows the exception of the lowest chunk that threw. Must not
+  /// be called while a started task runs.
+  void For(int n, RangeBody body);
+  /// A ParallelFor bound to this pool (For), for core/.
   ParallelFor AsParallelFor();
 
+  /// Starts `task` on worker `worker` (0 <= worker < workers()), which must be idle.
+  void Start(int worker, TaskRef task);
+  /// Waits for worker `worker`'s task and rethrows its exception, if any.
+  void Wait(int worker);
+
   /// Starts `task` on the last worker (or runs it at once when the pool has no worker).
-  void Async(std::function<void()> task);
-  /// Waits for the task started by Async.
+  void Async(TaskRef task);
+  /// Waits for the task started by Async and rethrows its exception.
   void WaitAsync();
 
  private:
   struct Worker {
     std::thread thread;
-    std::function<void()> job;
+    TaskRef job;
     bool has_job = false;
+    std::exception_ptr error;
   };
   void Loop(int index);
-  void Post(int index, std::function<void()> job);
-  void Wait(int index);
 
   std::mutex mutex_;
   std::condition_variable wake_, done_;

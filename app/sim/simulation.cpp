@@ -282,16 +282,19 @@ void Simulation::StartMonitors(double t) {
   // check the separation of x(t): on a worker thread, when there is one, while the physics
   // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
   if (step_ % scene_.monitor.check_every != 0) return;
-  auto check = [this, t] {
-    const Clock::time_point start = Clock::now();
-    monitor_reason_.reset();
-    separation_ = MeasureSeparation(x_step_, t, monitor_reason_);
-    monitor_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
-  };
+  monitor_time_ = t;
+  const TaskRef task([](void* self) { static_cast<Simulation*>(self)->RunMonitors(); }, this);
   if (pool_)
-    pool_->Async(check);
+    pool_->Async(task);
   else
-    check();
+    task();
+}
+
+void Simulation::RunMonitors() {
+  const Clock::time_point start = Clock::now();
+  monitor_reason_.reset();
+  separation_ = MeasureSeparation(x_step_, monitor_time_, monitor_reason_);
+  monitor_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
 }
 
 bool Simulation::StepPhysics() {

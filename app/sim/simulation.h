@@ -175,6 +175,7 @@ class Simulation {
   void ApplyForces(double t);
   void UpdateMetrics();
   void StartMonitors(double t);
+  void RunMonitors();  // the monitor task: both monitors on x_step_ at monitor_time_
   bool StepPhysics();
 
   Scene scene_;
@@ -194,6 +195,7 @@ class Simulation {
   bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
   std::optional<std::string> control_failure_;
   StageSeconds stage_seconds_{};
+  double monitor_time_ = 0.0;     // s, the time of x_step_ the monitor task checks
   double monitor_seconds_ = 0.0;  // written by the monitor task, read after WaitAsync
   Separation separation_;
   std::optional<std::string> monitor_reason_;

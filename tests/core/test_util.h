@@ -6,6 +6,7 @@
 /// 1e-6 (relative to the size of the quantity) leave a wide margin and still catch any wrong
 /// factor or sign.
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <vector>
 #include "core/parallel.h"
@@ -81,14 +82,18 @@ namespace rt::test {
 /// A ParallelFor that runs [0, n) in `chunks` uneven pieces, last piece first, on the calling
 /// thread: any result that depends on how a loop is split or ordered shows up against SerialFor.
 inline ParallelFor ChunkedFor(int chunks) {
-  return [chunks](int n, const std::function<void(int, int)>& body) {
-    std::vector<int> bounds{0};
-    for (int k = 1; k < chunks; ++k)
-      bounds.push_back(static_cast<int>(static_cast<long>(n) * k * k / (chunks * chunks)));
-    bounds.push_back(n);
-    for (int k = chunks - 1; k >= 0; --k)
-      if (bounds[k] < bounds[k + 1]) body(bounds[k], bounds[k + 1]);
-  };
+  // the chunk count travels in the context pointer (a ParallelFor holds no state of its own)
+  return ParallelFor{
+      reinterpret_cast<void*>(static_cast<std::intptr_t>(chunks)),
+      [](void* context, int n, RangeBody body) {
+        const int parts = static_cast<int>(reinterpret_cast<std::intptr_t>(context));
+        std::vector<int> bounds{0};
+        for (int k = 1; k < parts; ++k)
+          bounds.push_back(static_cast<int>(static_cast<long>(n) * k * k / (parts * parts)));
+        bounds.push_back(n);
+        for (int k = parts - 1; k >= 0; --k)
+          if (bounds[k] < bounds[k + 1]) body(bounds[k], bounds[k + 1]);
+      }};
 }
 
 }  // namespace rt::test

@@ -1,0 +1,83 @@
+// The one thread pool: every index exactly once, results independent of the thread count,
+// exceptions from any chunk or task reach the caller (never std::terminate).
+#include "app/common/thread_pool.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <stdexcept>
+#include <vector>
+
+namespace rt {
+namespace {
+
+TEST(ThreadPool, ForCoversEveryIndexOnceForEveryThreadCount) {
+  for (int threads : {1, 2, 3, 5}) {
+    ThreadPool pool(threads);
+    for (int n : {0, 1, 2, 7, 1000}) {
+      std::vector<int> hits(static_cast<size_t>(n), 0);
+      pool.For(n, [&](int begin, int end) {
+        for (int i = begin; i < end; ++i) ++hits[static_cast<size_t>(i)];
+      });
+      for (int i = 0; i < n; ++i) ASSERT_EQ(hits[static_cast<size_t>(i)], 1) << threads << " " << n;
+    }
+  }
+}
+
+TEST(ThreadPool, AsParallelForRunsThroughThePool) {
+  ThreadPool pool(3);
+  const ParallelFor parallel = pool.AsParallelFor();
+  std::vector<double> out(100, 0.0);
+  parallel(100, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) out[static_cast<size_t>(i)] = 0.5 * i;
+  });
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(out[static_cast<size_t>(i)], 0.5 * i);
+  // the default ParallelFor is serial
+  int calls = 0;
+  SerialFor(10, [&](int begin, int end) {
+    ++calls;
+    EXPECT_EQ(begin, 0);
+    EXPECT_EQ(end, 10);
+  });
+  EXPECT_EQ(calls, 1);
+}
+
+TEST(ThreadPool, AnExceptionInAWorkerChunkReachesTheCaller) {
+  ThreadPool pool(3);
+  // the last chunk runs on a worker thread
+  EXPECT_THROW(pool.For(30,
+                        [&](int, int end) {
+                          if (end == 30) throw std::runtime_error("chunk failed");
+                        }),
+               std::runtime_error);
+  // the caller's own chunk too, and the pool stays usable afterwards
+  EXPECT_THROW(pool.For(30,
+                        [&](int begin, int) {
+                          if (begin == 0) throw std::logic_error("first chunk");
+                        }),
+               std::logic_error);
+  std::atomic<int> sum{0};
+  pool.For(30, [&](int begin, int end) { sum += end - begin; });
+  EXPECT_EQ(sum.load(), 30);
+}
+
+TEST(ThreadPool, AnExceptionInAnAsyncTaskIsRethrownByWaitAsync) {
+  for (int threads : {1, 2}) {
+    ThreadPool pool(threads);
+    auto task = [] { throw std::runtime_error("task failed"); };
+    if (threads == 1) {
+      EXPECT_THROW(pool.Async(task), std::runtime_error);  // no worker: runs at once
+    } else {
+      pool.Async(task);
+      EXPECT_THROW(pool.WaitAsync(), std::runtime_error);
+      int ran = 0;
+      auto fine = [&] { ++ran; };
+      pool.Async(fine);
+      pool.WaitAsync();
+      EXPECT_EQ(ran, 1);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rt
