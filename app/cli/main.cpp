@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
   std::string scene_path, out_dir, controller;
   std::vector<std::string> overrides;
   double duration = 0.0;
-  bool quiet = false, no_robots_csv = false;
+  bool quiet = false, no_robots_csv = false, profile = false;
 
   CLI::App* run = app.add_subcommand("run", "run a scene and write a run directory");
   run->add_option("scene", scene_path, "scene YAML (default: the built-in paper2d scene)");
@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   run->add_option("--duration", duration, "override the duration (s)");
   run->add_flag("--quiet", quiet, "print nothing but errors");
   run->add_flag("--no-robots-csv", no_robots_csv, "skip the per-robot CSV (large swarms)");
+  run->add_flag("--profile", profile, "print the wall time of each stage of the step");
   std::string frames_dir, video_path, size = "1280x720";
   double fps = 30.0;
   run->add_option("--frames", frames_dir, "write off-screen frames frame_000000.png ... to DIR");
@@ -137,12 +138,13 @@ int main(int argc, char** argv) {
     }
 #endif
     rt::RunRecorder recorder(out_dir, scene, !no_robots_csv);
-    rt::ProgressLine progress(scene, !quiet);
+    rt::RunProgress progress(scene, !quiet);
     observers.push_back(&recorder);
     observers.push_back(&progress);
     const rt::RunSummary summary = rt::RunScene(scene, observers);
     recorder.Finish(summary);
     if (!quiet) std::cout << rt::Verdict(summary, out_dir);
+    if (profile) std::cout << rt::StageTable(summary);
 #ifdef REGIONTRACK_HAVE_RENDER
     if (frames) {
       frames->Finish();

@@ -32,7 +32,9 @@ class FrameRecorder : public RunObserver {
  public:
   /// Fits the camera to the whole run, creates the OSMesa context, starts ffmpeg. Throws
   /// std::runtime_error (no OSMesa, no ffmpeg, unwritable directory) before the run starts.
+  /// Keeps a reference to `scene`, which must outlive the recorder (a temporary cannot bind).
   FrameRecorder(const Scene& scene, const FrameOptions& options);
+  FrameRecorder(Scene&& scene, const FrameOptions& options) = delete;
   ~FrameRecorder() override;
   void OnStep(const Simulation& sim) override;
   /// Closes the video (checks ffmpeg's exit status).

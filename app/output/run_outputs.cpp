@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -15,10 +14,6 @@ namespace rt {
 namespace {
 
 namespace fs = std::filesystem;
-
-double NowSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 void SyncAndClose(std::FILE* f, const fs::path& path) {
   if (std::fflush(f) != 0 || ::fsync(::fileno(f)) != 0) {
@@ -92,6 +87,10 @@ std::string SummaryJson(const RunSummary& s) {
   j["success"] = s.success;
   j["failure_reason"] = s.failure_reason ? nlohmann::json(*s.failure_reason) : nullptr;
   j["warnings"] = s.warnings;
+  nlohmann::ordered_json stages = nlohmann::ordered_json::object();
+  for (int k = 0; k < kStageCount; ++k)
+    stages[StageName(static_cast<Stage>(k))] = s.stage_seconds[static_cast<size_t>(k)];
+  j["stage_seconds"] = stages;  // wall time: differs between runs, like wall_seconds
   return j.dump(2) + "\n";
 }
 
@@ -168,6 +167,7 @@ void RunRecorder::OnStep(const Simulation& sim) {
   const ControllerData& c = sim.controller();
   const auto& x = sim.positions();
   const auto& v = sim.velocities();
+  const auto& tau = sim.applied_input();
   const int dim = scene_.dim;
   buffer_.clear();
   for (int i = 0; i < scene_.n_robots(); ++i) {
@@ -175,7 +175,7 @@ void RunRecorder::OnStep(const Simulation& sim) {
     fmt::format_to(out, "{},{}", m.time, i);
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", x[i][k2]);
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", v[i][k2]);
-    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", c.tau[i][k2]);
+    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", tau[i][k2]);
     fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i], c.beta_hat[i],
                    c.theta_hat[i][0], c.theta_hat[i][1]);
   }
@@ -190,28 +190,39 @@ void RunRecorder::Finish(const RunSummary& summary) {
   WriteFileAtomically(dir_ / "summary.json", SummaryJson(summary));
 }
 
-ProgressLine::ProgressLine(const Scene& scene, bool enabled)
-    : scene_(scene), enabled_(enabled && ::isatty(STDERR_FILENO)) {
-  start_ = last_ = NowSeconds();
-}
+RunProgress::RunProgress(const Scene& scene, bool enabled, std::FILE* out, bool assume_terminal,
+                         double min_interval_seconds)
+    : duration_(scene.duration), line_(enabled, min_interval_seconds, out, assume_terminal) {}
 
-ProgressLine::~ProgressLine() {
-  if (enabled_) std::fputs("\r\033[K", stderr);
-}
-
-void ProgressLine::OnStep(const Simulation& sim) {
-  if (!enabled_) return;
-  const double now = NowSeconds();
-  if (now - last_ < 0.2) return;
-  last_ = now;
+void RunProgress::OnStep(const Simulation& sim) {
+  if (!line_.Due()) return;
   const double t = sim.time();
-  const double fraction = t / scene_.duration;
-  const double wall = now - start_;
+  const double fraction = duration_ > 0.0 ? t / duration_ : 1.0;
+  const double wall = line_.elapsed_seconds();
   const double rtf = wall > 0.0 ? t / wall : 0.0;
   const double eta = fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0;
-  std::fprintf(stderr, "\r\033[K%5.1f%%  t = %.2f / %.2f s  %.1fx real time  ETA %.1f s",
-               100.0 * fraction, t, scene_.duration, rtf, eta);
-  std::fflush(stderr);
+  line_.Show(fmt::format("{:5.1f}%  t = {:.2f} / {:.2f} s  {:.1f}x real time  ETA {:.1f} s",
+                         100.0 * fraction, t, duration_, rtf, eta));
+}
+
+void RunProgress::OnEnd(const Simulation&) { line_.Clear(); }
+
+std::string StageTable(const RunSummary& s) {
+  double total = 0.0;
+  for (double seconds : s.stage_seconds) total += seconds;
+  const double steps = s.steps > 0 ? static_cast<double>(s.steps) : 1.0;
+  std::string text =
+      fmt::format("  {:<14} {:>10} {:>12} {:>7}\n", "stage", "seconds", "us per step", "share");
+  for (int k = 0; k < kStageCount; ++k) {
+    const double seconds = s.stage_seconds[static_cast<size_t>(k)];
+    text +=
+        fmt::format("  {:<14} {:>10.4f} {:>12.3f} {:>6.1f}%\n", StageName(static_cast<Stage>(k)),
+                    seconds, 1e6 * seconds / steps, total > 0.0 ? 100.0 * seconds / total : 0.0);
+  }
+  text +=
+      fmt::format("  {:<14} {:>10.4f} {:>12.3f}   (wall {:.4f} s; monitors may overlap physics)\n",
+                  "sum", total, 1e6 * total / steps, s.wall_seconds);
+  return text;
 }
 
 std::string Verdict(const RunSummary& s, const std::string& out_dir) {

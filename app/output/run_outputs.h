@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "app/common/progress_line.h"
 #include "app/sim/simulation.h"
 
 namespace rt {
@@ -25,7 +26,9 @@ std::string SummaryJson(const RunSummary& summary);
 class RunRecorder : public RunObserver {
  public:
   /// Creates the directory and opens the temporary files. Throws std::runtime_error.
+  /// Keeps a reference to `scene`, which must outlive the recorder (a temporary cannot bind).
   RunRecorder(const std::filesystem::path& dir, const Scene& scene, bool write_robots);
+  RunRecorder(const std::filesystem::path& dir, Scene&& scene, bool write_robots) = delete;
   ~RunRecorder() override;
   void OnStep(const Simulation& sim) override;
   /// Writes summary.json and scene.resolved.yaml, renames the CSV files into place.
@@ -46,18 +49,23 @@ class RunRecorder : public RunObserver {
   std::string buffer_;
 };
 
-/// Progress on a terminal (percent, simulated time, real-time factor, ETA); silent otherwise.
-class ProgressLine : public RunObserver {
+/// A run's progress line (percent, simulated time, real-time factor, ETA) on a terminal,
+/// erased when the run ends (OnEnd), before the verdict is printed; silent otherwise.
+class RunProgress : public RunObserver {
  public:
-  explicit ProgressLine(const Scene& scene, bool enabled);
-  ~ProgressLine() override;
+  /// `out`, `assume_terminal`: see ProgressLine (tests draw into a file).
+  RunProgress(const Scene& scene, bool enabled, std::FILE* out = stderr,
+              bool assume_terminal = false, double min_interval_seconds = 0.2);
   void OnStep(const Simulation& sim) override;
+  void OnEnd(const Simulation& sim) override;
 
  private:
-  const Scene& scene_;
-  bool enabled_;
-  double start_ = 0.0, last_ = 0.0;
+  double duration_;  // s, copied: nothing refers to the scene
+  ProgressLine line_;
 };
+
+/// The per-stage wall-time table of `regiontrack run --profile` (summary.stage_seconds).
+std::string StageTable(const RunSummary& summary);
 
 /// The human verdict printed at the end of a run.
 std::string Verdict(const RunSummary& summary, const std::string& out_dir);

@@ -420,6 +420,7 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   }
   const auto end = std::chrono::steady_clock::now();
 
+  for (RunObserver* o : observers) o->OnEnd(sim);
   summary.steps = sim.step_index();
   summary.stage_seconds = sim.stage_seconds();
   summary.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_seconds;

@@ -202,11 +202,13 @@ class Simulation {
   std::optional<std::string> stop_reason_;
 };
 
-/// Observer of a run: called after every step (and once before the first with step 0).
+/// Observer of a run: OnStep after every step whose metrics are fresh, OnEnd once when the
+/// run has ended (completed or stopped), before RunScene returns.
 class RunObserver {
  public:
   virtual ~RunObserver() = default;
   virtual void OnStep(const Simulation& sim) = 0;
+  virtual void OnEnd(const Simulation& sim) { (void)sim; }
 };
 
 /// Runs a scene to its end or to a stop, keeping the summary's running figures.

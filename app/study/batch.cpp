@@ -2,18 +2,15 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <deque>
 #include <filesystem>
 #include <functional>
 #include <iostream>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
@@ -21,6 +18,8 @@
 #include <vector>
 
 #include "app/common/exit_status.h"
+#include "app/common/progress_line.h"
+#include "app/common/task_queue.h"
 #include "app/output/run_outputs.h"
 #include "app/sim/simulation.h"
 #include "app/study/cluster.h"
@@ -43,7 +42,7 @@ const std::vector<std::string> kMetrics = {"peak_tau_norm", "time_all_inside", "
 /// Summary keys that are not in runs.csv: wall-clock timing (timing.csv), and the two that
 /// runs.csv has as its leading columns.
 const std::set<std::string> kNotInRunsCsv = {"wall_seconds", "realtime_factor", "controller",
-                                             "seed"};
+                                             "seed", "stage_seconds"};
 
 /// line += separator + field (piecewise: GCC 12 warns falsely, -Wrestrict, on "," + string).
 void AppendField(std::string& line, const char* separator, const std::string& field) {
@@ -101,95 +100,19 @@ TaskRecord ComputeTask(const Study& study, int64_t run, const std::string& contr
 }
 
 // ---------------------------------------------------------------------------------------
-// a pool of threads that turn task ids into journal lines
-
-class TaskPool {
- public:
-  TaskPool(int threads, std::function<std::string(int64_t)> work) : work_(std::move(work)) {
-    for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { Loop(); });
-  }
-  ~TaskPool() {
-    {
-      std::lock_guard lock(mutex_);
-      stop_ = true;
-    }
-    wake_.notify_all();
-    for (std::thread& t : threads_) t.join();
-  }
-  TaskPool(const TaskPool&) = delete;
-  TaskPool& operator=(const TaskPool&) = delete;
-
-  /// Called by one thread (the owner), as are Wait() and in_flight().
-  void Submit(int64_t task) {
-    {
-      std::lock_guard lock(mutex_);
-      tasks_.push_back(task);
-    }
-    ++in_flight_;
-    wake_.notify_one();
-  }
-  /// A finished task's line, or nullopt after `timeout`.
-  std::optional<std::string> Wait(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(mutex_);
-    done_.wait_for(lock, timeout, [this] { return !results_.empty(); });
-    if (results_.empty()) return std::nullopt;
-    std::string line = std::move(results_.front());
-    results_.pop_front();
-    --in_flight_;
-    return line;
-  }
-  /// Submitted and not yet returned by Wait().
-  int in_flight() const { return in_flight_; }
-
- private:
-  void Loop() {
-    for (;;) {
-      int64_t task = 0;
-      {
-        std::unique_lock lock(mutex_);
-        wake_.wait(lock, [this] { return stop_ || !tasks_.empty(); });
-        if (stop_) return;
-        task = tasks_.front();
-        tasks_.pop_front();
-      }
-      std::string line = work_(task);
-      {
-        std::lock_guard lock(mutex_);
-        results_.push_back(std::move(line));
-      }
-      done_.notify_one();
-    }
-  }
-
-  std::function<std::string(int64_t)> work_;
-  std::vector<std::thread> threads_;
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
-  std::deque<int64_t> tasks_;
-  std::deque<std::string> results_;
-  bool stop_ = false;
-  int in_flight_ = 0;
-};
-
-// ---------------------------------------------------------------------------------------
 // progress on a terminal
 
+/// A study's progress line: counts, running success rates, rate and ETA.
 class Progress {
  public:
   Progress(const Study& study, size_t total, bool enabled)
       : study_(study),
         total_(total),
-        enabled_(enabled && ::isatty(STDERR_FILENO)),
-        per_controller_(study.controllers.size()) {
-    start_ = last_ = Clock::now();
-  }
-  ~Progress() { Clear(); }
+        line_(enabled, 0.5),
+        per_controller_(study.controllers.size()) {}
 
   /// Removes the progress line (before other output).
-  void Clear() {
-    if (enabled_ && shown_) std::fputs("\r\033[K", stderr);
-    shown_ = false;
-  }
+  void Clear() { line_.Clear(); }
 
   /// A finished task; `resumed`: read from the journal rather than run now.
   void Add(const TaskRecord& r, bool resumed) {
@@ -203,16 +126,17 @@ class Progress {
     (resumed ? resumed_ : session_) += 1;
   }
 
-  void Show(bool force = false) {
-    if (!enabled_) return;
-    const auto now = Clock::now();
-    if (!force && Seconds(now - last_) < 0.5) return;
-    last_ = now;
-    const double wall = Seconds(now - start_);
+  void Show() {
+    if (!line_.Due()) return;
+    line_.Show(Text(line_.elapsed_seconds()));
+  }
+
+  /// The line's text after `wall` seconds.
+  std::string Text(double wall) const {
     const double rate = wall > 0.0 ? static_cast<double>(session_) / wall : 0.0;
     const double eta = rate > 0.0 ? static_cast<double>(total_ - done_) / rate
                                   : std::numeric_limits<double>::quiet_NaN();
-    std::string line = fmt::format("\r\033[K{}/{} simulations", done_, total_);
+    std::string line = fmt::format("{}/{} simulations", done_, total_);
     if (resumed_) line += fmt::format(" ({} resumed)", resumed_);
     line += fmt::format(", {} failed | success", failed_);
     for (size_t k = 0; k < per_controller_.size(); ++k) {
@@ -221,9 +145,7 @@ class Progress {
                           c.done ? fmt::format("{:.1f}%", 100.0 * c.success / c.done) : "-");
     }
     line += fmt::format(" | {:.2f}/s | ETA {}", rate, session_ ? Duration(eta) : "?");
-    std::fputs(line.c_str(), stderr);
-    std::fflush(stderr);
-    shown_ = true;
+    return line;
   }
 
   size_t session() const { return session_; }
@@ -234,10 +156,9 @@ class Progress {
   };
   const Study& study_;
   size_t total_;
-  bool enabled_, shown_ = false;
+  ProgressLine line_;
   std::vector<Counts> per_controller_;
   size_t done_ = 0, failed_ = 0, resumed_ = 0, session_ = 0;
-  Clock::time_point start_, last_;
 };
 
 // ---------------------------------------------------------------------------------------
@@ -648,7 +569,7 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
 
   const auto start = Clock::now();
   {
-    TaskPool pool(jobs, TaskWork(study, cluster.rank()));
+    TaskQueue pool(jobs, TaskWork(study, cluster.rank()));
     size_t outstanding = queue.size();
     int active_workers = cluster.size() - 1;
     const auto idle_wait = std::chrono::milliseconds(cluster.size() > 1 ? 2 : 250);
@@ -716,7 +637,7 @@ int RunWorker(const Study& study, int jobs, Cluster& cluster) {
         cluster.rank(), study.source, study.fingerprint, status.substr(3));
     cluster.Abort(kExitBadInput);
   }
-  TaskPool pool(jobs, TaskWork(study, cluster.rank()));
+  TaskQueue pool(jobs, TaskWork(study, cluster.rank()));
   bool exhausted = false;
   while (!exhausted || pool.in_flight() > 0) {
     if (!exhausted && pool.in_flight() < jobs) {

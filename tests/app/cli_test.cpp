@@ -84,10 +84,14 @@ TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRu
   auto strip = [](std::string text) {
     std::istringstream in(text);
     std::string line, out;
-    while (std::getline(in, line))
-      if (line.find("wall_seconds") == std::string::npos &&
+    bool in_stages = false;  // stage_seconds: {...} is wall time too
+    while (std::getline(in, line)) {
+      if (line.find("\"stage_seconds\"") != std::string::npos) in_stages = true;
+      if (!in_stages && line.find("wall_seconds") == std::string::npos &&
           line.find("realtime_factor") == std::string::npos)
         out += line + "\n";
+      if (in_stages && line.find('}') != std::string::npos) in_stages = false;
+    }
     return out;
   };
   EXPECT_EQ(strip(ReadFile(a / "summary.json")), strip(ReadFile(b / "summary.json")));
@@ -200,6 +204,27 @@ TEST_F(CliTest, ADivergingRunStopsWritesItsOutputsAndExits3) {
   const std::string summary = ReadFile(out / "summary.json");
   EXPECT_NE(summary.find("\"success\": false"), std::string::npos) << summary;
   EXPECT_NE(summary.find("left the bounds"), std::string::npos) << summary;
+}
+
+}  // namespace
+
+namespace {
+
+// Per-stage wall time: summary.json's stage_seconds has every stage, and --profile prints them.
+TEST_F(CliTest, ProfilePrintsTheStageTableAndSummaryHasStageSeconds) {
+  const fs::path out = dir_ / "profiled";
+  const RunResult r = RunCli("run " + Smoke() + " --quiet --profile --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string summary = ReadFile(out / "summary.json");
+  const size_t stages = summary.find("\"stage_seconds\"");
+  ASSERT_NE(stages, std::string::npos) << summary;
+  for (const char* stage :
+       {"controller", "adaptive_laws", "forces", "physics", "monitors", "metrics", "recording"}) {
+    EXPECT_NE(summary.find(std::string("\"") + stage + "\"", stages), std::string::npos) << stage;
+    EXPECT_NE(r.output.find(std::string("  ") + stage + " "), std::string::npos) << r.output;
+  }
+  EXPECT_NE(r.output.find("us per step"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("success"), std::string::npos) << "--quiet still hides the verdict";
 }
 
 }  // namespace
