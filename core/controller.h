@@ -134,9 +134,10 @@ void ComputeControlInput(const ControllerModel& model, ControllerData& data,
 Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,
                                       int i);
 
-/// The Lyapunov function of controller-math.md for known true parameters (mass, damping,
-/// disturbance bound per robot): sum_i 1/2 M s^2 + alpha P_G + 1/2 U_R + |theta_err|^2/(2 k_theta)
-/// + (beta_hat - beta)^2 / (2 k_beta) + delta / k_delta. Uses the stage-1 terms.
+/// The Lyapunov function of docs/controller.md ("8. Lyapunov function") for known true
+/// parameters (mass, damping, disturbance bound per robot): sum_i 1/2 M s^2 + alpha P_G
+/// + 1/2 U_R + |theta_err|^2/(2 k_theta) + (beta_hat - beta)^2 / (2 k_beta) + delta / k_delta.
+/// Uses the stage-1 terms.
 double LyapunovFunction(const ControllerModel& model, const ControllerData& data,
                         std::span<const double> mass, std::span<const double> damping,
                         std::span<const double> beta);

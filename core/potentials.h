@@ -1,5 +1,6 @@
 #pragma once
-/// Region and collision potentials (controller-math.md, "Potentials").
+/// Region and collision potentials (docs/controller.md, "3. Region potentials" and
+/// "4. Collision potential").
 ///
 ///   proposed (ln cosh):  P_G = sum_l k_g ln cosh(max(0, f_l))
 ///                        dxi = sum_{f_l>0} k_g tanh(f_l) grad f_l
