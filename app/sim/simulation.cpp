@@ -91,10 +91,10 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   const int threads = sim_options.threads > 0
                           ? sim_options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (threads > 1 && n >= sim_options.parallel_min_robots) {
-    pool_ = std::make_unique<ThreadPool>(threads);
-    parallel_ = pool_->AsParallelFor();
-  }
+  const bool split_loops = threads > 1 && n >= sim_options.parallel_min_robots;
+  if (split_loops || (threads > 1 && n >= sim_options.overlap_monitors_min_robots))
+    pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
+  if (split_loops) parallel_ = pool_->AsParallelFor();
   std::vector<PhysicsRobot> bodies(n);
   std::vector<double> radii(n);
   for (int i = 0; i < n; ++i) {

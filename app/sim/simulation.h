@@ -100,6 +100,10 @@ struct RunSummary {
 struct SimulationOptions {
   int threads = 0;                 ///< threads for one run; 0: all cores
   int parallel_min_robots = 2000;  ///< below this a run stays on one thread (sync costs more)
+  /// From this many robots (and threads > 1) the separation monitors run on a second thread
+  /// while Bullet steps, even when the loops stay serial; the default keeps small runs on one
+  /// thread (measured: README "Performance").
+  int overlap_monitors_min_robots = 2000;
 };
 
 /// Holds its own copy of the scene: `Simulation sim(LoadSceneFile(...))` is safe.

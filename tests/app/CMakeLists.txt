@@ -17,3 +17,8 @@ regiontrack_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS regiontr
 regiontrack_add_test(task_queue_test SOURCES task_queue_test.cpp LIBS regiontrack_common)
 regiontrack_add_test(progress_line_test SOURCES progress_line_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(lifetime_test SOURCES lifetime_test.cpp LIBS regiontrack_output)
+
+# The physics alone (tools/bench_ratio.sh): not a ctest, a yardstick for `regiontrack run`.
+add_executable(bullet_only_benchmark bullet_only_benchmark.cpp)
+target_link_libraries(bullet_only_benchmark PRIVATE regiontrack_physics regiontrack_scenes
+                                                    regiontrack_options)

@@ -45,6 +45,20 @@ void BM_WholeStep(benchmark::State& state) {
 }
 BENCHMARK(BM_WholeStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
+// The monitors on a second thread while Bullet steps, the loops serial (a small run's option).
+void BM_WholeStepMonitorsOverlapped(benchmark::State& state) {
+  const Scene scene = GridScene(static_cast<int>(state.range(0)));
+  SimulationOptions options;
+  options.threads = 2;
+  options.overlap_monitors_min_robots = 1;
+  Simulation sim(scene, options);
+  for (auto _ : state) {
+    if (!sim.Step()) state.SkipWithError(sim.stop_reason()->c_str());
+  }
+  state.counters["robots"] = scene.n_robots();
+}
+BENCHMARK(BM_WholeStepMonitorsOverlapped)->Arg(49)->Arg(1000)->Unit(benchmark::kMillisecond);
+
 void BM_ControllerOnly(benchmark::State& state) {
   const Scene scene = GridScene(static_cast<int>(state.range(0)));
   const int n = scene.n_robots();

@@ -1,0 +1,36 @@
+#!/bin/sh
+# The closed loop against the physics alone, interleaved in one run (a shared machine's load
+# then hits both alike): N rounds of
+#   regiontrack run --duration 20 --no-robots-csv --quiet        (paper2d, the whole process)
+#   bullet_only_benchmark scenes/paper2d.yaml 20                 (the same 49 Bullet bodies)
+# and the medians of both wall times (whole processes) and their ratio.
+#   tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
+set -eu
+build=${1:-build}
+rounds=${2:-5}
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+wall() {  # wall seconds of a command, from the shell's clock
+  start=$(date +%s.%N)
+  "$@" > /dev/null
+  end=$(date +%s.%N)
+  echo "$end - $start" | bc -l
+}
+: > "$out/run"
+: > "$out/bullet"
+i=0
+while [ "$i" -lt "$rounds" ]; do
+  wall "$build/app/cli/regiontrack" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv \
+    --quiet --out "$out/r" >> "$out/run"
+  wall "$build/tests/app/bullet_only_benchmark" "$root/scenes/paper2d.yaml" 20 >> "$out/bullet"
+  i=$((i + 1))
+done
+median() { sort -g "$1" | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
+run=$(median "$out/run")
+bullet=$(median "$out/bullet")
+printf 'regiontrack run (paper2d, 20 s, --no-robots-csv --quiet): median %.3f s of %s: %s\n' \
+  "$run" "$rounds" "$(tr '\n' ' ' < "$out/run")"
+printf 'bullet_only_benchmark (49 bodies, 20000 steps):             median %.3f s of %s: %s\n' \
+  "$bullet" "$rounds" "$(tr '\n' ' ' < "$out/bullet")"
+printf 'ratio: %.2f\n' "$(echo "$run / $bullet" | bc -l)"
