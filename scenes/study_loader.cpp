@@ -25,6 +25,8 @@ using yaml::Node;
 using yaml::Ref;
 
 constexpr int64_t kMaxRuns = 1'000'000'000;
+/// Cells of a sweep (the product of its lists' lengths); every one is checked at load.
+constexpr int64_t kMaxCells = 100'000;
 /// A truncated normal is drawn by rejection: refuse intervals that would need too many tries.
 constexpr double kMinTruncatedMass = 1.0e-3;
 
@@ -320,6 +322,12 @@ class StudyCompiler {
   void ReadParameters(const Ref& ref);
   void CheckParameter(const StudyParameter& p, const yaml::Entry& entry) const;
   const Node* BaseValue(const std::string& key) const;
+  void ReadControllers(const Ref& ref);
+  void CheckControllerSets() const;
+  void ReadSweep(const Ref& ref);
+  void CheckCells() const;
+  [[noreturn]] void FailInCell(const SceneError& e, const std::vector<std::string>& overrides,
+                               int64_t cell, size_t variant) const;
 
   const std::string& text_;
   std::string source_, base_dir_;
@@ -329,6 +337,16 @@ class StudyCompiler {
   std::vector<std::pair<std::string, Location>> set_keys_;  // key, where its value is
   Node base_tree_, resolved_tree_, set_tree_;
   std::vector<double> base_mass_, base_damping_;
+  // where things are in the study file, for errors found after parsing
+  struct VariantSet {
+    std::string key;
+    Location key_where, value_where;
+  };
+  std::vector<std::vector<VariantSet>> variant_sets_;             // per variant
+  std::vector<Location> variant_where_;                           // per variant: its entry
+  std::vector<std::pair<std::string, Location>> parameter_keys_;  // key, where
+  std::vector<std::vector<Location>> sweep_value_where_;          // per axis, per value
+  std::vector<Location> sweep_key_where_;                         // per axis
 };
 
 Study StudyCompiler::Compile() {
@@ -338,7 +356,8 @@ Study StudyCompiler::Compile() {
     yaml::Fail(Location{source_, 0, 0}, "",
                "the study is empty: expected a map with base, runs and parameters");
   if (!root.IsMap()) root.Fail("a study is a map of keys, got " + yaml::Describe(root_));
-  const MapReader top(root, {"name", "base", "runs", "seed", "controllers", "set", "parameters"});
+  const MapReader top(
+      root, {"name", "base", "runs", "seed", "controllers", "set", "parameters", "sweep"});
   study_.source = source_;
 
   study_.name = fs::path(source_).stem().string();
@@ -351,27 +370,42 @@ Study StudyCompiler::Compile() {
   if (const std::optional<Ref> seed = top.Get("seed")) study_.seed = yaml::ReadUnsigned(*seed);
 
   if (const std::optional<Ref> controllers = top.Get("controllers")) {
-    for (const Ref& item : yaml::ReadList(*controllers, 1)) {
-      const std::string kind = yaml::ReadChoice(item, {"proposed", "conventional"});
-      if (std::find(study_.controllers.begin(), study_.controllers.end(), kind) !=
-          study_.controllers.end())
-        item.Fail("'" + kind + "' is listed twice");
-      study_.controllers.push_back(kind);
-    }
+    ReadControllers(*controllers);
   } else {
-    study_.controllers = {"proposed", "conventional"};
+    for (const char* type : {"proposed", "conventional"}) {
+      study_.controllers.push_back(type);
+      study_.variants.push_back(ControllerVariant{type, type, {}});
+      variant_sets_.emplace_back();
+      variant_where_.push_back(root_.where);
+    }
   }
 
   ReadBase(top);
   if (const std::optional<Ref> set = top.Get("set")) ReadSet(*set);
   CompileBase();
   if (const std::optional<Ref> parameters = top.Get("parameters")) ReadParameters(*parameters);
+  if (const std::optional<Ref> sweep = top.Get("sweep")) ReadSweep(*sweep);
+  CheckControllerSets();
+  CheckCells();
 
   std::string canonical = "regiontrack study v1\nseed " + std::to_string(study_.seed) + "\n";
-  for (const std::string& c : study_.controllers) canonical += "controller " + c + "\n";
+  for (const ControllerVariant& v : study_.variants) {
+    // a plain controller keeps the fingerprint of studies written before variants existed
+    canonical += "controller " + v.name;
+    if (v.name != v.type || !v.set.empty()) {
+      canonical += " type " + v.type;
+      for (const std::string& o : v.set) canonical += " set " + o;
+    }
+    canonical += "\n";
+  }
   for (const std::string& s : study_.set) canonical += "set " + s + "\n";
   for (const StudyParameter& p : study_.parameters)
     canonical += "parameter " + DescribeForFingerprint(p) + "\n";
+  for (const SweepAxis& axis : study_.sweep) {
+    canonical += "sweep " + axis.key;
+    for (const std::string& v : axis.values) canonical += " [" + v + "]";
+    canonical += "\n";
+  }
   canonical += "base\n" + study_.base_yaml;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(Fnv1a(canonical)));
@@ -475,6 +509,7 @@ void StudyCompiler::ReadParameters(const Ref& ref) {
     StudyParameter p;
     p.key = e.key;
     p.stream = Fnv1a(e.key);
+    parameter_keys_.emplace_back(e.key, e.key_where);
     const Ref value{&e.value, path};
     ReadDistribution(value, p);
     const Distribution& d = p.distribution;
@@ -556,7 +591,240 @@ void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& e
   }
 }
 
+/// The index of every axis's value in cell `cell` (the last axis fastest).
+std::vector<size_t> CellIndices(const std::vector<SweepAxis>& sweep, int64_t cell) {
+  std::vector<size_t> out(sweep.size());
+  for (size_t a = sweep.size(); a-- > 0;) {
+    const auto n = static_cast<int64_t>(sweep[a].values.size());
+    out[a] = static_cast<size_t>(cell % n);
+    cell /= n;
+  }
+  return out;
+}
+
+bool IsControllerName(const std::string& name) {
+  return !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '.' || c == '+';
+  });
+}
+
+void StudyCompiler::ReadControllers(const Ref& ref) {
+  const std::vector<std::string> types = {"proposed", "conventional"};
+  for (const Ref& item : yaml::ReadList(ref, 1)) {
+    ControllerVariant v;
+    std::vector<VariantSet> sets;
+    if (item.IsMap()) {
+      const MapReader m(item, {"name", "controller", "set"});
+      const Ref name = m.Require("name");
+      v.name = yaml::ReadString(name);
+      if (!IsControllerName(v.name))
+        name.Fail("a controller's name is 1 to 64 letters, digits or _ - . +, got '" + v.name +
+                  "'");
+      if (const std::optional<Ref> type = m.Get("controller")) {
+        v.type = yaml::ReadChoice(*type, types);
+      } else if (std::find(types.begin(), types.end(), v.name) != types.end()) {
+        v.type = v.name;
+      } else {
+        yaml::Fail(item.node->where, ChildPath(item.path, "controller"),
+                   "required key is missing: the controller type of '" + v.name +
+                       "' (proposed or conventional)");
+      }
+      if (const std::optional<Ref> set = m.Get("set")) {
+        if (!set->IsMap())
+          set->Fail("expected a map of scene key paths to values ({controller.k_s: 2.0}), got " +
+                    yaml::Describe(*set->node));
+        const std::vector<yaml::Entry>& entries = set->node->entries;
+        for (size_t a = 0; a < entries.size(); ++a) {
+          const yaml::Entry& e = entries[a];
+          const std::string path = ChildPath(set->path, e.key);
+          CheckKeyPath(e.key, e.key_where, path);
+          for (size_t b = 0; b < a; ++b)
+            if (Overlaps(entries[b].key, e.key))
+              yaml::Fail(
+                  e.key_where, path,
+                  "overlaps with " + entries[b].key + " (one override would replace the other)");
+          v.set.push_back(e.key + "=" + FlowText(e.value));
+          sets.push_back(VariantSet{e.key, e.key_where, e.value.where});
+        }
+      }
+    } else if (item.IsScalar()) {
+      v.name = v.type = yaml::ReadChoice(item, types);
+    } else {
+      item.Fail(
+          "expected proposed, conventional or {name: ..., controller: proposed, set: {...}}, "
+          "got " +
+          yaml::Describe(*item.node));
+    }
+    if (std::find(study_.controllers.begin(), study_.controllers.end(), v.name) !=
+        study_.controllers.end())
+      item.Fail("'" + v.name + "' is listed twice");
+    study_.controllers.push_back(v.name);
+    study_.variants.push_back(std::move(v));
+    variant_sets_.push_back(std::move(sets));
+    variant_where_.push_back(item.node->where);
+  }
+}
+
+void StudyCompiler::ReadSweep(const Ref& ref) {
+  if (!ref.IsMap())
+    ref.Fail(
+        "expected a map of scene key paths to lists of values (robots.max_force: [5, 10, "
+        "null]), got " +
+        yaml::Describe(*ref.node));
+  if (ref.node->entries.empty())
+    ref.Fail("names no key: give scene key paths, each with its list of values");
+  int64_t cells = 1;
+  const std::vector<yaml::Entry>& entries = ref.node->entries;
+  for (size_t a = 0; a < entries.size(); ++a) {
+    const yaml::Entry& e = entries[a];
+    const std::string path = ChildPath(ref.path, e.key);
+    CheckKeyPath(e.key, e.key_where, path);
+    for (size_t b = 0; b < a; ++b)
+      if (Overlaps(entries[b].key, e.key))
+        yaml::Fail(e.key_where, path,
+                   "overlaps with " + entries[b].key + " (one value would replace the other)");
+    for (const auto& [key, where] : set_keys_)
+      if (Overlaps(key, e.key))
+        yaml::Fail(e.key_where, path, "overlaps with set." + key + " (fixed and swept)");
+    for (const auto& [key, where] : parameter_keys_)
+      if (Overlaps(key, e.key))
+        yaml::Fail(e.key_where, path,
+                   "overlaps with parameters." + key +
+                       ": a key is either swept (the same value for every draw of a cell) or "
+                       "sampled (a value per draw), not both");
+    const Ref list{&e.value, path};
+    if (!list.IsSequence())
+      list.Fail("expected a list of the values to sweep ([5, 10, 20, null]), got " +
+                yaml::Describe(*list.node));
+    if (list.node->items.empty())
+      list.Fail("is an empty list: a swept key needs at least one value");
+    SweepAxis axis{e.key, {}};
+    std::vector<Location> wheres;
+    for (const Ref& item : yaml::ReadList(list, 1)) {
+      const std::string text = item.IsNull() ? "null" : FlowText(*item.node);
+      if (std::find(axis.values.begin(), axis.values.end(), text) != axis.values.end())
+        item.Fail("the value " + text + " is listed twice");
+      if (item.IsNull() && FindPath(base_tree_, e.key))
+        item.Fail("null stands for " + e.key +
+                  " absent (the scene's default), but the base scene gives it a value: write "
+                  "the value itself");
+      axis.values.push_back(text);
+      wheres.push_back(item.node->where);
+    }
+    cells *= static_cast<int64_t>(axis.values.size());
+    if (cells > kMaxCells)
+      list.Fail("the sweep has more than " + std::to_string(kMaxCells) +
+                " cells (the product of its lists' lengths)");
+    study_.sweep.push_back(std::move(axis));
+    sweep_value_where_.push_back(std::move(wheres));
+    sweep_key_where_.push_back(e.key_where);
+  }
+}
+
+void StudyCompiler::CheckControllerSets() const {
+  for (size_t v = 0; v < variant_sets_.size(); ++v)
+    for (const VariantSet& vs : variant_sets_[v]) {
+      const std::string path = ChildPath(ChildPath(ChildPath("controllers", v), "set"), vs.key);
+      for (const auto& [key, where] : parameter_keys_)
+        if (Overlaps(key, vs.key))
+          yaml::Fail(vs.key_where, path,
+                     "overlaps with parameters." + key + " (a controller's override and a draw)");
+      for (const SweepAxis& axis : study_.sweep)
+        if (Overlaps(axis.key, vs.key))
+          yaml::Fail(vs.key_where, path,
+                     "overlaps with sweep." + axis.key + " (a controller's override and a cell)");
+    }
+}
+
+/// Locates a SceneError of the scene of (cell, variant) in the study file.
+void StudyCompiler::FailInCell(const SceneError& e, const std::vector<std::string>& overrides,
+                               int64_t cell, size_t variant) const {
+  const std::vector<size_t> index = CellIndices(study_.sweep, cell);
+  std::string context;
+  for (size_t a = 0; a < study_.sweep.size(); ++a)
+    context += (a ? ", " : "") + study_.sweep[a].key + " = " + study_.sweep[a].values[index[a]];
+  if (variant < study_.variants.size())
+    context += (context.empty() ? "controller " : "; controller ") + study_.variants[variant].name;
+  const std::string rule = e.rule + " (in the cell " + context + ")";
+  const std::string label = e.file.rfind("--set ", 0) == 0 ? e.file.substr(6) : std::string();
+  if (!label.empty() && std::find(overrides.begin(), overrides.end(), label) != overrides.end()) {
+    for (size_t i = 0; i < study_.set.size(); ++i)
+      if (study_.set[i] == label)
+        yaml::Fail(set_keys_[i].second,
+                   ChildPath("set", e.key_path.empty() ? set_keys_[i].first : e.key_path), rule);
+    for (size_t a = 0; a < study_.sweep.size(); ++a) {
+      const SweepAxis& axis = study_.sweep[a];
+      if (axis.key + "=" + axis.values[index[a]] == label)
+        yaml::Fail(sweep_value_where_[a][index[a]],
+                   ChildPath(ChildPath("sweep", axis.key), index[a]), rule);
+    }
+    if (variant < study_.variants.size())
+      for (size_t j = 0; j < study_.variants[variant].set.size(); ++j)
+        if (study_.variants[variant].set[j] == label) {
+          const VariantSet& vs = variant_sets_[variant][j];
+          yaml::Fail(vs.value_where,
+                     ChildPath(ChildPath(ChildPath("controllers", variant), "set"), vs.key), rule);
+        }
+  }
+  // an error of the combination: at the swept value whose key holds the error, else the first
+  for (size_t a = study_.sweep.size(); a-- > 0;)
+    if (a == 0 || Overlaps(study_.sweep[a].key, e.key_path))
+      yaml::Fail(sweep_value_where_[a][index[a]],
+                 ChildPath(ChildPath("sweep", study_.sweep[a].key), index[a]),
+                 (e.key_path.empty() ? "" : e.key_path + ": ") + rule);
+  yaml::Fail(variant_where_.at(variant), ChildPath("controllers", variant),
+             (e.key_path.empty() ? "" : e.key_path + ": ") + rule);
+}
+
+/// Compiles the scene of every cell with every controller (without the draws): a swept value
+/// or a controller's override that the scene refuses is an error here, before any simulation.
+void StudyCompiler::CheckCells() const {
+  Study probe;
+  probe.sweep = study_.sweep;
+  const int64_t cells = CellCount(probe);
+  for (int64_t cell = 0; cell < cells; ++cell)
+    for (size_t v = 0; v < study_.variants.size(); ++v) {
+      const ControllerVariant& variant = study_.variants[v];
+      std::vector<std::string> overrides = study_.set;
+      for (const std::string& o : CellOverrides(probe, cell)) overrides.push_back(o);
+      for (const std::string& o : variant.set) overrides.push_back(o);
+      overrides.push_back("controller.type=" + variant.type);
+      try {
+        (void)LoadSceneString(study_.base_yaml, study_.base_source, overrides);
+      } catch (const SceneError& e) {
+        FailInCell(e, overrides, cell, v);
+      }
+    }
+}
 }  // namespace
+
+int64_t CellCount(const Study& study) {
+  int64_t n = 1;
+  for (const SweepAxis& axis : study.sweep) n *= static_cast<int64_t>(axis.values.size());
+  return n;
+}
+
+std::vector<std::string> CellValues(const Study& study, int64_t cell) {
+  const std::vector<size_t> index = CellIndices(study.sweep, cell);
+  std::vector<std::string> out;
+  for (size_t a = 0; a < study.sweep.size(); ++a) out.push_back(study.sweep[a].values[index[a]]);
+  return out;
+}
+
+std::vector<std::string> CellOverrides(const Study& study, int64_t cell) {
+  const std::vector<std::string> values = CellValues(study, cell);
+  std::vector<std::string> out;
+  for (size_t a = 0; a < values.size(); ++a)
+    if (values[a] != "null") out.push_back(study.sweep[a].key + "=" + values[a]);
+  return out;
+}
+
+const ControllerVariant* FindVariant(const Study& study, const std::string& name) {
+  for (const ControllerVariant& v : study.variants)
+    if (v.name == name) return &v;
+  return nullptr;
+}
 
 bool IsPerRobotKey(const std::string& key) {
   return key == "robots.mass" || key == "robots.damping";

@@ -45,6 +45,20 @@ struct StudyParameter {
   std::vector<std::string> columns;  ///< its runs.csv columns
 };
 
+/// One axis of a study's full-factorial `sweep`: a scene key and the values it takes.
+struct SweepAxis {
+  std::string key;                  ///< scene key path ("robots.max_force")
+  std::vector<std::string> values;  ///< each value as one-line YAML text; "null": key absent
+};
+
+/// One entry of a study's `controllers`: a controller type, possibly with its own overrides
+/// (`{name: proposed-aw, controller: proposed, set: {controller.saturation: ...}}`).
+struct ControllerVariant {
+  std::string name;              ///< its label in runs.csv, summary.json and the journal
+  std::string type;              ///< controller.type: proposed | conventional
+  std::vector<std::string> set;  ///< its overrides "key=value", applied after the cell's
+};
+
 /// A validated study: everything a run needs, as plain data.
 struct Study {
   std::string source;       ///< the study file (or the source name of a string)
@@ -53,14 +67,27 @@ struct Study {
   std::string base_source;  ///< where the base scene came from (its file, or the study file)
   int base_robots = 0;      ///< robots of the base scene (with `set` applied)
   int64_t runs = 0;
-  uint64_t seed = 1;                     ///< master seed
-  std::vector<std::string> controllers;  ///< "proposed", "conventional", in comparison order
-  std::vector<std::string> set;          ///< fixed overrides "key=value", applied first
+  uint64_t seed = 1;                        ///< master seed
+  std::vector<std::string> controllers;     ///< the controllers' names, in comparison order
+  std::vector<ControllerVariant> variants;  ///< one per `controllers` entry, same order
+  std::vector<std::string> set;             ///< fixed overrides "key=value", applied first
   std::vector<StudyParameter> parameters;
+  /// The full-factorial sweep, axes in file order; cells are numbered with the last axis
+  /// fastest (nested loops in file order). No sweep: one cell, without overrides.
+  std::vector<SweepAxis> sweep;
   /// 16 hex digits of FNV-1a 64 over everything that decides a run's result (base scene text,
-  /// set, seed, controllers, parameters; not `runs` or `name`): resume refuses a mismatch.
+  /// set, seed, controllers, parameters, sweep; not `runs` or `name`): resume refuses a mismatch.
   std::string fingerprint;
 };
+
+/// The number of cells of the sweep (1 without one).
+int64_t CellCount(const Study& study);
+/// The value text of every axis in cell `cell` ("null": the key absent).
+std::vector<std::string> CellValues(const Study& study, int64_t cell);
+/// The scene overrides "key=value" of cell `cell` (none for a null value).
+std::vector<std::string> CellOverrides(const Study& study, int64_t cell);
+/// The variant named `name`; nullptr when the study has none.
+const ControllerVariant* FindVariant(const Study& study, const std::string& name);
 
 /// Scene keys that hold one value per robot.
 bool IsPerRobotKey(const std::string& key);

@@ -73,12 +73,14 @@ double DrawNumber(const Distribution& d, SplitMix64& rng) {
   return 0.0;
 }
 
-RunDraw DrawRun(const Study& study, int64_t run) {
+RunDraw DrawRun(const Study& study, int64_t run, int64_t cell) {
   RunDraw draw;
   draw.run = run;
+  draw.cell = cell;
   draw.seed = RunSeed(study, run);
   draw.overrides = study.set;
   draw.overrides.push_back("seed=" + std::to_string(draw.seed));
+  for (const std::string& o : CellOverrides(study, cell)) draw.overrides.push_back(o);
   size_t columns = 0;
   for (const StudyParameter& p : study.parameters) columns += p.columns.size();
   draw.values.assign(columns, "");
@@ -143,7 +145,12 @@ RunDraw DrawRun(const Study& study, int64_t run) {
 
 Scene CompileRunScene(const Study& study, const RunDraw& draw, const std::string& controller) {
   std::vector<std::string> overrides = draw.overrides;
-  overrides.push_back("controller.type=" + controller);
+  if (const ControllerVariant* variant = FindVariant(study, controller)) {
+    overrides.insert(overrides.end(), variant->set.begin(), variant->set.end());
+    overrides.push_back("controller.type=" + variant->type);
+  } else {
+    overrides.push_back("controller.type=" + controller);
+  }
   return LoadSceneString(study.base_yaml, study.base_source, overrides);
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 /// The draws of one run of a study: (study, run index) -> the scene overrides of the run and
 /// the values recorded for it. Deterministic: a run's draws depend on the master seed and the
-/// run index only, never on the order or the process in which runs execute.
+/// run index only, never on the order or the process in which runs execute, nor on the cell of
+/// a sweep: draw k is the same in every cell (the cells are paired as the controllers are).
 ///
 /// Random streams (core/random.h):
 ///   run seed      s_k = DeriveSeed(study.seed, k)   (also the run's scene `seed`)
@@ -22,8 +23,9 @@ namespace rt {
 /// What one run draws.
 struct RunDraw {
   int64_t run = 0;
+  int64_t cell = 0;                            ///< the sweep's cell (0 without a sweep)
   uint64_t seed = 0;                           ///< the run seed, also the scene's `seed`
-  std::vector<std::string> overrides;          ///< set, "seed=...", then the samples, in order
+  std::vector<std::string> overrides;          ///< set, "seed=...", the cell's values, the samples
   std::vector<std::string> values;             ///< one text per sample column ("" when not drawn)
   std::vector<std::vector<double>> per_robot;  ///< per kPerRobot parameter, in study order
   std::optional<std::string> error;  ///< the sampled scene is invalid (a SceneError's text)
@@ -37,12 +39,14 @@ double DrawNumber(const Distribution& d, SplitMix64& rng);
 /// The index of a choice, by its weights.
 size_t DrawChoice(const Distribution& d, SplitMix64& rng);
 
-/// The draws of run `run`. A per-robot parameter needs the robots of the run's scene (their
-/// count, and their base values for scale_ draws): the scene is compiled once without the
-/// per-robot overrides, and a SceneError there is returned in `error`, not thrown.
-RunDraw DrawRun(const Study& study, int64_t run);
+/// The draws of run `run` in cell `cell`. A per-robot parameter needs the robots of the run's
+/// scene (their count, and their base values for scale_ draws): the scene is compiled once
+/// without the per-robot overrides, and a SceneError there is returned in `error`, not thrown.
+/// The random numbers drawn depend on (study.seed, run) only, never on the cell.
+RunDraw DrawRun(const Study& study, int64_t run, int64_t cell = 0);
 
-/// The run's scene for one controller (overrides + controller.type). Throws SceneError.
+/// The run's scene for one controller, by its name in study.controllers (overrides, the
+/// controller's own `set`, controller.type). Throws SceneError.
 Scene CompileRunScene(const Study& study, const RunDraw& draw, const std::string& controller);
 
 /// The sample columns of runs.csv, in order (the parameters' columns).

@@ -80,6 +80,8 @@ int main(int argc, char** argv) {
   batch->add_option("--out", batch_options.out_dir, "output directory (default runs/study-<name>)");
   batch->add_flag("--resume", batch_options.resume, "continue the study in --out from its journal");
   batch->add_flag("--quiet", batch_options.quiet, "print nothing but errors");
+  batch->add_flag("--dry-run", batch_options.dry_run,
+                  "check the study, print its cells and the number of simulations; run nothing");
 
   try {
     app.parse(argc, argv);

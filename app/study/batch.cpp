@@ -64,13 +64,15 @@ std::string Duration(double seconds) {
 // ---------------------------------------------------------------------------------------
 // one task: (run, controller) -> journal line
 
-TaskRecord ComputeTask(const Study& study, int64_t run, const std::string& controller) {
+TaskRecord ComputeTask(const Study& study, int64_t cell, int64_t run,
+                       const std::string& controller) {
   TaskRecord r;
+  r.cell = cell;
   r.run = run;
   r.controller = controller;
   r.seed = RunSeed(study, run);
   try {
-    const RunDraw draw = DrawRun(study, run);
+    const RunDraw draw = DrawRun(study, run, cell);
     r.values = draw.values;
     r.per_robot = draw.per_robot;
     if (draw.error) {
@@ -98,6 +100,50 @@ TaskRecord ComputeTask(const Study& study, int64_t run, const std::string& contr
     r.error = e.what();
   }
   return r;
+}
+
+/// Task ids: draws outermost, so that an unfinished study has every cell equally far.
+struct TaskKey {
+  int64_t cell = 0, run = 0;
+  size_t controller = 0;
+};
+
+int64_t TaskId(const Study& study, int64_t cell, int64_t run, size_t controller) {
+  return (run * CellCount(study) + cell) * static_cast<int64_t>(study.controllers.size()) +
+         static_cast<int64_t>(controller);
+}
+
+TaskKey DecodeTask(const Study& study, int64_t task) {
+  const auto n_controllers = static_cast<int64_t>(study.controllers.size());
+  const int64_t cells = CellCount(study);
+  TaskKey key;
+  key.controller = static_cast<size_t>(task % n_controllers);
+  key.cell = (task / n_controllers) % cells;
+  key.run = task / n_controllers / cells;
+  return key;
+}
+
+/// "key = value, key = value" of a cell ("" without a sweep).
+std::string DescribeCell(const Study& study, int64_t cell) {
+  const std::vector<std::string> values = CellValues(study, cell);
+  std::string text;
+  for (size_t a = 0; a < values.size(); ++a) {
+    if (a) text += ", ";
+    text += study.sweep[a].key;
+    text += " = ";
+    text += values[a] == "null" ? "null (absent)" : values[a];
+  }
+  return text;
+}
+
+/// A swept value (one-line YAML) as JSON: a number, a list, null, else its text.
+Json CellValueJson(const std::string& text) {
+  if (text == "null") return Json(nullptr);
+  try {
+    return Json::parse(text);
+  } catch (const Json::exception&) {
+    return Json(text);
+  }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -342,105 +388,14 @@ struct Outputs {
   std::string headline;
 };
 
-/// Writes runs.csv, robot_samples.csv, summary.json and timing.csv from the journal.
-Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
-  const JournalContents journal = ReadJournal(journal_path);
+using TaskIndex = std::map<std::tuple<int64_t, int64_t, size_t>, const TaskRecord*>;
+using SummaryIndex = std::map<std::tuple<int64_t, int64_t, size_t>, Json>;
+
+/// summary.json's per_controller and paired of one cell; its lines go to the headline.
+std::pair<Json, Json> SummarizeCell(const Study& study, int64_t cell, const TaskIndex& index,
+                                    const SummaryIndex& summaries, std::string& headline) {
   const size_t n_controllers = study.controllers.size();
-  // the first record of every (run, controller)
-  std::map<std::pair<int64_t, size_t>, const TaskRecord*> index;
-  for (const TaskRecord& r : journal.records) {
-    const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
-    if (r.run < 0 || r.run >= study.runs || it == study.controllers.end()) continue;
-    index.emplace(std::pair{r.run, static_cast<size_t>(it - study.controllers.begin())}, &r);
-  }
-  const size_t expected = static_cast<size_t>(study.runs) * n_controllers;
-  if (index.size() != expected)
-    throw std::runtime_error(
-        fmt::format("the journal {} holds {} of the study's {} simulations; "
-                    "run the study again with --resume",
-                    journal_path.string(), index.size(), expected));
-
-  // summaries, parsed once
-  std::map<std::pair<int64_t, size_t>, Json> summaries;
-  for (const auto& [key, r] : index)
-    summaries[key] = r->summary_json.empty() ? Json(nullptr) : Json::parse(r->summary_json);
-
-  // runs.csv: the summary keys are those of summary.json, minus timing
-  const Json keys_of = Json::parse(SummaryJson(RunSummary{}));
-  std::vector<std::string> summary_keys;
-  for (const auto& item : keys_of.items())
-    if (!kNotInRunsCsv.count(item.key())) summary_keys.push_back(item.key());
-  const std::vector<std::string> sample_columns = SampleColumns(study);
-  std::string csv = "run,seed,controller,status";
-  for (const std::string& c : sample_columns) AppendField(csv, ",", Csv(c));
-  for (const std::string& k : summary_keys) AppendField(csv, ",", k);
-  csv += "\n";
-  std::string timing = "run,controller,status,rank,wall_seconds,realtime_factor\n";
-  for (const auto& [key, r] : index) {
-    const Json& s = summaries[key];
-    csv += fmt::format("{},{},{},{}", r->run, r->seed, r->controller, r->status);
-    for (size_t c = 0; c < sample_columns.size(); ++c)
-      AppendField(csv, ",", c < r->values.size() ? Csv(r->values[c]) : std::string());
-    for (const std::string& k : summary_keys) {
-      csv += ",";
-      if (s.is_object() && s.contains(k))
-        csv += Cell(s.at(k));
-      else if (k == "completed" || k == "success")
-        csv += "false";
-      else if (k == "failure_reason")
-        csv += Csv(r->error);
-    }
-    csv += "\n";
-    timing += fmt::format("{},{},{},{},{},{}\n", r->run, r->controller, r->status, r->rank,
-                          s.is_object() ? Cell(s.value("wall_seconds", Json(nullptr))) : "",
-                          s.is_object() ? Cell(s.value("realtime_factor", Json(nullptr))) : "");
-  }
-
-  // robot_samples.csv: the per-robot draws of every run (the same for every controller)
-  const std::vector<std::string> robot_keys = PerRobotKeys(study);
-  std::string robots;
-  if (!robot_keys.empty()) {
-    robots = "run,robot";
-    for (const std::string& k : robot_keys) AppendField(robots, ",", k);
-    robots += "\n";
-    for (int64_t run = 0; run < study.runs; ++run) {
-      const TaskRecord* r = nullptr;
-      for (size_t c = 0; c < n_controllers && !r; ++c) {
-        const TaskRecord* candidate = index.at({run, c});
-        if (candidate->per_robot.size() == robot_keys.size()) r = candidate;
-      }
-      if (!r) continue;  // the run's scene did not load before the per-robot draws
-      const size_t n = r->per_robot.front().size();
-      for (size_t i = 0; i < n; ++i) {
-        robots += fmt::format("{},{}", run, i);
-        for (const std::vector<double>& values : r->per_robot)
-          robots += i < values.size() ? fmt::format(",{}", values[i]) : std::string(",");
-        robots += "\n";
-      }
-    }
-  }
-
-  // summary.json
-  Json summary;
-  summary["study"] = study.name;
-  summary["source"] = study.source;
-  summary["fingerprint"] = study.fingerprint;
-  summary["base_scene"] = study.base_source;
-  summary["runs"] = study.runs;
-  summary["seed"] = study.seed;
-  summary["controllers"] = study.controllers;
-  Json parameters = Json::array();
-  for (const StudyParameter& p : study.parameters) parameters.push_back(DescribeParameter(p));
-  summary["parameters"] = parameters;
-  summary["statistics"] =
-      "metrics over the runs that ran to the end (status success or failure; n counts the "
-      "finite values); percentiles interpolate linearly; std is the sample standard deviation";
   Json per_controller;
-  std::string headline = fmt::format(
-      "study {}: {} runs x {} controller(s), paired draws\n  {:<14} {:>18}  {:>28}  {:>10}  "
-      "{:>16}\n",
-      study.name, study.runs, n_controllers, "controller", "success", "peak |tau| median [p5, p95]",
-      "mean", "t all inside p50");
   std::vector<std::vector<std::optional<double>>> peak(n_controllers);
   for (size_t c = 0; c < n_controllers; ++c) {
     std::map<std::string, size_t> status_counts = {
@@ -448,10 +403,10 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
     std::map<std::string, std::vector<double>> metric_values;
     peak[c].assign(static_cast<size_t>(study.runs), std::nullopt);
     for (int64_t run = 0; run < study.runs; ++run) {
-      const TaskRecord& r = *index.at({run, c});
+      const TaskRecord& r = *index.at({cell, run, c});
       ++status_counts[r.status];
       if (!Completed(r)) continue;
-      const Json& s = summaries.at({run, c});
+      const Json& s = summaries.at({cell, run, c});
       for (const std::string& m : kMetrics)
         if (const std::optional<double> v = Metric(s, m)) metric_values[m].push_back(*v);
       peak[c][static_cast<size_t>(run)] = Metric(s, "peak_tau_norm");
@@ -480,7 +435,6 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
                     p.n ? fmt::format("{:.4g} N", p.mean) : "-",
                     t.n ? fmt::format("{:.3g} s (n={})", t.p50, t.n) : "-");
   }
-  summary["per_controller"] = per_controller;
 
   // paired differences of peak input, for every pair of controllers in the listed order
   Json paired = Json::array();
@@ -513,7 +467,170 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
             study.controllers[a], study.controllers[b], d.mean, d.ci_low, d.ci_high, d.n,
             study.controllers[a], 100.0 * d.fraction_a_lower);
     }
-  summary["paired"] = paired;
+  return {per_controller, paired};
+}
+
+/// Writes runs.csv, robot_samples.csv, summary.json and timing.csv from the journal.
+Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
+  const JournalContents journal = ReadJournal(journal_path);
+  const size_t n_controllers = study.controllers.size();
+  const int64_t n_cells = CellCount(study);
+  const bool swept = !study.sweep.empty();
+  // the first record of every (cell, run, controller)
+  TaskIndex index;
+  for (const TaskRecord& r : journal.records) {
+    const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
+    if (r.run < 0 || r.run >= study.runs || r.cell < 0 || r.cell >= n_cells ||
+        it == study.controllers.end())
+      continue;
+    index.emplace(std::tuple{r.cell, r.run, static_cast<size_t>(it - study.controllers.begin())},
+                  &r);
+  }
+  const size_t expected = static_cast<size_t>(n_cells * study.runs) * n_controllers;
+  if (index.size() != expected)
+    throw std::runtime_error(
+        fmt::format("the journal {} holds {} of the study's {} simulations; "
+                    "run the study again with --resume",
+                    journal_path.string(), index.size(), expected));
+
+  // summaries, parsed once
+  SummaryIndex summaries;
+  for (const auto& [key, r] : index)
+    summaries[key] = r->summary_json.empty() ? Json(nullptr) : Json::parse(r->summary_json);
+
+  // runs.csv: the summary keys are those of summary.json, minus timing; a sweep's cell first
+  const Json keys_of = Json::parse(SummaryJson(RunSummary{}));
+  std::vector<std::string> summary_keys;
+  for (const auto& item : keys_of.items())
+    if (!kNotInRunsCsv.count(item.key())) summary_keys.push_back(item.key());
+  const std::vector<std::string> sample_columns = SampleColumns(study);
+  std::string csv;
+  if (swept) {
+    csv = "cell";
+    for (const SweepAxis& axis : study.sweep) AppendField(csv, ",", Csv(axis.key));
+    csv += ",";
+  }
+  csv += "run,seed,controller,status";
+  for (const std::string& c : sample_columns) AppendField(csv, ",", Csv(c));
+  for (const std::string& k : summary_keys) AppendField(csv, ",", k);
+  csv += "\n";
+  std::string timing = swept ? "cell," : "";
+  timing += "run,controller,status,rank,wall_seconds,realtime_factor\n";
+  std::vector<std::vector<std::string>> cell_values;
+  for (int64_t cell = 0; cell < n_cells; ++cell) cell_values.push_back(CellValues(study, cell));
+  for (const auto& [key, r] : index) {
+    const Json& s = summaries[key];
+    if (swept) {
+      csv += std::to_string(r->cell);
+      for (const std::string& v : cell_values[static_cast<size_t>(r->cell)])
+        AppendField(csv, ",", Csv(v));
+      csv += ",";
+      timing += std::to_string(r->cell) + ",";
+    }
+    csv += fmt::format("{},{},{},{}", r->run, r->seed, r->controller, r->status);
+    for (size_t c = 0; c < sample_columns.size(); ++c)
+      AppendField(csv, ",", c < r->values.size() ? Csv(r->values[c]) : std::string());
+    for (const std::string& k : summary_keys) {
+      csv += ",";
+      if (s.is_object() && s.contains(k))
+        csv += Cell(s.at(k));
+      else if (k == "completed" || k == "success")
+        csv += "false";
+      else if (k == "failure_reason")
+        csv += Csv(r->error);
+    }
+    csv += "\n";
+    timing += fmt::format("{},{},{},{},{},{}\n", r->run, r->controller, r->status, r->rank,
+                          s.is_object() ? Cell(s.value("wall_seconds", Json(nullptr))) : "",
+                          s.is_object() ? Cell(s.value("realtime_factor", Json(nullptr))) : "");
+  }
+
+  // robot_samples.csv: the per-robot draws of every run (the same for every controller)
+  const std::vector<std::string> robot_keys = PerRobotKeys(study);
+  std::string robots;
+  if (!robot_keys.empty()) {
+    robots = swept ? "cell,run,robot" : "run,robot";
+    for (const std::string& k : robot_keys) AppendField(robots, ",", k);
+    robots += "\n";
+    for (int64_t cell = 0; cell < n_cells; ++cell)
+      for (int64_t run = 0; run < study.runs; ++run) {
+        const TaskRecord* r = nullptr;
+        for (size_t c = 0; c < n_controllers && !r; ++c) {
+          const TaskRecord* candidate = index.at({cell, run, c});
+          if (candidate->per_robot.size() == robot_keys.size()) r = candidate;
+        }
+        if (!r) continue;  // the run's scene did not load before the per-robot draws
+        const size_t n = r->per_robot.front().size();
+        for (size_t i = 0; i < n; ++i) {
+          if (swept) robots += fmt::format("{},", cell);
+          robots += fmt::format("{},{}", run, i);
+          for (const std::vector<double>& values : r->per_robot)
+            robots += i < values.size() ? fmt::format(",{}", values[i]) : std::string(",");
+          robots += "\n";
+        }
+      }
+  }
+
+  // summary.json
+  Json summary;
+  summary["study"] = study.name;
+  summary["source"] = study.source;
+  summary["fingerprint"] = study.fingerprint;
+  summary["base_scene"] = study.base_source;
+  summary["runs"] = study.runs;
+  summary["seed"] = study.seed;
+  summary["controllers"] = study.controllers;
+  if (std::any_of(study.variants.begin(), study.variants.end(),
+                  [](const ControllerVariant& v) { return v.name != v.type || !v.set.empty(); })) {
+    Json variants = Json::array();
+    for (const ControllerVariant& v : study.variants)
+      variants.push_back(Json{{"name", v.name}, {"controller", v.type}, {"set", v.set}});
+    summary["controller_variants"] = variants;
+  }
+  Json parameters = Json::array();
+  for (const StudyParameter& p : study.parameters) parameters.push_back(DescribeParameter(p));
+  summary["parameters"] = parameters;
+  summary["statistics"] =
+      "metrics over the runs that ran to the end (status success or failure; n counts the "
+      "finite values); percentiles interpolate linearly; std is the sample standard deviation";
+  std::string headline =
+      fmt::format("study {}: {} runs x {} controller(s){}, paired draws\n", study.name, study.runs,
+                  n_controllers, swept ? fmt::format(" x {} cells", n_cells) : std::string());
+  const std::string table_head =
+      fmt::format("  {:<14} {:>18}  {:>28}  {:>10}  {:>16}\n", "controller", "success",
+                  "peak |tau| median [p5, p95]", "mean", "t all inside p50");
+  if (!swept) {
+    headline += table_head;
+    const auto [per_controller, paired] = SummarizeCell(study, 0, index, summaries, headline);
+    summary["per_controller"] = per_controller;
+    summary["paired"] = paired;
+  } else {
+    Json sweep = Json::array();
+    for (const SweepAxis& axis : study.sweep) {
+      Json values = Json::array();
+      for (const std::string& v : axis.values) values.push_back(CellValueJson(v));
+      sweep.push_back(Json{{"key", axis.key}, {"values", values}});
+    }
+    summary["sweep"] = sweep;
+    summary["sweep_note"] =
+        "full factorial; a null value is the key absent (the scene's default); draw k is the "
+        "same in every cell and for every controller";
+    Json cells = Json::array();
+    for (int64_t cell = 0; cell < n_cells; ++cell) {
+      headline += fmt::format(" cell {}: {}\n", cell, DescribeCell(study, cell));
+      headline += table_head;
+      const auto [per_controller, paired] = SummarizeCell(study, cell, index, summaries, headline);
+      Json values;
+      const std::vector<std::string>& texts = cell_values[static_cast<size_t>(cell)];
+      for (size_t a = 0; a < texts.size(); ++a)
+        values[study.sweep[a].key] = CellValueJson(texts[a]);
+      cells.push_back(Json{{"cell", cell},
+                           {"values", values},
+                           {"per_controller", per_controller},
+                           {"paired", paired}});
+    }
+    summary["cells"] = cells;
+  }
 
   WriteFileAtomically(out / "runs.csv", csv);
   if (!robot_keys.empty()) WriteFileAtomically(out / "robot_samples.csv", robots);
@@ -523,6 +640,44 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
   headline += "  outputs: " + out.string() + "/ (runs.csv, summary.json, " +
               (robot_keys.empty() ? "" : "robot_samples.csv, ") + "timing.csv, journal.jsonl)\n";
   return Outputs{headline};
+}
+
+/// The sweep's axes and cells, one line each.
+std::string DescribeSweep(const Study& study) {
+  std::string text;
+  for (const SweepAxis& axis : study.sweep)
+    text += fmt::format("  sweep {}: {} ({} values)\n", axis.key, fmt::join(axis.values, ", "),
+                        axis.values.size());
+  const int64_t cells = CellCount(study);
+  text += fmt::format("  {} cell(s):\n", cells);
+  for (int64_t cell = 0; cell < cells; ++cell)
+    text += fmt::format("    cell {}: {}\n", cell, DescribeCell(study, cell));
+  return text;
+}
+
+/// --dry-run: what the study would run. Writes nothing.
+void PrintDryRun(const Study& study, const BatchOptions& opt) {
+  const int64_t cells = CellCount(study);
+  const size_t n_controllers = study.controllers.size();
+  std::string text = fmt::format(
+      "study {} ({}): {} runs x {} controller(s) ({}) on {} ({} robots), master seed {}\n",
+      study.name, study.source, study.runs, n_controllers, fmt::join(study.controllers, ", "),
+      study.base_source, study.base_robots, study.seed);
+  for (const ControllerVariant& v : study.variants)
+    if (v.name != v.type || !v.set.empty())
+      text += fmt::format("  controller {}: {}{}{}\n", v.name, v.type, v.set.empty() ? "" : ", ",
+                          fmt::join(v.set, ", "));
+  for (const StudyParameter& param : study.parameters)
+    text += "  " + DescribeParameter(param) + "\n";
+  if (!study.sweep.empty()) text += DescribeSweep(study);
+  const fs::path out =
+      opt.out_dir.empty() ? fs::path("runs") / ("study-" + study.name) : fs::path(opt.out_dir);
+  text += fmt::format(
+      "{} cell(s) x {} run(s) x {} controller(s) = {} simulations -> {}/ (dry run: nothing run, "
+      "nothing written)\n",
+      cells, study.runs, n_controllers, static_cast<size_t>(cells * study.runs) * n_controllers,
+      out.string());
+  std::cout << text;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -571,11 +726,14 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
         p.journal_path, JournalHeader{study.fingerprint, study.source, REGIONTRACK_VERSION}));
   }
   const size_t n_controllers = study.controllers.size();
+  const int64_t n_cells = CellCount(study);
   for (const TaskRecord& r : contents.records) {
     const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
-    if (r.run < 0 || r.run >= study.runs || it == study.controllers.end()) continue;
+    if (r.run < 0 || r.run >= study.runs || r.cell < 0 || r.cell >= n_cells ||
+        it == study.controllers.end())
+      continue;
     const int64_t task =
-        r.run * static_cast<int64_t>(n_controllers) + (it - study.controllers.begin());
+        TaskId(study, r.cell, r.run, static_cast<size_t>(it - study.controllers.begin()));
     if (p.done.insert(task).second) p.previous.push_back(r);
   }
   if (exists && contents.header->version != REGIONTRACK_VERSION)
@@ -585,7 +743,8 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
         p.out.string(), contents.header->version, REGIONTRACK_VERSION);
   if (!opt.quiet && exists) {
     std::cout << fmt::format("resuming {}: {} of {} simulations are in the journal", p.out.string(),
-                             p.done.size(), static_cast<size_t>(study.runs) * n_controllers);
+                             p.done.size(),
+                             static_cast<size_t>(study.runs * n_cells) * n_controllers);
     if (contents.truncated_tail) std::cout << " (cut off an unfinished last line)";
     if (contents.bad_lines)
       std::cout << fmt::format(" ({} unreadable lines skipped)", contents.bad_lines);
@@ -596,8 +755,8 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
 
 std::function<std::string(int64_t)> TaskWork(const Study& study, int rank) {
   return [&study, rank](int64_t task) {
-    const int64_t c = static_cast<int64_t>(study.controllers.size());
-    TaskRecord r = ComputeTask(study, task / c, study.controllers[static_cast<size_t>(task % c)]);
+    const TaskKey key = DecodeTask(study, task);
+    TaskRecord r = ComputeTask(study, key.cell, key.run, study.controllers[key.controller]);
     r.rank = rank;
     return RecordLine(r);
   };
@@ -620,7 +779,7 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
   }
 
   const size_t n_controllers = study.controllers.size();
-  const size_t total = static_cast<size_t>(study.runs) * n_controllers;
+  const size_t total = static_cast<size_t>(study.runs * CellCount(study)) * n_controllers;
   std::deque<int64_t> queue;
   for (int64_t t = 0; t < static_cast<int64_t>(total); ++t)
     if (!p.done.count(t)) queue.push_back(t);
@@ -631,6 +790,7 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
                              study.base_robots, study.seed);
     for (const StudyParameter& param : study.parameters)
       std::cout << "  " << DescribeParameter(param) << "\n";
+    if (!study.sweep.empty()) std::cout << DescribeSweep(study);
     std::cout << fmt::format("  {} simulations to run on {} process(es) x {} thread(s) -> {}/\n",
                              queue.size(), cluster.size(), jobs, p.out.string());
     std::cout.flush();
@@ -748,6 +908,10 @@ int RunBatchCommand(const BatchOptions& options) {
       return kExitBadInput;
     }
     study.runs = *options.runs;
+  }
+  if (options.dry_run) {
+    if (talk) PrintDryRun(study, options);
+    return kExitOk;
   }
 
   std::unique_ptr<Cluster> cluster;

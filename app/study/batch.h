@@ -4,12 +4,12 @@
 ///
 /// Output directory (every file but the journal is written atomically at the end, from the
 /// journal's records, so an interrupted and resumed study ends with the same files):
-///   journal.jsonl       header + one line per finished (run, controller), fsynced (resume)
-///   runs.csv            one row per run and controller, sorted; samples and summary metrics
+///   journal.jsonl       header + one line per finished (cell, run, controller), fsynced
+///   runs.csv            one row per (cell,) run and controller, sorted; samples and metrics
 ///                       (no wall-clock fields: reproducible bit for bit)
 ///   robot_samples.csv   per-robot sampled values (robots.mass, ...), one row per run and robot
-///   summary.json        per controller: success rate and metric statistics; paired
-///                       differences of peak input between controllers with a 95% CI
+///   summary.json        per controller (per cell of a sweep): success rate and metric
+///                       statistics; paired differences of peak input with a 95% CI
 ///   timing.csv          wall-clock seconds of every simulation (not reproducible)
 #include <cstdint>
 #include <optional>
@@ -24,6 +24,7 @@ struct BatchOptions {
   std::string out_dir;          ///< default runs/study-<name>
   bool resume = false;
   bool quiet = false;
+  bool dry_run = false;  ///< load and check the study, print its cells and counts, run nothing
 };
 
 /// Runs the study and returns the exit status: 0 done (failed runs are results, not errors),

@@ -48,6 +48,7 @@ void SyncDirectory(const fs::path& dir) {
 
 std::string RecordLine(const TaskRecord& r) {
   Json j;
+  j["cell"] = r.cell;
   j["run"] = r.run;
   j["controller"] = r.controller;
   j["seed"] = r.seed;
@@ -65,6 +66,7 @@ std::optional<TaskRecord> ParseRecordLine(const std::string& line) {
     const Json j = Json::parse(line);
     if (!j.is_object() || !j.contains("run") || !j.contains("status")) return std::nullopt;
     TaskRecord r;
+    r.cell = j.value("cell", int64_t{0});
     r.run = j.at("run").get<int64_t>();
     r.controller = j.at("controller").get<std::string>();
     r.seed = j.at("seed").get<uint64_t>();

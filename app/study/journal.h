@@ -2,7 +2,7 @@
 /// The study journal, OUT/journal.jsonl: the durable record of every finished simulation.
 ///
 /// The first line is a header (the study's fingerprint); every further line is one finished
-/// (run, controller) task as compact JSON, appended as soon as it finishes (together with any
+/// (cell, run, controller) task as compact JSON, appended as soon as it finishes (together with any
 /// that finished at the same moment, in one write()) and fsync()ed, so that a SIGKILL at any
 /// moment loses at most the tasks being written: a line cut short has no final newline and is
 /// dropped (and cut off) when the journal is read to resume.
@@ -18,6 +18,7 @@ namespace rt {
 
 /// One finished simulation of a study.
 struct TaskRecord {
+  int64_t cell = 0;  ///< the sweep's cell (0 without a sweep; absent in older journals)
   int64_t run = 0;
   std::string controller;
   uint64_t seed = 0;
