@@ -755,9 +755,13 @@ void StudyCompiler::FailInCell(const SceneError& e, const std::vector<std::strin
                    ChildPath("set", e.key_path.empty() ? set_keys_[i].first : e.key_path), rule);
     for (size_t a = 0; a < study_.sweep.size(); ++a) {
       const SweepAxis& axis = study_.sweep[a];
-      if (axis.key + "=" + axis.values[index[a]] == label)
-        yaml::Fail(sweep_value_where_[a][index[a]],
-                   ChildPath(ChildPath("sweep", axis.key), index[a]), rule);
+      if (axis.key + "=" + axis.values[index[a]] != label) continue;
+      // a key the scene does not have: at the key; a value it refuses: at the value
+      if (IsStructuralError(e, e.file) && e.rule.rfind("expected ", 0) != 0)
+        yaml::Fail(sweep_key_where_[a],
+                   ChildPath("sweep", e.key_path.empty() ? axis.key : e.key_path), e.rule);
+      yaml::Fail(sweep_value_where_[a][index[a]], ChildPath(ChildPath("sweep", axis.key), index[a]),
+                 rule);
     }
     if (variant < study_.variants.size())
       for (size_t j = 0; j < study_.variants[variant].set.size(); ++j)

@@ -278,5 +278,164 @@ TEST(StudyLoader, ShippedStudiesLoad) {
   EXPECT_LE(m.runs, 100);
 }
 
+// ---------------------------------------------------------------------------------------
+// sweeps and controller variants
+
+using Strings = std::vector<std::string>;
+
+TEST(StudyLoaderSweep, CellsAreFullFactorialWithTheLastAxisFastest) {
+  const Study s =
+      Load(Head() + "sweep:\n  controller.k_g: [2.0, 8.0]\n  inside_tolerance: [0.1, 0.2, null]\n");
+  ASSERT_EQ(s.sweep.size(), 2u);
+  EXPECT_EQ(s.sweep[0].key, "controller.k_g");
+  EXPECT_EQ(s.sweep[0].values, (Strings{"2.0", "8.0"}));
+  EXPECT_EQ(s.sweep[1].values, (Strings{"0.1", "0.2", "null"}));
+  EXPECT_EQ(CellCount(s), 6);
+  EXPECT_EQ(CellValues(s, 0), (Strings{"2.0", "0.1"}));
+  EXPECT_EQ(CellValues(s, 1), (Strings{"2.0", "0.2"}));
+  EXPECT_EQ(CellValues(s, 3), (Strings{"8.0", "0.1"}));
+  EXPECT_EQ(CellValues(s, 5), (Strings{"8.0", "null"}));
+  EXPECT_EQ(CellOverrides(s, 3), (Strings{"controller.k_g=8.0", "inside_tolerance=0.1"}));
+  EXPECT_EQ(CellOverrides(s, 5), (Strings{"controller.k_g=8.0"}));  // null: the key absent
+  const Study none = Load(Head());
+  EXPECT_TRUE(none.sweep.empty());
+  EXPECT_EQ(CellCount(none), 1);
+  EXPECT_TRUE(CellOverrides(none, 0).empty());
+}
+
+TEST(StudyLoaderSweep, AnyYamlValueCanBeSwept) {
+  const Study s = Load(Head() +
+                       "sweep:\n  disturbance.frequencies_hz: [[0.1, 0.2], [1.0]]\n"
+                       "  disturbance.type: [sinusoid, constant]\n");
+  EXPECT_EQ(CellCount(s), 4);
+  EXPECT_EQ(CellOverrides(s, 1),
+            (Strings{"disturbance.frequencies_hz=[0.1, 0.2]", "disturbance.type=constant"}));
+}
+
+TEST(StudyLoaderSweep, ControllerVariantsAndTheOldForm) {
+  const Study s = Load(Head() +
+                       "controllers: [proposed, {name: proposed-ks2, controller: proposed, set: "
+                       "{controller.k_s: 2.0}}, conventional]\n");
+  EXPECT_EQ(s.controllers, (Strings{"proposed", "proposed-ks2", "conventional"}));
+  ASSERT_EQ(s.variants.size(), 3u);
+  EXPECT_EQ(s.variants[0].type, "proposed");
+  EXPECT_TRUE(s.variants[0].set.empty());
+  EXPECT_EQ(s.variants[1].name, "proposed-ks2");
+  EXPECT_EQ(s.variants[1].type, "proposed");
+  EXPECT_EQ(s.variants[1].set, (Strings{"controller.k_s=2.0"}));
+  ASSERT_NE(FindVariant(s, "conventional"), nullptr);
+  EXPECT_EQ(FindVariant(s, "conventional")->type, "conventional");
+  EXPECT_EQ(FindVariant(s, "nope"), nullptr);
+  // the default, the list of names and the same names as maps are one study
+  const Study plain = Load(Head() + "controllers: [proposed, conventional]\n");
+  EXPECT_EQ(plain.variants.size(), 2u);
+  EXPECT_EQ(plain.fingerprint, Load(Head()).fingerprint);
+  EXPECT_EQ(
+      plain.fingerprint,
+      Load(Head() +
+           "controllers: [{name: proposed}, {name: conventional, controller: conventional}]\n")
+          .fingerprint);
+  EXPECT_NE(s.fingerprint, plain.fingerprint);
+}
+
+TEST(StudyLoaderSweep, FingerprintCoversTheSweep) {
+  const std::string a = Load(Head() + "sweep:\n  controller.k_g: [2.0, 8.0]\n").fingerprint;
+  EXPECT_NE(a, Load(Head() + "sweep:\n  controller.k_g: [2.0, 4.0]\n").fingerprint);
+  EXPECT_NE(a, Load(Head()).fingerprint);
+  EXPECT_EQ(a, Load(Head() + "sweep:\n  controller.k_g: [2.0, 8.0]\n").fingerprint);
+}
+
+TEST(StudyLoaderSweepErrors, AnUnknownKeyIsLocatedAtTheKey) {
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.kgg: [1.0, 2.0]\n"), 4, 3,
+                "sweep.controller.kgg", "unknown key");
+}
+
+TEST(StudyLoaderSweepErrors, AnEmptyListOrNoListOrNoKey) {
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.k_s: []\n"), 4, 19, "sweep.controller.k_s",
+                "empty list");
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.k_s: 2.0\n"), 4, 19,
+                "sweep.controller.k_s", "expected a list");
+  ExpectErrorAt(LoadError(Head() + "sweep: {}\n"), 3, 8, "sweep", "names no key");
+}
+
+TEST(StudyLoaderSweepErrors, AValueTheKeyRefusesIsLocatedAtTheValue) {
+  const SceneError e = LoadError(Head() + "sweep:\n  controller.k_s: [1.0, -2.0]\n");
+  ExpectErrorAt(e, 4, 25, "sweep.controller.k_s.1", "must be positive");
+  EXPECT_NE(e.rule.find("controller.k_s = -2.0"), std::string::npos) << e.rule;
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.k_g: [2.0]\n  controller.alpha: [2.0, "
+                                   "abc]\n"),
+                5, 27, "sweep.controller.alpha.1", "expected a number");
+}
+
+TEST(StudyLoaderSweepErrors, SweptAndSampledOrFixed) {
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  controller.k_s: {uniform: [1, 2]}\n"
+                                   "sweep:\n  controller.k_s: [1.0]\n"),
+                6, 3, "sweep.controller.k_s", "either swept");
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  disturbance: {choice: [{type: none}]}\n"
+                                   "sweep:\n  disturbance.bound: [1.0]\n"),
+                6, 3, "sweep.disturbance.bound", "either swept");
+  ExpectErrorAt(
+      LoadError(Head() + "set:\n  controller.k_s: 2.0\nsweep:\n  controller.k_s: [1.0]\n"), 6, 3,
+      "sweep.controller.k_s", "fixed and swept");
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller: [{k_s: 1.0}]\n  controller.k_g: [1.0]\n"),
+                5, 3, "sweep.controller.k_g", "overlaps with controller");
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  seed: [1, 2]\n"), 4, 3, "sweep.seed", "seed");
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.type: [proposed]\n"), 4, 3,
+                "sweep.controller.type", "controllers");
+}
+
+TEST(StudyLoaderSweepErrors, DuplicatesAndNullOverAValue) {
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.k_s: [1.0, 2.0, 1.0]\n"), 4, 30,
+                "sweep.controller.k_s.2", "listed twice");
+  // the smoke scene gives disturbance.bound a value: null cannot mean "absent" there
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  disturbance.bound: [0.1, null]\n"), 4, 28,
+                "sweep.disturbance.bound.1", "null stands for");
+}
+
+TEST(StudyLoaderSweepErrors, ControllerVariantRules) {
+  ExpectErrorAt(LoadError(Head() + "controllers: [{name: fast}]\n"), 3, 15,
+                "controllers.0.controller", "required key is missing");
+  ExpectErrorAt(LoadError(Head() + "controllers: [{name: 'a b', controller: proposed}]\n"), 3, 22,
+                "controllers.0.name", "letters, digits");
+  ExpectErrorAt(LoadError(Head() + "controllers: [{name: x, controller: pid}]\n"), 3, 37,
+                "controllers.0.controller", "proposed");
+  ExpectErrorAt(LoadError(Head() + "controllers: [proposed, {name: proposed}]\n"), 3, 25,
+                "controllers.1", "listed twice");
+  ExpectErrorAt(LoadError(Head() + "controllers: [{name: x, controller: proposed, typo: 1}]\n"), 3,
+                47, "controllers.0.typo", "unknown key");
+  ExpectErrorAt(LoadError(Head() + "controllers: [[proposed]]\n"), 3, 15, "controllers.0",
+                "expected proposed, conventional or {name");
+  // an override the scene refuses: at its value
+  ExpectErrorAt(LoadError(Head() + "controllers:\n  - {name: weak, controller: proposed, set: "
+                                   "{controller.k_s: -1.0}}\n"),
+                4, 62, "controllers.0.set.controller.k_s", "must be positive");
+  // and one that a swept or sampled key would fight with
+  ExpectErrorAt(
+      LoadError(Head() + "controllers:\n  - {name: a, controller: proposed, set: {controller.k_s: "
+                         "1.0}}\nsweep:\n  controller.k_s: [2.0]\n"),
+      4, 43, "controllers.0.set.controller.k_s", "overlaps with sweep.controller.k_s");
+}
+
+TEST(StudyLoaderSweep, TheHeadlineStudyLoadsOnceTheSceneHasActuatorLimits) {
+  Study s;
+  try {
+    s = LoadStudyFile(kScenes + "/studies/saturation2d.yaml");
+  } catch (const SceneError& e) {
+    if (e.rule.rfind("unknown key", 0) == 0 && e.key_path.find("max_force") != std::string::npos)
+      GTEST_SKIP() << "this build's scenes have no robots.max_force yet: " << e.what();
+    if (e.key_path.find("saturation") != std::string::npos)
+      GTEST_SKIP() << "this build's scenes have no controller.saturation yet: " << e.what();
+    throw;
+  }
+  EXPECT_EQ(s.base_robots, 49);
+  ASSERT_EQ(s.sweep.size(), 1u);
+  EXPECT_EQ(s.sweep[0].key, "robots.max_force");
+  EXPECT_GE(s.sweep[0].values.size(), 6u);
+  EXPECT_EQ(s.sweep[0].values.back(), "null");  // unlimited: the key absent
+  EXPECT_GE(s.runs, 50);
+  EXPECT_EQ(s.controllers.size(), 3u);
+  EXPECT_EQ(s.variants[1].type, "proposed");
+  EXPECT_FALSE(s.variants[1].set.empty());
+}
 }  // namespace
 }  // namespace rt
