@@ -743,10 +743,11 @@ void StudyCompiler::FailInCell(const SceneError& e, const std::vector<std::strin
   const std::vector<size_t> index = CellIndices(study_.sweep, cell);
   std::string context;
   for (size_t a = 0; a < study_.sweep.size(); ++a)
-    context += (a ? ", " : "") + study_.sweep[a].key + " = " + study_.sweep[a].values[index[a]];
+    context += (a ? ", " : "in the cell ") + study_.sweep[a].key + " = " +
+               study_.sweep[a].values[index[a]];
   if (variant < study_.variants.size())
     context += (context.empty() ? "controller " : "; controller ") + study_.variants[variant].name;
-  const std::string rule = e.rule + " (in the cell " + context + ")";
+  const std::string rule = e.rule + " (" + context + ")";
   const std::string label = e.file.rfind("--set ", 0) == 0 ? e.file.substr(6) : std::string();
   if (!label.empty() && std::find(overrides.begin(), overrides.end(), label) != overrides.end()) {
     for (size_t i = 0; i < study_.set.size(); ++i)

@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -250,6 +252,226 @@ TEST_F(BatchCliTest, BadStudyFilesExit2NamingLineAndKey) {
   EXPECT_EQ(RunCli("batch " + (dir_ / "nope.yaml").string()).status, 2);
   EXPECT_EQ(RunCli("batch " + Write("s.yaml", base + "runs: 1\n").string() + " --jobs 0").status,
             2);
+}
+
+// ---------------------------------------------------------------------------------------
+// sweeps
+
+/// A CSV file as rows of named fields (quoted fields may hold commas).
+std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& path) {
+  std::istringstream in(ReadFile(path));
+  std::string line;
+  std::vector<std::string> header;
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields(1);
+    bool quoted = false;
+    for (size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = !quoted;
+      } else if (c == ',' && !quoted) {
+        fields.emplace_back();
+      } else {
+        fields.back() += c;
+      }
+    }
+    if (header.empty()) {
+      header = fields;
+      continue;
+    }
+    std::map<std::string, std::string> row;
+    for (size_t k = 0; k < header.size() && k < fields.size(); ++k) row[header[k]] = fields[k];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+/// The smoke version of a sweep study: 2 cells (disturbance.bound) x `runs` draws x 3
+/// controllers, one of them a variant with its own override.
+std::string SweptStudy(int runs, double duration) {
+  return "name: swept\nbase: " + Smoke() + "\nruns: " + std::to_string(runs) +
+         "\nseed: 3\ncontrollers: [proposed, {name: proposed-ks5, controller: proposed, set: "
+         "{controller.k_s: 5.0}}, conventional]\nset:\n  duration: " +
+         std::to_string(duration) + R"(
+parameters:
+  disturbance.frequencies_hz: {uniform: [0.1, 1.0]}
+  robots.mass: {scale_uniform: [0.5, 1.5]}
+sweep:
+  disturbance.bound: [0.1, 0.6]
+)";
+}
+
+TEST_F(BatchCliTest, ASweepReportsPerCellAndPairsTheCells) {
+  const fs::path study = Write("study.yaml", SweptStudy(2, 0.3));
+  RunStudy(study, "o", "--jobs 2");
+  EXPECT_EQ(CountLines(dir_ / "o" / "runs.csv"), 1u + 2 * 2 * 3);
+  EXPECT_EQ(CountLines(dir_ / "o" / "robot_samples.csv"), 1u + 2 * 2 * 3);
+  const std::string header = ReadFile(dir_ / "o" / "runs.csv").substr(0, 200);
+  EXPECT_EQ(header.rfind("cell,disturbance.bound,run,seed,controller,status,", 0), 0u) << header;
+  const auto rows = ReadCsv(dir_ / "o" / "runs.csv");
+  ASSERT_EQ(rows.size(), 12u);
+  // sorted by cell, run, controller (in the study's order)
+  EXPECT_EQ(rows[0].at("cell"), "0");
+  EXPECT_EQ(rows[0].at("disturbance.bound"), "0.1");
+  EXPECT_EQ(rows[1].at("controller"), "proposed-ks5");
+  EXPECT_EQ(rows[6].at("cell"), "1");
+  EXPECT_EQ(rows[6].at("disturbance.bound"), "0.6");
+  // draw k is the same draw in every cell and for every controller
+  for (size_t i = 0; i < 6; ++i) {
+    const auto& a = rows[i];
+    const auto& b = rows[i + 6];
+    EXPECT_EQ(a.at("run"), b.at("run"));
+    EXPECT_EQ(a.at("controller"), b.at("controller"));
+    for (const char* column : {"seed", "disturbance.frequencies_hz.0", "robots.mass.mean",
+                               "robots.mass.min", "robots.mass.max"})
+      EXPECT_EQ(a.at(column), b.at(column)) << column << " of row " << i;
+    EXPECT_EQ(a.at("seed"), rows[i / 3 * 3].at("seed"));
+  }
+  // the variant's own override made a difference, the cells' values too
+  EXPECT_NE(rows[0].at("peak_tau_norm"), rows[1].at("peak_tau_norm"));
+  EXPECT_NE(rows[0].at("final_max_violation"), rows[6].at("final_max_violation"));
+
+  const nlohmann::json summary = nlohmann::json::parse(ReadFile(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(summary.at("controllers"),
+            (nlohmann::json{"proposed", "proposed-ks5", "conventional"}));
+  EXPECT_EQ(summary.at("controller_variants").at(1).at("set").at(0), "controller.k_s=5.0");
+  EXPECT_EQ(summary.at("sweep").at(0).at("key"), "disturbance.bound");
+  EXPECT_FALSE(summary.contains("per_controller"));
+  ASSERT_EQ(summary.at("cells").size(), 2u);
+  for (size_t cell = 0; cell < 2; ++cell) {
+    const nlohmann::json& c = summary.at("cells").at(cell);
+    EXPECT_EQ(c.at("cell"), cell);
+    EXPECT_EQ(c.at("values").at("disturbance.bound"), cell == 0 ? 0.1 : 0.6);
+    for (const char* controller : {"proposed", "proposed-ks5", "conventional"}) {
+      const nlohmann::json& entry = c.at("per_controller").at(controller);
+      EXPECT_EQ(entry.at("runs"), 2);
+      size_t counted = 0;
+      for (const auto& [status, n] : entry.at("status").items()) counted += n.get<size_t>();
+      EXPECT_EQ(counted, 2u);
+      size_t successes = 0;
+      for (size_t r = 0; r < 6; ++r) {
+        const auto& row = rows[cell * 6 + r];
+        successes += row.at("controller") == controller && row.at("status") == "success";
+      }
+      EXPECT_EQ(entry.at("successes"), successes) << controller << " in cell " << cell;
+    }
+    EXPECT_EQ(c.at("paired").size(), 3u);
+  }
+}
+
+TEST_F(BatchCliTest, DryRunPrintsTheCellsAndCountsAndWritesNothing) {
+  const fs::path study = Write("study.yaml", SweptStudy(2, 0.3));
+  const fs::path out = dir_ / "never";
+  Result r = RunCli("batch " + study.string() + " --dry-run --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("cell 0: disturbance.bound = 0.1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("cell 1: disturbance.bound = 0.6"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("2 cell(s) x 2 run(s) x 3 controller(s) = 12 simulations"),
+            std::string::npos)
+      << r.output;
+  r = RunCli("batch " + study.string() + " --dry-run --runs 50 --out " + out.string());
+  EXPECT_NE(r.output.find("2 cell(s) x 50 run(s) x 3 controller(s) = 300 simulations"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  // without a sweep: one cell
+  r = RunCli("batch " + Write("plain.yaml", SmallStudy(4, 0.3)).string() + " --dry-run --out " +
+             out.string());
+  EXPECT_NE(r.output.find("1 cell(s) x 4 run(s) x 2 controller(s) = 8 simulations"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(fs::path("runs") / "study-swept"));
+}
+
+TEST_F(BatchCliTest, ASweptStudyResumesToIdenticalOutputs) {
+  const fs::path study = Write("study.yaml", SweptStudy(3, 0.3));
+  RunStudy(study, "whole", "--jobs 2");
+  RunStudy(study, "jobs1", "--jobs 1");
+  ExpectSameOutputs("whole", "jobs1");
+  // grown from one draw per cell
+  RunStudy(study, "grown", "--jobs 2 --runs 1");
+  EXPECT_EQ(CountLines(dir_ / "grown" / "runs.csv"), 1u + 2 * 1 * 3);
+  RunStudy(study, "grown", "--jobs 1 --resume");
+  ExpectSameOutputs("whole", "grown");
+  // a journal cut after 7 of 18 records and in the middle of the 8th, as by a SIGKILL
+  const std::string journal = ReadFile(dir_ / "whole" / "journal.jsonl");
+  size_t end = 0;
+  for (int line = 0; line < 1 + 7; ++line) end = journal.find('\n', end) + 1;
+  fs::create_directories(dir_ / "cut");
+  std::ofstream(dir_ / "cut" / "journal.jsonl", std::ios::binary) << journal.substr(0, end + 40);
+  RunStudy(study, "cut", "--jobs 2 --resume");
+  ExpectSameOutputs("whole", "cut");
+  EXPECT_EQ(CountLines(dir_ / "cut" / "journal.jsonl"), 1u + 2 * 3 * 3);
+  // a different sweep is a different study
+  std::string other = SweptStudy(3, 0.3);
+  other.replace(other.find("[0.1, 0.6]"), 10, "[0.1, 0.7]");
+  const Result r = RunCli("batch " + Write("other.yaml", other).string() + " --resume --out " +
+                          (dir_ / "whole").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("different study"), std::string::npos) << r.output;
+}
+
+TEST_F(BatchCliTest, BadSweepsExit2NamingLineAndKey) {
+  const std::string head = "base: " + Smoke() + "\nruns: 2\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {head + "sweep:\n  controller.kgg: [1.0, 2.0]\n",
+       "bad.yaml:4:3: sweep.controller.kgg: unknown key (did you mean k_g?)"},
+      {head + "sweep:\n  controller.k_s: []\n", "bad.yaml:4:19: sweep.controller.k_s: is an empty"},
+      {head + "sweep:\n  controller.k_s: [2.0, 0.0]\n",
+       "bad.yaml:4:25: sweep.controller.k_s.1: k_s must be positive"},
+      {head + "parameters:\n  controller.k_s: {uniform: [1, 2]}\nsweep:\n  controller.k_s: [1.0]\n",
+       "bad.yaml:6:3: sweep.controller.k_s: overlaps with parameters.controller.k_s"},
+      {head + "controllers: [{name: aw, controller: proposed, set: {controller.k_s: -1.0}}]\n",
+       "bad.yaml:3:70: controllers.0.set.controller.k_s: k_s must be positive"},
+  };
+  for (const auto& [yaml, message] : cases) {
+    Write("bad.yaml", yaml);
+    const fs::path out = dir_ / "never";
+    for (const char* extra : {"", " --dry-run"}) {
+      const Result r =
+          RunCli("batch bad.yaml --out " + out.string() + extra, "cd " + dir_.string() + " &&");
+      EXPECT_EQ(r.status, 2) << r.output;
+      EXPECT_NE(r.output.find(message), std::string::npos) << r.output << "\nexpected: " << message;
+      EXPECT_FALSE(fs::exists(out)) << "something was written for:\n" << yaml;
+    }
+  }
+}
+
+TEST_F(BatchCliTest, TheHeadlineStudyInSmall) {
+  // saturation2d on 2 cells x 2 draws for 0.5 s: needs robots.max_force and
+  // controller.saturation in the scene schema
+  const std::string paper2d = std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml";
+  if (RunCli("validate " + paper2d +
+             " --set robots.max_force=5.0 --set controller.saturation=freeze_adaptation")
+          .status != 0)
+    GTEST_SKIP() << "this build's scenes have no robots.max_force / controller.saturation yet";
+  std::string text =
+      ReadFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/studies/saturation2d.yaml");
+  text.replace(text.find("base: ../paper2d.yaml"), 21, "base: " + paper2d);
+  text.replace(text.find("runs: 50"), 8, "runs: 2");
+  text.replace(text.find("duration: 60.0"), 14, "duration: 0.5");
+  const size_t list = text.find("robots.max_force: [");
+  text.replace(list, text.find(']', list) + 1 - list, "robots.max_force: [5.0, null]");
+  const fs::path study = Write("saturation.yaml", text);
+  const Result dry = RunCli("batch " + study.string() + " --dry-run");
+  EXPECT_NE(dry.output.find("2 cell(s) x 2 run(s) x 3 controller(s) = 12 simulations"),
+            std::string::npos)
+      << dry.output;
+  RunStudy(study, "o", "--jobs 2");
+  const auto rows = ReadCsv(dir_ / "o" / "runs.csv");
+  ASSERT_EQ(rows.size(), 12u);
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("robots.max_force"), row.at("cell") == "0" ? "5.0" : "null");
+    if (row.count("peak_tau_applied") && !row.at("peak_tau_applied").empty() &&
+        row.at("cell") == "0") {
+      EXPECT_LE(std::stod(row.at("peak_tau_applied")), 5.0 + 1e-9) << row.at("controller");
+    }
+  }
 }
 
 }  // namespace

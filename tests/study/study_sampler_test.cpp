@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -133,5 +134,74 @@ TEST(StudySampler, AnInvalidRunSceneIsReportedNotThrown) {
   EXPECT_TRUE(d.per_robot.empty());
 }
 
+// ---------------------------------------------------------------------------------------
+// sweeps: draw k is the same in every cell
+
+Study LoadSwept(const std::string& sweep, const std::string& parameters) {
+  return LoadStudyString("base: " + kScenes + "/paper2d.yaml\nruns: 5\nseed: 9\n" +
+                             "controllers: [proposed, {name: proposed-ks5, controller: proposed, "
+                             "set: {controller.k_s: 5.0}}, conventional]\n" +
+                             "parameters:\n" + parameters + "sweep:\n" + sweep,
+                         "study.yaml", kScenes);
+}
+
+TEST(StudySamplerSweep, DrawKIsTheSameInEveryCell) {
+  const Study s = LoadSwept("  controller.k_g: [4.0, 8.0]\n  disturbance.bound: [0.2, 0.8]\n",
+                            "  robots.mass: {scale_uniform: [0.5, 1.5]}\n"
+                            "  robots.damping: {scale_uniform: [0.5, 1.5]}\n"
+                            "  disturbance.frequencies_hz: {uniform: [0.05, 1.0]}\n"
+                            "  robots.layout.jitter: {uniform: [0.0, 0.05]}\n");
+  ASSERT_EQ(CellCount(s), 4);
+  for (int64_t run = 0; run < 3; ++run) {
+    const RunDraw first = DrawRun(s, run, 0);
+    ASSERT_FALSE(first.error) << *first.error;
+    const Scene a = CompileRunScene(s, first, "proposed");
+    for (int64_t cell = 1; cell < 4; ++cell) {
+      const RunDraw draw = DrawRun(s, run, cell);
+      ASSERT_FALSE(draw.error) << *draw.error;
+      EXPECT_EQ(draw.seed, first.seed);
+      EXPECT_EQ(draw.values, first.values);
+      EXPECT_EQ(draw.per_robot, first.per_robot);
+      for (const std::string& controller : s.controllers) {
+        const Scene b = CompileRunScene(s, draw, controller);
+        EXPECT_EQ(b.seed, a.seed);
+        ASSERT_EQ(b.robots.size(), a.robots.size());
+        for (size_t i = 0; i < a.robots.size(); ++i) {
+          EXPECT_EQ(b.robots[i].mass, a.robots[i].mass);
+          EXPECT_EQ(b.robots[i].damping, a.robots[i].damping);
+          EXPECT_EQ(b.robots[i].position, a.robots[i].position);
+          EXPECT_EQ(b.robots[i].velocity, a.robots[i].velocity);
+        }
+        EXPECT_EQ(b.disturbance.frequencies_hz, a.disturbance.frequencies_hz);
+      }
+    }
+    // ... while the cell's own values differ
+    EXPECT_EQ(CompileRunScene(s, DrawRun(s, run, 3), "proposed").disturbance.bound, 0.8);
+    EXPECT_EQ(a.disturbance.bound, 0.2);
+    // and another draw is another draw
+    EXPECT_NE(DrawRun(s, run + 1, 0).values, first.values);
+  }
+}
+
+TEST(StudySamplerSweep, TheCellAndTheControllerVariantReachTheScene) {
+  const Study s =
+      LoadSwept("  controller.k_g: [4.0, 8.0]\n", "  disturbance.bound: {uniform: [0.0, 1.0]}\n");
+  const RunDraw draw = DrawRun(s, 2, 1);
+  EXPECT_EQ(draw.cell, 1);
+  EXPECT_NE(std::find(draw.overrides.begin(), draw.overrides.end(), "controller.k_g=8.0"),
+            draw.overrides.end());
+  const Scene plain = CompileRunScene(s, draw, "proposed");
+  const Scene variant = CompileRunScene(s, draw, "proposed-ks5");
+  const Scene conventional = CompileRunScene(s, draw, "conventional");
+  EXPECT_EQ(plain.controller.kind, ControllerKind::kProposed);
+  EXPECT_EQ(variant.controller.kind, ControllerKind::kProposed);
+  EXPECT_EQ(conventional.controller.kind, ControllerKind::kConventional);
+  ASSERT_FALSE(plain.controller.gains.empty());
+  EXPECT_EQ(plain.controller.gains[0].k_s, 10.0);
+  EXPECT_EQ(variant.controller.gains[0].k_s, 5.0);
+  EXPECT_EQ(plain.controller.gains[0].k_g, 8.0);
+  EXPECT_EQ(variant.controller.gains[0].k_g, 8.0);
+  EXPECT_EQ(CompileRunScene(s, DrawRun(s, 2, 0), "proposed").controller.gains[0].k_g, 4.0);
+}
 }  // namespace
 }  // namespace rt
