@@ -785,14 +785,12 @@ void StudyCompiler::FailInCell(const SceneError& e, const std::vector<std::strin
 /// Compiles the scene of every cell with every controller (without the draws): a swept value
 /// or a controller's override that the scene refuses is an error here, before any simulation.
 void StudyCompiler::CheckCells() const {
-  Study probe;
-  probe.sweep = study_.sweep;
-  const int64_t cells = CellCount(probe);
+  const int64_t cells = CellCount(study_);
   for (int64_t cell = 0; cell < cells; ++cell)
     for (size_t v = 0; v < study_.variants.size(); ++v) {
       const ControllerVariant& variant = study_.variants[v];
       std::vector<std::string> overrides = study_.set;
-      for (const std::string& o : CellOverrides(probe, cell)) overrides.push_back(o);
+      for (const std::string& o : CellOverrides(study_, cell)) overrides.push_back(o);
       for (const std::string& o : variant.set) overrides.push_back(o);
       overrides.push_back("controller.type=" + variant.type);
       try {

@@ -103,5 +103,21 @@ TEST_F(JournalTest, AFileThatIsNotAJournalHasNoHeader) {
   EXPECT_FALSE(ReadJournal(dir_ / "missing.jsonl").header);
 }
 
+TEST_F(JournalTest, TheSweepCellRoundTripsAndOlderRecordsAreCellZero) {
+  TaskRecord r = Sample(4);
+  r.cell = 12;
+  const std::optional<TaskRecord> back = ParseRecordLine(RecordLine(r));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->cell, 12);
+  EXPECT_EQ(back->run, 4);
+  // a record written before sweeps existed has no "cell"
+  const std::optional<TaskRecord> old =
+      ParseRecordLine(R"({"run":2,"controller":"proposed","seed":5,"status":"success","values":[],)"
+                      R"("per_robot":[],"summary":null,"error":"","rank":0})");
+  ASSERT_TRUE(old);
+  EXPECT_EQ(old->cell, 0);
+  EXPECT_EQ(old->run, 2);
+}
+
 }  // namespace
 }  // namespace rt
