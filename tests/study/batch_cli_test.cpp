@@ -416,6 +416,18 @@ TEST_F(BatchCliTest, ASweptStudyResumesToIdenticalOutputs) {
   EXPECT_NE(r.output.find("different study"), std::string::npos) << r.output;
 }
 
+TEST_F(BatchCliTest, ASweptStudyUnderMpirunGivesTheSameOutputs) {
+  const std::string mpirun = REGIONTRACK_MPIRUN;
+  if (mpirun.empty() || !fs::exists(mpirun)) GTEST_SKIP() << "no mpirun (or built without MPI)";
+  const fs::path study = Write("study.yaml", SweptStudy(4, 0.3));
+  RunStudy(study, "single", "--jobs 1");
+  RunStudy(study, "mpi", "--jobs 1",
+           "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + mpirun +
+               " -np 2 --oversubscribe");
+  ExpectSameOutputs("single", "mpi");
+  EXPECT_EQ(CountLines(dir_ / "mpi" / "runs.csv"), 1u + 2 * 4 * 3);
+}
+
 TEST_F(BatchCliTest, BadSweepsExit2NamingLineAndKey) {
   const std::string head = "base: " + Smoke() + "\nruns: 2\n";
   const std::vector<std::pair<std::string, std::string>> cases = {
