@@ -47,3 +47,66 @@ if(REGIONTRACK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# --- Installation: `cmake --install build --prefix P` -------------------------------------------
+# P/bin/regiontrack; P/lib/libregiontrack_*.a; the public headers under P/include with their
+# source paths (#include "core/controller.h", "app/sim/simulation.h"); the shipped scenes under
+# P/share/regiontrack/scenes; and the CMake package regiontrack (P/lib/cmake/regiontrack):
+# find_package(regiontrack) gives regiontrack::core, ::physics, ::scenes, ::render, ::common,
+# ::sim, ::output, ::study. Consumers get the include directory and -ffp-contract=off (the
+# determinism flag, for the inline code of our headers), never our warnings, -Werror,
+# sanitizers or build-tree paths.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+foreach(property INTERFACE_COMPILE_OPTIONS INTERFACE_LINK_OPTIONS INTERFACE_INCLUDE_DIRECTORIES
+                 INTERFACE_COMPILE_DEFINITIONS)
+  get_target_property(build_only regiontrack_options ${property})
+  if(build_only)
+    set_property(TARGET regiontrack_options PROPERTY ${property} "$<BUILD_INTERFACE:${build_only}>")
+  endif()
+endforeach()
+target_include_directories(regiontrack_options INTERFACE
+                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_options(regiontrack_options INTERFACE $<INSTALL_INTERFACE:-ffp-contract=off>)
+set_target_properties(regiontrack_options PROPERTIES EXPORT_NAME options)
+
+set(REGIONTRACK_INSTALL_LIBS regiontrack_core regiontrack_physics regiontrack_scenes
+                             regiontrack_common regiontrack_sim regiontrack_output regiontrack_study)
+if(TARGET regiontrack_render)
+  list(APPEND REGIONTRACK_INSTALL_LIBS regiontrack_render)
+endif()
+foreach(lib ${REGIONTRACK_INSTALL_LIBS})
+  string(REPLACE "regiontrack_" "" short ${lib})
+  set_target_properties(${lib} PROPERTIES EXPORT_NAME ${short})
+  add_library(regiontrack::${short} ALIAS ${lib})  # the same names inside this build
+endforeach()
+install(TARGETS regiontrack_options ${REGIONTRACK_INSTALL_LIBS} EXPORT regiontrackTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS regiontrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(dir core physics scenes render app/common app/sim app/output app/study)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir})
+    install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${dir}
+            FILES_MATCHING PATTERN "*.h")
+  endif()
+endforeach()
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/regiontrack/scenes
+        FILES_MATCHING PATTERN "*.yaml" PATTERN "*.md")
+install(EXPORT regiontrackTargets NAMESPACE regiontrack::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack)
+set(REGIONTRACK_CONFIG_HAVE_RENDER 0)
+set(REGIONTRACK_CONFIG_HAVE_MPI 0)
+if(TARGET regiontrack_render)
+  set(REGIONTRACK_CONFIG_HAVE_RENDER 1)
+endif()
+if(REGIONTRACK_HAVE_MPI)
+  set(REGIONTRACK_CONFIG_HAVE_MPI 1)
+endif()
+configure_package_config_file(cmake/regiontrackConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/regiontrackConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/regiontrackConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/regiontrackConfig.cmake
+              ${PROJECT_BINARY_DIR}/regiontrackConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack)

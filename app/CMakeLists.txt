@@ -10,3 +10,4 @@ add_subdirectory(sim)     # regiontrack_sim: the closed loop (simulation, run, c
 add_subdirectory(output)  # regiontrack_output: a run directory, frames and video
 add_subdirectory(study)   # regiontrack_study: Monte-Carlo studies (threads, MPI, journal)
 add_subdirectory(cli)     # regiontrack: the command line, a thin wiring layer
+add_subdirectory(python)  # the Python module `regiontrack` (pybind11; skipped without it)

@@ -14,3 +14,10 @@ foreach(dir core physics scenes render app study)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# the Python module's pytest suite and the installed package's consumer test
+foreach(dir python install)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

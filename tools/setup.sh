@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev libbullet-dev libfcl-dev libyaml-cpp-dev libosmesa6-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libfmt-dev libnanoflann-dev libopenmpi-dev openmpi-bin ffmpeg python3 python3-matplotlib
-  python3-numpy
+  python3-numpy python3-dev pybind11-dev python3-pybind11 python3-pytest
 )
 
 missing=()
@@ -31,6 +31,7 @@ launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DREGIONTRACK_WARNINGS_AS_ERRORS=ON "${launcher[@]}" >/dev/null
 cmake --build build -j "$jobs"
+app/python/install_pth.sh build  # `import regiontrack` for every python3 (README, "Python")
 
 if [ "${1:-}" != "--no-run" ]; then
   # The main job: the paper's 49-robot 2D scene with the proposed controller.

@@ -91,6 +91,9 @@ class Simulation {
   /// State at metrics().time, the start of the last step (what the controller saw).
   const std::vector<Vec3>& positions() const { return x_step_; }
   const std::vector<Vec3>& velocities() const { return v_step_; }
+  /// State x(time()), v(time()) after the last step: what the next step's controller sees.
+  const std::vector<Vec3>& current_positions() const { return x_; }
+  const std::vector<Vec3>& current_velocities() const { return v_; }
   const std::vector<Vec3>& disturbances() const { return tau_d_; }  ///< of the last step
   const StepMetrics& metrics() const { return metrics_; }
   /// Control input of the last step (ctrl_.tau) and the per-robot world distance to the region.

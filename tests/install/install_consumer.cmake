@@ -1,0 +1,32 @@
+# cmake -DBUILD_DIR=... -DCONSUMER_SOURCE=... -DWORK_DIR=... -P install_consumer.cmake
+# 1. cmake --install BUILD_DIR --prefix WORK_DIR/prefix
+# 2. configure + build CONSUMER_SOURCE against that prefix only (CMAKE_PREFIX_PATH), in a
+#    directory outside the source and build trees
+# 3. run the consumer: it links regiontrack::core, ::scenes and ::sim and runs a shipped scene
+file(REMOVE_RECURSE ${WORK_DIR})
+set(prefix ${WORK_DIR}/prefix)
+function(run_step what)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message("${what}:\n${out}${err}")
+  if(NOT status EQUAL 0)
+    message(FATAL_ERROR "${what} failed (${status})")
+  endif()
+  set(last_output "${out}" PARENT_SCOPE)
+endfunction()
+run_step("install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
+foreach(file bin/regiontrack include/core/controller.h include/app/sim/simulation.h
+             share/regiontrack/scenes/paper2d.yaml lib/cmake/regiontrack/regiontrackConfig.cmake)
+  if(NOT EXISTS ${prefix}/${file})
+    message(FATAL_ERROR "not installed: ${file}")
+  endif()
+endforeach()
+run_step("configure the consumer" ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE} -B ${WORK_DIR}/consumer
+         -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
+         -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+run_step("build the consumer" ${CMAKE_COMMAND} --build ${WORK_DIR}/consumer -j2)
+run_step("run the consumer" ${WORK_DIR}/consumer/consumer)
+if(NOT last_output MATCHES "consumer: ok")
+  message(FATAL_ERROR "the consumer did not report ok")
+endif()
+run_step("run the installed binary" ${prefix}/bin/regiontrack validate
+         ${prefix}/share/regiontrack/scenes/smoke.yaml)
