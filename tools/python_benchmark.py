@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """The cost of stepping from Python against the command line, on paper2d (49 robots, dt 1 ms).
 
-    tools/python_benchmark.py [--duration 20] [--repeat 3] [--binary build/app/regiontrack]
+    tools/python_benchmark.py [--duration 20] [--repeat 3] [--binary build/app/cli/regiontrack]
 
 Each variant runs the same scene (no per-robot CSV, no output directory for the module) and
 reports the median wall time of --repeat runs, the real-time factor and the cost per step:
-  cli            build/app/regiontrack run --duration D --no-robots-csv --quiet (process, incl. writing
+  cli            regiontrack run --duration D --no-robots-csv --quiet (process, incl. writing
                  timeseries.csv and summary.json)
   rt.run         rt.run(scene): the whole loop in C++ (the GIL released)
   step loop      while sim.step(): pass
@@ -36,7 +36,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--binary", default=os.path.join(ROOT, "build", "app", "regiontrack"))
+    default_binary = os.path.join(ROOT, "build", "app", "cli", "regiontrack")
+    if not os.path.isfile(default_binary):
+        default_binary = os.path.join(ROOT, "build", "app", "regiontrack")
+    parser.add_argument("--binary", default=default_binary)
     args = parser.parse_args()
     import regiontrack as rt
 

@@ -58,8 +58,8 @@ Image RenderSnapshot(const Simulation& sim, int width, int height) {
     double nearest = std::numeric_limits<double>::infinity();
     for (int j = 0; j < n; ++j)
       if (j != i) nearest = std::min(nearest, (T[i] - T[j]).norm());
-    const bool in = RegionWorldDistance(s.controller.region, frame.region_frame, x[i]) <=
-                    s.inside_tolerance;
+    const bool in =
+        RegionWorldDistance(s.controller.region, frame.region_frame, x[i]) <= s.inside_tolerance;
     inside += in;
     FrameRobot& robot = frame.robots[i];
     robot.position = x[i];

@@ -31,7 +31,7 @@ namespace py = pybind11;
 namespace rt {
 namespace {
 
-using ScenePtr = std::shared_ptr<const Scene>;
+using ScenePtr = std::shared_ptr<Scene>;
 
 /// (N, dim) float64 copy of per-robot vectors.
 py::array_t<double> RobotArray(const std::vector<Vec3>& values, int dim) {
@@ -105,11 +105,16 @@ class PySimulation {
       ok = ExternalStep(*sim_, *tau);
     else
       ok = sim_->Step();
-    if (sim_->step_metrics_fresh()) last_tau_ = tau ? *tau : sim_->controller().tau;
+    if (sim_->step_metrics_fresh()) last_tau_ = sim_->applied_input();
     wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (sim_->step_metrics_fresh()) {
       tally_.Observe(*sim_);
-      if (recorder_) recorder_->OnStep(*sim_);
+      if (recorder_) {
+        const auto recording = std::chrono::steady_clock::now();
+        recorder_->OnStep(*sim_);
+        recording_ +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - recording).count();
+      }
     }
     if (!ok || sim_->step_index() >= scene_->steps()) Finish();
     return !finished_;
@@ -145,8 +150,8 @@ class PySimulation {
         const double value = view(i, k);
         if (!std::isfinite(value)) {
           std::ostringstream text;
-          text << "tau of robot " << i << " is not finite (component " << "xyz"[k] << " = "
-               << value << ")";
+          text << "tau of robot " << i << " is not finite (component "
+               << "xyz"[k] << " = " << value << ")";
           throw py::value_error(text.str());
         }
         out[i][k] = value;
@@ -157,7 +162,10 @@ class PySimulation {
   std::string SummaryJsonText() const { return SummaryJson(CurrentSummary()); }
 
   RunSummary CurrentSummary() const {
-    return finished_ ? final_summary_ : tally_.Partial(*sim_, wall_);
+    if (finished_) return final_summary_;
+    RunSummary s = tally_.Partial(*sim_, wall_);
+    s.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_;
+    return s;
   }
 
   py::dict Metrics() const {
@@ -189,6 +197,7 @@ class PySimulation {
   void Finish() {
     finished_ = true;
     final_summary_ = tally_.Final(*sim_, wall_);
+    final_summary_.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_;
     if (recorder_) recorder_->Finish(final_summary_);
     recorder_.reset();
   }
@@ -199,7 +208,7 @@ class PySimulation {
   RunTally tally_;
   std::unique_ptr<RunRecorder> recorder_;
   std::string out_dir_;
-  double wall_ = 0.0;
+  double wall_ = 0.0, recording_ = 0.0;
   bool finished_ = false;
   RunSummary final_summary_;
   std::vector<Vec3> last_tau_ = std::vector<Vec3>(scene_->n_robots(), Vec3::Zero());
@@ -221,8 +230,8 @@ std::string RunSceneJson(const ScenePtr& scene, const std::optional<std::string>
 }
 
 /// `regiontrack batch` into `out`: what it prints on stderr, and its exit status.
-std::pair<int, std::string> RunStudy(const std::string& path, std::optional<int64_t> runs,
-                                     int jobs, const std::string& out, bool resume) {
+std::pair<int, std::string> RunStudy(const std::string& path, std::optional<int64_t> runs, int jobs,
+                                     const std::string& out, bool resume) {
   BatchOptions options;
   options.study_path = path;
   options.runs = runs;
@@ -295,9 +304,8 @@ PYBIND11_MODULE(_regiontrack, m) {
       .def("describe", &DescribeScene)
       .def("warnings", &SceneWarnings)
       .def("__repr__", [](const Scene& s) {
-        return "<regiontrack.Scene " + s.name + ": " + std::to_string(s.n_robots()) +
-               " robots, " + std::to_string(s.dim) + "D, " + ControllerName(s.controller.kind) +
-               ">";
+        return "<regiontrack.Scene " + s.name + ": " + std::to_string(s.n_robots()) + " robots, " +
+               std::to_string(s.dim) + "D, " + ControllerName(s.controller.kind) + ">";
       });
 
   m.def(
@@ -361,19 +369,15 @@ PYBIND11_MODULE(_regiontrack, m) {
                              [](const PySimulation& self) { return self.sim().step_index(); })
       .def_property_readonly("positions",
                              [](const PySimulation& self) {
-                               return RobotArray(self.sim().current_positions(),
-                                                 self.scene().dim);
+                               return RobotArray(self.sim().current_positions(), self.scene().dim);
                              })
       .def_property_readonly("velocities",
                              [](const PySimulation& self) {
-                               return RobotArray(self.sim().current_velocities(),
-                                                 self.scene().dim);
+                               return RobotArray(self.sim().current_velocities(), self.scene().dim);
                              })
       .def_property_readonly(
           "tau",
-          [](const PySimulation& self) {
-            return RobotArray(self.last_tau(), self.scene().dim);
-          })
+          [](const PySimulation& self) { return RobotArray(self.last_tau(), self.scene().dim); })
       .def_property_readonly("metrics", &PySimulation::Metrics)
       .def_property_readonly("stop_reason",
                              [](const PySimulation& self) { return self.sim().stop_reason(); })

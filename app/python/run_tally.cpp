@@ -64,8 +64,8 @@ void RunTally::Observe(const Simulation& sim) {
 RunSummary RunTally::Partial(const Simulation& sim, double wall_seconds) const {
   RunSummary s = Summarise(sim, wall_seconds, false);
   if (!sim.stop_reason())
-    s.failure_reason = "the run has not ended (step " + std::to_string(sim.step_index()) +
-                       " of " + std::to_string(scene_.steps()) + ")";
+    s.failure_reason = "the run has not ended (step " + std::to_string(sim.step_index()) + " of " +
+                       std::to_string(scene_.steps()) + ")";
   s.success = false;
   return s;
 }
@@ -85,6 +85,7 @@ RunSummary RunTally::Summarise(const Simulation& sim, double wall_seconds, bool 
   s.wall_seconds = wall_seconds;
   s.realtime_factor = wall_seconds > 0.0 ? sim.time() / wall_seconds : 0.0;
   s.completed = completed;
+  s.stage_seconds = sim.stage_seconds();
   const Simulation::Separation& final_sep = sim.separation();
   s.min_sep_T = std::min(s.min_sep_T, final_sep.min_sep_T);
   if (final_sep.min_clearance_world < s.min_clearance_world) {

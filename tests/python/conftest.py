@@ -14,9 +14,12 @@ def scene_path(name):
 
 @pytest.fixture(scope="session")
 def binary():
-    path = os.environ.get("REGIONTRACK_BINARY", os.path.join(ROOT, "build", "app", "regiontrack"))
-    if not os.path.isfile(path):
-        pytest.skip("the regiontrack binary is not built: " + path)
+    path = os.environ.get("REGIONTRACK_BINARY")
+    for candidate in ("build/app/cli/regiontrack", "build/app/regiontrack"):
+        if not path and os.path.isfile(os.path.join(ROOT, candidate)):
+            path = os.path.join(ROOT, candidate)
+    if not path or not os.path.isfile(path):
+        pytest.skip("the regiontrack binary is not built (REGIONTRACK_BINARY)")
     return path
 
 

@@ -13,7 +13,7 @@ from conftest import ROOT, scene_path
 
 TIMESERIES_COLUMNS = ["t", "max_tau", "mean_tau", "max_violation", "max_row", "n_inside",
                       "n_inside_strict", "min_sep_T", "min_clearance_world", "max_s", "max_dzeta"]
-WALL_CLOCK = {"wall_seconds", "realtime_factor"}
+WALL_CLOCK = {"wall_seconds", "realtime_factor", "stage_seconds"}  # not reproducible
 
 
 def without_wall_clock(summary):
@@ -35,7 +35,9 @@ def test_load_scene_string_equals_file():
         text = f.read()
     from_text = rt.load_scene_string(text)
     from_file = rt.load_scene(scene_path("smoke.yaml"))
-    assert from_text.resolved_yaml == from_file.resolved_yaml
+    def body(scene):  # the resolved scene without its "# source:" comment line
+        return [l for l in scene.resolved_yaml.splitlines() if not l.startswith("# source:")]
+    assert body(from_text) == body(from_file)
     assert from_text.source == "<string>"
 
 
