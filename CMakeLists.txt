@@ -81,8 +81,7 @@ foreach(lib ${REGIONTRACK_INSTALL_LIBS})
   add_library(regiontrack::${short} ALIAS ${lib})  # the same names inside this build
 endforeach()
 install(TARGETS regiontrack_options ${REGIONTRACK_INSTALL_LIBS} EXPORT regiontrackTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS regiontrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 foreach(dir core physics scenes render app/common app/sim app/output app/study)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir})
@@ -104,7 +103,8 @@ if(REGIONTRACK_HAVE_MPI)
 endif()
 configure_package_config_file(cmake/regiontrackConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/regiontrackConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack)
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack
+                              PATH_VARS CMAKE_INSTALL_DATADIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/regiontrackConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/regiontrackConfig.cmake

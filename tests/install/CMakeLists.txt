@@ -1,9 +1,16 @@
 # The installed package from a separate project: install this build into a temporary prefix,
 # configure, build and run tests/install/consumer against it (install_consumer.cmake).
+# outside the source and build trees, so that a leaked build path cannot hide in the prefix's
+string(MD5 tag "${CMAKE_BINARY_DIR}")
+string(SUBSTRING "${tag}" 0 12 tag)
+set(work_dir "/tmp/regiontrack-install-test-${tag}")
+if(DEFINED ENV{TMPDIR})
+  set(work_dir "$ENV{TMPDIR}/regiontrack-install-test-${tag}")
+endif()
 add_test(NAME install.consumer_builds_and_runs
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
                  -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
+                 -DWORK_DIR=${work_dir} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(install.consumer_builds_and_runs PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

@@ -22,6 +22,7 @@ foreach(file bin/regiontrack include/core/controller.h include/app/sim/simulatio
 endforeach()
 run_step("configure the consumer" ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE} -B ${WORK_DIR}/consumer
          -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
+         -DREGIONTRACK_SOURCE_DIR=${SOURCE_DIR} -DREGIONTRACK_BUILD_DIR=${BUILD_DIR}
          -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
 run_step("build the consumer" ${CMAKE_COMMAND} --build ${WORK_DIR}/consumer -j2)
 run_step("run the consumer" ${WORK_DIR}/consumer/consumer)
@@ -30,3 +31,4 @@ if(NOT last_output MATCHES "consumer: ok")
 endif()
 run_step("run the installed binary" ${prefix}/bin/regiontrack validate
          ${prefix}/share/regiontrack/scenes/smoke.yaml)
+file(REMOVE_RECURSE ${WORK_DIR})
