@@ -4,7 +4,8 @@
     tools/python_benchmark.py [--duration 20] [--repeat 3] [--binary build/app/cli/regiontrack]
 
 Each variant runs the same scene (no per-robot CSV, no output directory for the module) and
-reports the median wall time of --repeat runs, the real-time factor and the cost per step:
+reports the median wall and CPU time of --repeat runs, the real-time factor (wall) and the CPU
+cost per step:
   cli            regiontrack run --duration D --no-robots-csv --quiet (process, incl. writing
                  timeseries.csv and summary.json)
   rt.run         rt.run(scene): the whole loop in C++ (the GIL released)
@@ -14,6 +15,7 @@ reports the median wall time of --repeat runs, the real-time factor and the cost
 """
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -23,13 +25,23 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def median_wall(fn, repeat):
-    walls = []
+def cpu_seconds():
+    """CPU time of this process and its finished children (user + system), s."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def measure(fn, repeat):
+    """Median wall and CPU seconds of `repeat` calls (CPU time is the steadier figure on a
+    shared machine), and every wall time."""
+    walls, cpus = [], []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), cpu_seconds()
         fn()
         walls.append(time.perf_counter() - start)
-    return statistics.median(walls), walls
+        cpus.append(cpu_seconds() - start_cpu)
+    return statistics.median(walls), statistics.median(cpus), walls
 
 
 def main():
@@ -76,13 +88,13 @@ def main():
         variants.append(("own control", own))
     print("paper2d, %d robots, %g s at dt = %g s (%d steps), median of %d" %
           (scene.n_robots, args.duration, scene.dt, steps, args.repeat))
-    print("%-14s %10s %12s %14s   %s" % ("variant", "wall (s)", "real time", "us per step",
-                                         "all walls (s)"))
+    print("%-14s %9s %9s %10s %13s   %s" % ("variant", "wall (s)", "CPU (s)", "real time",
+                                          "CPU us/step", "all walls (s)"))
     for name, fn in variants:
-        wall, walls = median_wall(fn, args.repeat)
-        print("%-14s %10.3f %11.1fx %14.1f   %s" % (name, wall, args.duration / wall,
-                                                   1e6 * wall / steps,
-                                                   " ".join("%.3f" % w for w in walls)))
+        wall, cpu, walls = measure(fn, args.repeat)
+        print("%-14s %9.3f %9.3f %9.1fx %13.1f   %s" % (name, wall, cpu, args.duration / wall,
+                                                     1e6 * cpu / steps,
+                                                     " ".join("%.3f" % w for w in walls)))
         sys.stdout.flush()
 
 

@@ -379,6 +379,31 @@ PYBIND11_MODULE(_regiontrack, m) {
           "tau",
           [](const PySimulation& self) { return RobotArray(self.last_tau(), self.scene().dim); })
       .def_property_readonly("metrics", &PySimulation::Metrics)
+      .def("terms",
+           [](const PySimulation& self) {
+             // the built-in law's terms where it was last evaluated (sim.control(): the current
+             // state; after step(): the step's start)
+             const ControllerData& c = self.sim().controller();
+             const int dim = self.scene().dim, n = self.scene().n_robots();
+             py::dict d;
+             d["s"] = RobotArray(c.s, dim);
+             d["xdot_r"] = RobotArray(c.xdot_r, dim);
+             d["xddot_r"] = RobotArray(c.xddot_r, dim);
+             d["dzeta"] = RobotArray(c.dzeta, dim);
+             d["T"] = RobotArray(c.T, dim);
+             py::array_t<double> theta({static_cast<py::ssize_t>(n), py::ssize_t{2}});
+             py::array_t<double> beta(static_cast<py::ssize_t>(n));
+             auto tv = theta.mutable_unchecked<2>();
+             auto bv = beta.mutable_unchecked<1>();
+             for (int i = 0; i < n; ++i) {
+               tv(i, 0) = c.theta_hat[i][0];
+               tv(i, 1) = c.theta_hat[i][1];
+               bv(i) = c.beta_hat[i];
+             }
+             d["theta_hat"] = theta;
+             d["beta_hat"] = beta;
+             return d;
+           })
       .def_property_readonly("stop_reason",
                              [](const PySimulation& self) { return self.sim().stop_reason(); })
 #ifdef REGIONTRACK_HAVE_RENDER

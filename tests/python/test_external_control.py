@@ -110,3 +110,18 @@ def test_lists_are_accepted():
     scene = rt.load_scene(scene_path("smoke.yaml"))
     sim = rt.Simulation(scene, external_control=True)
     assert sim.step(sim.control().tolist())
+
+
+def test_terms_are_those_of_the_current_state_after_control():
+    scene = rt.load_scene(scene_path("smoke.yaml"))
+    sim = rt.Simulation(scene, external_control=True)
+    for _ in range(20):
+        sim.step(sim.control())
+    sim.control()
+    terms = sim.terms()
+    n, dim = scene.n_robots, scene.dim
+    for key in ("s", "xdot_r", "xddot_r", "dzeta", "T"):
+        assert terms[key].shape == (n, dim) and terms[key].dtype == np.float64
+    assert terms["theta_hat"].shape == (n, 2) and terms["beta_hat"].shape == (n,)
+    # s = xdot - xdot_r at the current state, exactly
+    assert np.array_equal(terms["s"], sim.velocities - terms["xdot_r"])

@@ -146,6 +146,9 @@ class Simulation(_rt.Simulation):
     time, positions, velocities   the current state x(time), v(time), numpy (N, dim) float64
     tau         the input applied over the last step, (N, dim)
     metrics     dict: the timeseries.csv columns of the last step (its "t" is time - dt)
+    terms()     dict of the built-in law's terms where it was last evaluated (after control():
+                the current state; after step(): the step's start): s, xdot_r, xddot_r,
+                dzeta, T (N, dim), theta_hat (N, 2: mass, damping estimates), beta_hat (N,)
     summary()   dict as summary.json (so far, while the run has not ended)
     stop_reason why the run stopped, or None
     With `out`, the run directory (CSV files, summary.json) is written as the run goes.
