@@ -125,3 +125,15 @@ def test_terms_are_those_of_the_current_state_after_control():
     assert terms["theta_hat"].shape == (n, 2) and terms["beta_hat"].shape == (n,)
     # s = xdot - xdot_r at the current state, exactly
     assert np.array_equal(terms["s"], sim.velocities - terms["xdot_r"])
+
+
+def test_after_the_end_control_raises_and_step_returns_false():
+    scene = rt.load_scene(scene_path("smoke.yaml"), overrides=["duration=0.05"])
+    sim = rt.Simulation(scene, external_control=True)
+    while sim.step(sim.control()):
+        pass
+    assert sim.finished and sim.step_index == scene.steps
+    with pytest.raises(RuntimeError, match="ended"):
+        sim.control()
+    assert sim.step(np.zeros((scene.n_robots, scene.dim))) is False
+    assert sim.step_index == scene.steps
