@@ -50,3 +50,8 @@ foreach(src ${REGIONTRACK_PY_SOURCES})
   list(APPEND copied ${REGIONTRACK_PYTHON_DIR}/regiontrack/${name})
 endforeach()
 add_custom_target(regiontrack_python ALL DEPENDS ${copied} _regiontrack)
+
+# cmake --install: P/lib/python3/dist-packages/regiontrack (PYTHONPATH=P/lib/python3/dist-packages)
+install(TARGETS _regiontrack LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/regiontrack)
+install(FILES ${REGIONTRACK_PY_SOURCES}
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/regiontrack)

@@ -31,4 +31,21 @@ if(NOT last_output MATCHES "consumer: ok")
 endif()
 run_step("run the installed binary" ${prefix}/bin/regiontrack validate
          ${prefix}/share/regiontrack/scenes/smoke.yaml)
+# 4. the installed Python module (PYTHONPATH=P/lib/python3/dist-packages), when built (its code
+#    has no ';': run_step's arguments are a CMake list)
+if(PYTHON_EXECUTABLE)
+  run_step("the installed Python module"
+           ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/lib/python3/dist-packages
+           ${PYTHON_EXECUTABLE} -c
+           "import os, regiontrack as rt
+d = rt.shipped_scenes_dir()
+assert d.startswith(os.path.normpath('${prefix}')), d
+assert rt.__file__.startswith('${prefix}'), rt.__file__
+s = rt.run(rt.load_scene(os.path.join(d, 'smoke.yaml'), ['duration=0.2']))
+assert s['completed'], s
+print('python: ok')")
+  if(NOT last_output MATCHES "python: ok")
+    message(FATAL_ERROR "the installed Python module did not report ok")
+  endif()
+endif()
 file(REMOVE_RECURSE ${WORK_DIR})

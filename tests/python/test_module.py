@@ -222,3 +222,9 @@ def test_render_frame_shape_and_content():
     assert green.sum() + orange.sum() > 49 * 4
     with pytest.raises(ValueError):
         rt.render_frame(sim, size=(8, 8))
+
+
+def test_shipped_scenes_dir():
+    scenes = rt.shipped_scenes_dir()
+    assert os.path.isfile(os.path.join(scenes, "paper2d.yaml"))
+    assert rt.load_scene(os.path.join(scenes, "smoke.yaml")).name == "smoke"

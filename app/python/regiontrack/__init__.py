@@ -54,7 +54,9 @@ def shipped_scenes_dir():
     """The directory of the shipped scenes (source tree or installed share/regiontrack/scenes)."""
     here = _os.path.dirname(_os.path.abspath(__file__))
     for candidate in (_os.environ.get("REGIONTRACK_SCENES"),
-                      _os.path.join(here, "..", "..", "..", "share", "regiontrack", "scenes"),
+                      # installed: P/lib/python3/dist-packages/regiontrack -> P/share/...
+                      _os.path.join(here, "..", "..", "..", "..", "share", "regiontrack",
+                                    "scenes"),
                       _os.path.join(here, "..", "..", "scenes"),
                       _os.path.join(_rt.source_dir, "scenes")):
         if candidate and _os.path.isfile(_os.path.join(candidate, "paper2d.yaml")):
