@@ -10,7 +10,7 @@ Two own laws, each the paper's law plus one term of ours:
     damping:  tau_i = tau_paper_i(x, v, t) - k_d v_i         (damping injection)
     sliding:  tau_i = tau_paper_i(x, v, t) - k_e s_i         (more sliding-mode gain)
 where tau_paper is the built-in law's input for the current state (sim.control(): eq. (3) of
-Fu, Lv and Yu 2023 with its adaptive estimates; see core/controller.h) and
+Fu, Lv and Yu 2023 with its adaptive estimates; docs/controller.md derives it) and
 s_i = v_i - xdot_r_i its sliding variable at the same state (sim.terms()["s"]). Both runs see the same robots, masses,
 damping, disturbances and start (same scene, same seed). Writes the two run directories (the
 command line's files: summary.json, timeseries.csv, ...) and a figure (matplotlib).
