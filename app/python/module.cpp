@@ -196,6 +196,7 @@ class PySimulation {
  private:
   void Finish() {
     finished_ = true;
+    if (recorder_) recorder_->OnEnd(*sim_);  // as RunScene: observers hear of the end first
     final_summary_ = tally_.Final(*sim_, wall_);
     final_summary_.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_;
     if (recorder_) recorder_->Finish(final_summary_);
