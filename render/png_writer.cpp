@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <csetjmp>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <vector>
@@ -147,6 +148,27 @@ void WritePng(const Image& image, const std::string& path) {
     unlink(temp.c_str());
     throw std::runtime_error("WritePng " + path + ": cannot rename " + temp + ": " + why);
   }
+}
+
+std::string EncodePng(const Image& image) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.rgba.size() != static_cast<size_t>(image.width) * image.height * 4)
+    throw std::runtime_error("EncodePng: the image is empty or its size is wrong");
+  char* data = nullptr;
+  size_t size = 0;
+  FILE* file = open_memstream(&data, &size);
+  if (file == nullptr) throw std::runtime_error("EncodePng: open_memstream: " + Errno());
+  std::vector<png_const_bytep> rows(image.height);
+  for (int y = 0; y < image.height; ++y)
+    rows[y] = image.rgba.data() + static_cast<size_t>(y) * image.width * 4;
+  ErrorText error;
+  const bool encoded = Encode(file, image.width, image.height, rows.data(), &error);
+  const bool closed = std::fclose(file) == 0;
+  std::string bytes = encoded && closed && data ? std::string(data, size) : std::string();
+  std::free(data);
+  if (!encoded) throw std::runtime_error(std::string("EncodePng: ") + error.message);
+  if (!closed) throw std::runtime_error("EncodePng: out of memory");
+  return bytes;
 }
 
 Image ReadPng(const std::string& path) {

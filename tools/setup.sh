@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libfmt-dev libnanoflann-dev libopenmpi-dev openmpi-bin ffmpeg python3 python3-matplotlib
   python3-numpy
+  libssl-dev  # SHA-256 of run-directory manifests (app/common/output_writer.cpp)
 )
 
 missing=()

@@ -1,16 +1,26 @@
 // regiontrack: command-line scenario runner.
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "app/cli/embedded_scenes.h"
 #include "app/common/exit_status.h"
+#include "app/common/output_writer.h"
 #include "app/study/batch.h"
 #ifdef REGIONTRACK_HAVE_RENDER
 #include "app/output/frame_recorder.h"
@@ -27,6 +37,106 @@ using rt::kExitError;
 using rt::kExitOk;
 using rt::kExitStopped;
 
+/// A bad command-line value: "--option: rule (got 'value')", exit 2, nothing written.
+class OptionError : public std::runtime_error {
+ public:
+  OptionError(const std::string& option, const std::string& rule, const std::string& value)
+      : std::runtime_error(option + ": " + rule + " (got '" + value + "')") {}
+};
+
+// Bounds of the command-line values (README, "Reliability").
+constexpr int kMinFrameSide = 16, kMaxFrameSide = 8192;  // pixels per side
+constexpr double kMaxFps = 1000.0;                       // frames per simulated second
+constexpr double kMaxFrames = 1e6;                       // frames in one run
+constexpr int64_t kMaxRuns = 1000000000;                 // runs of a study (--runs)
+constexpr int kJobsPerCore = 4;                          // --jobs at most 4 x the cores
+
+/// A whole-string decimal number (strtod: also "nan", "inf", which the callers refuse).
+std::optional<double> ParseDouble(const std::string& text) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text.front()))) return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size()) return std::nullopt;
+  return value;
+}
+
+/// A whole-string decimal integer without sign characters or overflow.
+std::optional<int64_t> ParseInteger(const std::string& text) {
+  if (text.empty() || text.size() > 18) return std::nullopt;  // < 10^18: never overflows
+  int64_t value = 0;
+  for (const char c : text) {
+    if (c < '0' || c > '9') return std::nullopt;
+    value = value * 10 + (c - '0');
+  }
+  return value;
+}
+
+double PositiveFinite(const std::string& option, const std::string& text, double max) {
+  const std::optional<double> v = ParseDouble(text);
+  const std::string rule = std::isfinite(max)
+                               ? fmt::format("must be a finite number in (0, {}]", max)
+                               : std::string("must be a finite number > 0");
+  if (!v || !std::isfinite(*v) || !(*v > 0.0) || *v > max) throw OptionError(option, rule, text);
+  return *v;
+}
+
+int64_t IntegerIn(const std::string& option, const std::string& text, int64_t min, int64_t max,
+                  const std::string& why = "") {
+  const std::optional<int64_t> v = ParseInteger(text);
+  if (!v || *v < min || *v > max)
+    throw OptionError(option, fmt::format("must be an integer in [{}, {}]{}", min, max, why), text);
+  return *v;
+}
+
+/// --size WIDTHxHEIGHT, each side in [16, 8192] pixels.
+std::pair<int, int> ParseSize(const std::string& text) {
+  const size_t x = text.find('x');
+  const std::string rule = fmt::format("must be WIDTHxHEIGHT, each an integer in [{}, {}] pixels",
+                                       kMinFrameSide, kMaxFrameSide);
+  if (x == std::string::npos) throw OptionError("--size", rule, text);
+  const std::optional<int64_t> w = ParseInteger(text.substr(0, x));
+  const std::optional<int64_t> h = ParseInteger(text.substr(x + 1));
+  if (!w || !h || *w < kMinFrameSide || *w > kMaxFrameSide || *h < kMinFrameSide ||
+      *h > kMaxFrameSide)
+    throw OptionError("--size", rule, text);
+  return {static_cast<int>(*w), static_cast<int>(*h)};
+}
+
+/// The --video target: not a directory, its directory exists and is writable.
+void CheckVideoTarget(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    throw OptionError("--video", "must name a file, not a directory", path);
+  fs::path dir = fs::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  if (!fs::is_directory(dir, ec))
+    throw OptionError("--video", "the directory " + dir.string() + " must exist", path);
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw OptionError("--video", "the directory " + dir.string() + " must be writable", path);
+}
+
+int Cores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+/// `regiontrack check RUN_DIR`: 0 ok, 1 partial or mixed, 2 not a directory.
+int CheckCommand(const std::string& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    std::cerr << "error: " << dir << " is not a directory\n";
+    return kExitBadInput;
+  }
+  const rt::RunDirectoryCheck check = rt::CheckRunDirectory(dir);
+  const char* state = check.state == rt::RunDirectoryState::kOk        ? "ok"
+                      : check.state == rt::RunDirectoryState::kPartial ? "partial"
+                                                                       : "mixed";
+  std::cout << dir << ": " << state;
+  if (!check.run_id.empty()) std::cout << " (run " << check.run_id << ")";
+  std::cout << "\n";
+  for (const std::string& p : check.problems) std::cout << "  " << p << "\n";
+  return check.state == rt::RunDirectoryState::kOk ? kExitOk : kExitError;
+}
+
 rt::Scene Load(const std::string& path, const std::vector<std::string>& overrides) {
   if (path.empty())
     return rt::LoadSceneString(rt::kEmbeddedPaper2d, "<built-in scenes/paper2d.yaml>", overrides);
@@ -42,7 +152,7 @@ int main(int argc, char** argv) {
 
   std::string scene_path, out_dir, controller;
   std::vector<std::string> overrides;
-  double duration = 0.0;
+  std::string duration;
   bool quiet = false, no_robots_csv = false;
 
   CLI::App* run = app.add_subcommand("run", "run a scene and write a run directory");
@@ -54,13 +164,11 @@ int main(int argc, char** argv) {
   run->add_option("--duration", duration, "override the duration (s)");
   run->add_flag("--quiet", quiet, "print nothing but errors");
   run->add_flag("--no-robots-csv", no_robots_csv, "skip the per-robot CSV (large swarms)");
-  std::string frames_dir, video_path, size = "1280x720";
-  double fps = 30.0;
+  std::string frames_dir, video_path, size = "1280x720", fps = "30";
   run->add_option("--frames", frames_dir, "write off-screen frames frame_000000.png ... to DIR");
   run->add_option("--video", video_path, "stream frames to ffmpeg: H.264 MP4 FILE");
-  run->add_option("--fps", fps, "frames per simulated second (default 30)")
-      ->check(CLI::PositiveNumber);
-  run->add_option("--size", size, "frame size WIDTHxHEIGHT (default 1280x720)");
+  run->add_option("--fps", fps, "frames per simulated second (default 30, at most 1000)");
+  run->add_option("--size", size, "frame size WIDTHxHEIGHT, 16..8192 per side (default 1280x720)");
 
   std::string validate_path;
   std::vector<std::string> validate_overrides;
@@ -68,15 +176,19 @@ int main(int argc, char** argv) {
   validate->add_option("scene", validate_path, "scene YAML")->required();
   validate->add_option("--set", validate_overrides, "override a scene key: key.path=value");
 
+  std::string check_dir;
+  CLI::App* check = app.add_subcommand(
+      "check", "check that a run or study directory is one complete run (ok / partial / mixed)");
+  check->add_option("dir", check_dir, "run or study directory")->required();
+
   rt::BatchOptions batch_options;
-  int64_t batch_runs = 0;
+  std::string batch_runs, batch_jobs;
   CLI::App* batch =
       app.add_subcommand("batch", "run a Monte-Carlo study (threads; MPI under mpirun)");
   batch->add_option("study", batch_options.study_path, "study YAML")->required();
-  batch->add_option("--runs", batch_runs, "override the study's number of runs")
-      ->check(CLI::PositiveNumber);
-  batch->add_option("--jobs", batch_options.jobs, "threads per process (default: every core)")
-      ->check(CLI::PositiveNumber);
+  batch->add_option("--runs", batch_runs, "override the study's number of runs (1..1e9)");
+  batch->add_option("--jobs", batch_jobs,
+                    "threads per process (default: every core; at most 4 x the cores)");
   batch->add_option("--out", batch_options.out_dir, "output directory (default runs/study-<name>)");
   batch->add_flag("--resume", batch_options.resume, "continue the study in --out from its journal");
   batch->add_flag("--quiet", batch_options.quiet, "print nothing but errors");
@@ -88,8 +200,19 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitBadInput;
   }
 
+  if (*check) return CheckCommand(check_dir);
+
   if (*batch) {
-    if (batch_runs > 0) batch_options.runs = batch_runs;
+    try {
+      if (!batch_runs.empty()) batch_options.runs = IntegerIn("--runs", batch_runs, 1, kMaxRuns);
+      if (!batch_jobs.empty())
+        batch_options.jobs = static_cast<int>(
+            IntegerIn("--jobs", batch_jobs, 1, int64_t{kJobsPerCore} * Cores(),
+                      fmt::format(" ({} x the {} cores of this machine)", kJobsPerCore, Cores())));
+    } catch (const OptionError& e) {
+      std::cerr << "error: " << e.what() << "\n";
+      return kExitBadInput;
+    }
     return rt::RunBatchCommand(batch_options);
   }
 
@@ -103,8 +226,20 @@ int main(int argc, char** argv) {
     }
 
     if (!controller.empty()) overrides.push_back("controller.type=" + controller);
-    if (duration > 0.0) overrides.push_back(fmt::format("duration={}", duration));
+    if (!duration.empty())
+      overrides.push_back(fmt::format(
+          "duration={}",
+          PositiveFinite("--duration", duration, std::numeric_limits<double>::infinity())));
+    const bool rendering = !frames_dir.empty() || !video_path.empty();
+    const double frame_rate = PositiveFinite("--fps", fps, kMaxFps);
+    const std::pair<int, int> frame_size = ParseSize(size);
+    if (!video_path.empty()) CheckVideoTarget(video_path);
     const rt::Scene scene = Load(scene_path, overrides);
+    if (rendering && scene.duration * frame_rate + 1.0 > kMaxFrames)
+      throw OptionError("--fps",
+                        fmt::format("duration x fps must give at most {} frames (duration {} s)",
+                                    kMaxFrames, scene.duration),
+                        fps);
     const std::string kind = rt::ControllerName(scene.controller.kind);
     if (out_dir.empty()) out_dir = "runs/" + scene.name + "-" + kind;
     if (!quiet) {
@@ -114,29 +249,26 @@ int main(int argc, char** argv) {
     }
 
     std::vector<rt::RunObserver*> observers;
+    // locks the run directory first: a second process writing it is refused before any work
+    rt::RunRecorder recorder(out_dir, scene, !no_robots_csv);
 #ifdef REGIONTRACK_HAVE_RENDER
     std::unique_ptr<rt::FrameRecorder> frames;
-    if (!frames_dir.empty() || !video_path.empty()) {
+    if (rendering) {
       rt::FrameOptions options;
       options.frames_dir = frames_dir;
       options.video_path = video_path;
-      options.fps = fps;
-      char x = 0;
-      std::istringstream in(size);
-      if (!(in >> options.width >> x >> options.height) || x != 'x' || !in.eof()) {
-        std::cerr << "error: --size must be WIDTHxHEIGHT, e.g. 1280x720, not '" << size << "'\n";
-        return kExitBadInput;
-      }
+      options.fps = frame_rate;
+      options.width = frame_size.first;
+      options.height = frame_size.second;
       frames = std::make_unique<rt::FrameRecorder>(scene, options);
       observers.push_back(frames.get());
     }
 #else
-    if (!frames_dir.empty() || !video_path.empty()) {
+    if (rendering) {
       std::cerr << "error: this regiontrack was built without render/ (REGIONTRACK_BUILD_RENDER)\n";
       return kExitBadInput;
     }
 #endif
-    rt::RunRecorder recorder(out_dir, scene, !no_robots_csv);
     rt::ProgressLine progress(scene, !quiet);
     observers.push_back(&recorder);
     observers.push_back(&progress);
@@ -156,6 +288,12 @@ int main(int argc, char** argv) {
 #endif
     return summary.completed ? kExitOk : kExitStopped;
   } catch (const rt::SceneError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const OptionError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const rt::OutputLockedError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {

@@ -1,3 +1,6 @@
-# regiontrack_common: the one thread pool and the one table of exit statuses.
-add_library(regiontrack_common STATIC thread_pool.cpp)
-target_link_libraries(regiontrack_common PUBLIC regiontrack_core Threads::Threads)
+# regiontrack_common: the one thread pool, the one table of exit statuses and the one output
+# writer (atomic, durable, locked, self-describing directories; SHA-256 from OpenSSL).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+add_library(regiontrack_common STATIC thread_pool.cpp output_writer.cpp)
+target_link_libraries(regiontrack_common PUBLIC regiontrack_core Threads::Threads
+                                         PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json)

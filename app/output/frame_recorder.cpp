@@ -10,6 +10,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "app/common/output_writer.h"
 #include "core/region_metrics.h"
 #include "render/image.h"
 #include "render/png_writer.h"
@@ -138,9 +139,9 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
 
   renderer_->RenderInto(frame_, *image_);
   if (!options_.frames_dir.empty())
-    WritePng(*image_,
-             (std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_))
-                 .string());
+    WriteFileAtomically(
+        std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_),
+        EncodePng(*image_));
   if (video_) video_->Write(*image_);
   ++frames_;
   render_seconds_ +=

@@ -20,22 +20,6 @@ double NowSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-void SyncAndClose(std::FILE* f, const fs::path& path) {
-  if (std::fflush(f) != 0 || ::fsync(::fileno(f)) != 0) {
-    std::fclose(f);
-    throw std::runtime_error("cannot write " + path.string());
-  }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path.string());
-}
-
-fs::path TempName(const fs::path& final) {
-  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "." + std::string at -O2
-  std::string name = ".";
-  name += final.filename().string();
-  name += ".tmp";
-  return final.parent_path() / name;
-}
-
 /// JSON number, or null for a non-finite value (JSON has no infinity).
 nlohmann::json Number(double value) {
   return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
@@ -43,21 +27,7 @@ nlohmann::json Number(double value) {
 
 }  // namespace
 
-void WriteFileAtomically(const fs::path& path, const std::string& text) {
-  const fs::path temp = TempName(path);
-  std::FILE* f = std::fopen(temp.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot create " + temp.string());
-  if (std::fwrite(text.data(), 1, text.size(), f) != text.size()) {
-    std::fclose(f);
-    throw std::runtime_error("cannot write " + temp.string());
-  }
-  SyncAndClose(f, temp);
-  std::error_code ec;
-  fs::rename(temp, path, ec);
-  if (ec) throw std::runtime_error("cannot rename " + temp.string() + " to " + path.string());
-}
-
-std::string SummaryJson(const RunSummary& s) {
+std::string SummaryJson(const RunSummary& s, const std::string& run_id) {
   nlohmann::ordered_json j;
   j["scene"] = s.scene;
   j["controller"] = s.controller;
@@ -92,78 +62,53 @@ std::string SummaryJson(const RunSummary& s) {
   j["success"] = s.success;
   j["failure_reason"] = s.failure_reason ? nlohmann::json(*s.failure_reason) : nullptr;
   j["warnings"] = s.warnings;
+  if (!run_id.empty()) j["run_id"] = run_id;
   return j.dump(2) + "\n";
 }
 
 RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_robots)
-    : dir_(dir), scene_(scene), write_robots_(write_robots) {
-  std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec) throw std::runtime_error("cannot create the output directory " + dir_.string());
-  Open(timeseries_, "timeseries.csv");
-  std::fputs(
+    : dir_(dir), lock_(dir), run_id_(NewRunId()), scene_(scene), write_robots_(write_robots) {
+  timeseries_ = Open("timeseries.csv");
+  timeseries_->Write(
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
-      "min_clearance_world,max_s,max_dzeta\n",
-      timeseries_.handle);
+      "min_clearance_world,max_s,max_dzeta\n");
   if (scene.dim == 2) {
     // the region's boundary at seven instants, for plots (tools/plot_run.py)
-    Open(outline_, "region.csv");
-    std::fputs("t,row,x,y\n", outline_.handle);
+    outline_ = Open("region.csv");
+    outline_->Write("t,row,x,y\n");
     outline_every_ = std::max(1L, scene.steps() / 6);
   }
   if (write_robots_) {
-    Open(robots_, "robots.csv");
+    robots_ = Open("robots.csv");
     const bool d3 = scene.dim == 3;
-    std::fputs(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z," : "t,id,x,y,vx,vy,tau_x,tau_y,",
-               robots_.handle);
-    std::fputs("s_norm,violation,beta_hat,theta_hat_M,theta_hat_eta\n", robots_.handle);
+    robots_->Write(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z," : "t,id,x,y,vx,vy,tau_x,tau_y,");
+    robots_->Write("s_norm,violation,beta_hat,theta_hat_M,theta_hat_eta\n");
   }
 }
 
-RunRecorder::~RunRecorder() {
-  // an unfinished recorder (exception) leaves no file under a final name
-  Close(timeseries_, false);
-  Close(robots_, false);
-  Close(outline_, false);
-}
+// an unfinished recorder (exception) leaves no file under a final name: the AtomicFiles
+// remove their temporaries
+RunRecorder::~RunRecorder() = default;
 
-void RunRecorder::Open(File& f, const std::string& name) {
-  f.final = dir_ / name;
-  f.temp = TempName(f.final);
-  f.handle = std::fopen(f.temp.c_str(), "wb");
-  if (!f.handle) throw std::runtime_error("cannot create " + f.temp.string());
-}
-
-void RunRecorder::Close(File& f, bool keep) {
-  if (!f.handle) return;
-  std::FILE* handle = f.handle;
-  f.handle = nullptr;
-  if (!keep) {
-    std::fclose(handle);
-    std::error_code ec;
-    fs::remove(f.temp, ec);
-    return;
-  }
-  SyncAndClose(handle, f.temp);
-  std::error_code ec;
-  fs::rename(f.temp, f.final, ec);
-  if (ec) throw std::runtime_error("cannot rename " + f.temp.string());
+std::unique_ptr<AtomicFile> RunRecorder::Open(const std::string& name) {
+  return std::make_unique<AtomicFile>(dir_ / name);
 }
 
 void RunRecorder::OnStep(const Simulation& sim) {
   const StepMetrics& m = sim.metrics();
   const long k = static_cast<long>(std::llround(m.time / scene_.dt));
-  if (outline_.handle && (k % outline_every_ == 0 || k + 1 == scene_.steps())) {
+  if (outline_ && (k % outline_every_ == 0 || k + 1 == scene_.steps())) {
     const Region& region = scene_.controller.region;
     for (size_t row = 0; row < region.rows.size(); ++row)
       for (const Vec3& p : RowOutline2d(region.rows[row], sim.controller().frame, 121))
-        fmt::print(outline_.handle, "{},{},{},{}\n", m.time, row, p.x(), p.y());
+        outline_->Write(fmt::format("{},{},{},{}\n", m.time, row, p.x(), p.y()));
   }
   if (k % scene_.output.record_every != 0) return;
   // shortest round-trip formatting: deterministic and exact
-  fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
-             m.mean_tau, m.max_violation, m.max_row, m.n_inside, m.n_inside_strict, m.min_sep_T,
-             m.min_clearance_world, m.max_s, m.max_dzeta);
+  timeseries_->Write(fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
+                                 m.mean_tau, m.max_violation, m.max_row, m.n_inside,
+                                 m.n_inside_strict, m.min_sep_T, m.min_clearance_world, m.max_s,
+                                 m.max_dzeta));
   if (!write_robots_) return;
   const ControllerData& c = sim.controller();
   const auto& x = sim.positions();
@@ -179,15 +124,23 @@ void RunRecorder::OnStep(const Simulation& sim) {
     fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i], c.beta_hat[i],
                    c.theta_hat[i][0], c.theta_hat[i][1]);
   }
-  std::fwrite(buffer_.data(), 1, buffer_.size(), robots_.handle);
+  robots_->Write(buffer_);
 }
 
 void RunRecorder::Finish(const RunSummary& summary) {
-  Close(timeseries_, true);
-  Close(robots_, true);
-  Close(outline_, true);
-  WriteFileAtomically(dir_ / "scene.resolved.yaml", scene_.resolved_yaml);
-  WriteFileAtomically(dir_ / "summary.json", SummaryJson(summary));
+  std::unique_ptr<AtomicFile> resolved = Open("scene.resolved.yaml");
+  resolved->Write(scene_.resolved_yaml);
+  std::unique_ptr<AtomicFile> summary_file = Open("summary.json");
+  summary_file->Write(SummaryJson(summary, run_id_));
+  std::vector<AtomicFile*> files;
+  for (AtomicFile* f :
+       {timeseries_.get(), robots_.get(), outline_.get(), resolved.get(), summary_file.get()})
+    if (f) files.push_back(f);
+  // every byte on disk first (a full disk fails here, before any rename), then the renames
+  for (AtomicFile* f : files) f->Sync();
+  std::vector<FileDigest> digests;
+  for (AtomicFile* f : files) digests.push_back(f->Commit());
+  WriteManifest(dir_, run_id_, digests);
 }
 
 ProgressLine::ProgressLine(const Scene& scene, bool enabled)

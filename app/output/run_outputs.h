@@ -2,46 +2,45 @@
 /// The run directory: timeseries.csv, robots.csv, region.csv (2D), summary.json,
 /// scene.resolved.yaml.
 ///
-/// Every file is written to a temporary name in the same directory and renamed into place
-/// when complete, so a reader (or a killed run) never sees a half-written file under its
-/// final name.
-#include <cstdio>
+/// Every file goes through the one output writer (app/common/output_writer.h): a unique
+/// temporary name, every write checked, fsynced, renamed into place only once every file of
+/// the run is on disk; the directory is locked while the run writes it, summary.json carries
+/// the run id and manifest.json (written last) lists every file with its size and SHA-256.
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "app/common/output_writer.h"
 #include "app/sim/simulation.h"
 
 namespace rt {
 
-/// Writes `text` to `path` atomically (temporary file in the same directory, fsync, rename).
-/// Throws std::runtime_error naming the path on failure.
-void WriteFileAtomically(const std::filesystem::path& path, const std::string& text);
-
-/// summary.json text (nlohmann-json, keys of RunSummary).
-std::string SummaryJson(const RunSummary& summary);
+/// summary.json text (nlohmann-json, keys of RunSummary; then `run_id` when not empty).
+std::string SummaryJson(const RunSummary& summary, const std::string& run_id = "");
 
 /// Streams timeseries.csv and robots.csv while the run goes, every `record_every` steps.
 class RunRecorder : public RunObserver {
  public:
-  /// Creates the directory and opens the temporary files. Throws std::runtime_error.
+  /// Creates and locks the directory (OutputLockedError when another process writes it) and
+  /// opens the temporary files. Throws std::runtime_error.
   RunRecorder(const std::filesystem::path& dir, const Scene& scene, bool write_robots);
   ~RunRecorder() override;
   void OnStep(const Simulation& sim) override;
-  /// Writes summary.json and scene.resolved.yaml, renames the CSV files into place.
+  /// Writes summary.json and scene.resolved.yaml, syncs every file, then renames them all
+  /// into place and writes manifest.json last. A failure (disk full) leaves no temporary and
+  /// no file of this run under a final name.
   void Finish(const RunSummary& summary);
+  const std::string& run_id() const { return run_id_; }
 
  private:
-  struct File {
-    std::FILE* handle = nullptr;
-    std::filesystem::path temp, final;
-  };
-  void Open(File& f, const std::string& name);
-  void Close(File& f, bool keep);
+  std::unique_ptr<AtomicFile> Open(const std::string& name);
   std::filesystem::path dir_;
+  DirectoryLock lock_;
+  std::string run_id_;
   const Scene& scene_;
   bool write_robots_;
-  File timeseries_, robots_, outline_;
+  std::unique_ptr<AtomicFile> timeseries_, robots_, outline_;
   long outline_every_ = 1;
   std::string buffer_;
 };

@@ -38,6 +38,30 @@ double MinSafeDistance(const Scene& scene) {
   return r;
 }
 
+/// The first non-finite figure of a step's metrics or the controller's adaptive state, if any.
+std::optional<std::string> NonFiniteValue(const StepMetrics& m, const ControllerData& c,
+                                          const std::vector<double>& violation) {
+  const std::pair<const char*, double> metrics[] = {
+      {"max_tau", m.max_tau},
+      {"mean_tau", m.mean_tau},
+      {"max_violation", m.max_violation},
+      {"max_row", m.max_row},
+      {"max_s", m.max_s},
+      {"max_dzeta", m.max_dzeta},
+      {"adaptation_step_ratio", m.adaptation_step_ratio}};
+  for (const auto& [name, value] : metrics)
+    if (!std::isfinite(value)) return std::string("metric ") + name + " (" + Format(value) + ")";
+  for (size_t i = 0; i < violation.size(); ++i) {
+    if (!std::isfinite(violation[i]) || !std::isfinite(c.max_row[i]))
+      return "region distance of robot " + std::to_string(i);
+    if (!std::isfinite(c.beta_hat[i]) || !c.theta_hat[i].allFinite())
+      return "adaptive estimate of robot " + std::to_string(i);
+    if (!c.s[i].allFinite() || !c.dzeta[i].allFinite())
+      return "sliding variable of robot " + std::to_string(i);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
@@ -128,6 +152,7 @@ bool Simulation::Step() {
   if (stop_reason_) return false;
   x_step_ = x_;
   v_step_ = v_;
+  const bool checked = step_ % scene_.monitor.check_every == 0;
   const bool ok = ControlAndPhysics();
   if (pool_) pool_->WaitAsync();  // the separation check of x(t) overlapped the physics step
   if (!ok) return false;
@@ -136,6 +161,7 @@ bool Simulation::Step() {
   metrics_.min_clearance_world = separation_.min_clearance_world;
   metrics_.clearance_exact = separation_.clearance_exact;
   metrics_.penetrating_pairs = separation_.penetrating_pairs;
+  metrics_.separation_checked = checked;
   metrics_fresh_ = true;
   return !stop_reason_;
 }
@@ -185,6 +211,12 @@ bool Simulation::ControlAndPhysics() {
       return false;
     }
   UpdateMetrics();
+  // the safety net for non-finite values anywhere else (an overflowing region, estimates):
+  // stop with the reason rather than write inf or NaN
+  if (std::optional<std::string> what = NonFiniteValue(metrics_, ctrl_, violation_)) {
+    stop_reason_ = "non-finite " + *what + " at t = " + Format(t) + " s";
+    return false;
+  }
 
   // check the separation of x(t): on a worker thread, when there is one, while the physics
   // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
@@ -285,7 +317,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
         summary.min_clearance_world = m.min_clearance_world;
         summary.min_clearance_exact = m.clearance_exact;
       }
-      summary.collision_steps += m.penetrating_pairs > 0;
+      // once per checked step: with monitor.check_every = k the monitors' figures are held
+      // over the k - 1 unchecked steps and would otherwise count k times
+      summary.collision_steps += m.separation_checked && m.penetrating_pairs > 0;
       summary.max_adaptation_step_ratio =
           std::max(summary.max_adaptation_step_ratio, m.adaptation_step_ratio);
       if (!warned_adaptation && m.adaptation_step_ratio > 2.0) {

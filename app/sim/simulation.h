@@ -35,8 +35,9 @@ struct StepMetrics {
   double min_clearance_world = 0.0;  ///< min surface clearance (FCL), m
   bool clearance_exact = false;  ///< false: no pair within the margin, clearance is a lower bound
   int penetrating_pairs = 0;     ///< FCL pairs with negative clearance
-  double max_s = 0.0;            ///< max_i |s_i|, m/s
-  double max_dzeta = 0.0;        ///< max_i |dzeta_i|
+  bool separation_checked = false;     ///< the monitors checked this step (monitor.check_every)
+  double max_s = 0.0;                  ///< max_i |s_i|, m/s
+  double max_dzeta = 0.0;              ///< max_i |dzeta_i|
   double adaptation_step_ratio = 0.0;  ///< max_i k_theta |Y_i|^2 dt^2 / M_i (stable below ~4)
 };
 

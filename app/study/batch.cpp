@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "app/common/exit_status.h"
+#include "app/common/output_writer.h"
 #include "app/output/run_outputs.h"
 #include "app/sim/simulation.h"
 #include "app/study/cluster.h"
@@ -342,6 +343,31 @@ struct Outputs {
   std::string headline;
 };
 
+/// The tasks 0..total-1 that are not done, in order; O(1) memory beyond `done`.
+class TaskCursor {
+ public:
+  TaskCursor(int64_t total, const std::set<int64_t>& done)
+      : total_(total), done_(done), remaining_(static_cast<size_t>(total) - done.size()) {
+    Skip();
+  }
+  bool empty() const { return next_ >= total_; }
+  size_t size() const { return remaining_; }
+  int64_t Next() {
+    const int64_t task = next_++;
+    --remaining_;
+    Skip();
+    return task;
+  }
+
+ private:
+  void Skip() {
+    while (next_ < total_ && done_.count(next_)) ++next_;
+  }
+  int64_t total_, next_ = 0;
+  const std::set<int64_t>& done_;
+  size_t remaining_;
+};
+
 /// Writes runs.csv, robot_samples.csv, summary.json and timing.csv from the journal.
 Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
   const JournalContents journal = ReadJournal(journal_path);
@@ -515,11 +541,22 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
     }
   summary["paired"] = paired;
 
-  WriteFileAtomically(out / "runs.csv", csv);
-  if (!robot_keys.empty()) WriteFileAtomically(out / "robot_samples.csv", robots);
-  WriteFileAtomically(out / "summary.json",
-                      summary.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
-  WriteFileAtomically(out / "timing.csv", timing);
+  // every file on disk before any is renamed (a full disk fails before the first rename),
+  // then the manifest, naming the journal too, last
+  std::vector<std::unique_ptr<AtomicFile>> files;
+  auto add = [&](const char* name, const std::string& text) {
+    files.push_back(std::make_unique<AtomicFile>(out / name));
+    files.back()->Write(text);
+  };
+  add("runs.csv", csv);
+  if (!robot_keys.empty()) add("robot_samples.csv", robots);
+  add("summary.json", summary.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
+  add("timing.csv", timing);
+  for (const auto& f : files) f->Sync();
+  std::vector<FileDigest> digests;
+  for (const auto& f : files) digests.push_back(f->Commit());
+  digests.push_back(DigestFile(journal_path));
+  WriteManifest(out, NewRunId(), digests);
   headline += "  outputs: " + out.string() + "/ (runs.csv, summary.json, " +
               (robot_keys.empty() ? "" : "robot_samples.csv, ") + "timing.csv, journal.jsonl)\n";
   return Outputs{headline};
@@ -530,10 +567,41 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
 
 struct Prepared {
   fs::path out, journal_path;
+  std::unique_ptr<DirectoryLock> lock;  ///< held while this process writes the directory
   std::optional<Journal> journal;
   std::set<int64_t> done;  ///< task ids already in the journal
   std::vector<TaskRecord> previous;
 };
+
+/// Every record of a journal must be one of this study's simulations: its controller one of
+/// the study's, its seed the run's derived seed, its samples the run's draws (a record
+/// spliced from another study or with an edited run index fails). Returns the refusal,
+/// naming the journal line.
+std::optional<std::string> VerifyRecords(const Study& study, const JournalContents& contents,
+                                         const fs::path& journal_path) {
+  for (const TaskRecord& r : contents.records) {
+    const std::string where = fmt::format("{}:{}: ", journal_path.string(), r.line);
+    if (r.run < 0)
+      return where + fmt::format("run index {} is negative: not a record of this study", r.run);
+    if (std::find(study.controllers.begin(), study.controllers.end(), r.controller) ==
+        study.controllers.end())
+      return where + fmt::format("controller '{}' is not one of this study's ({})", r.controller,
+                                 fmt::join(study.controllers, ", "));
+    const uint64_t seed = RunSeed(study, r.run);
+    if (r.seed != seed)
+      return where + fmt::format(
+                         "run {} has seed {}, but run {} of this study has seed {} (derived from "
+                         "the master seed {}): a record of another study or an edited run index",
+                         r.run, r.seed, r.run, seed, study.seed);
+    if (r.run < study.runs && r.status != "error") {
+      const RunDraw draw = DrawRun(study, r.run);
+      if (r.values != draw.values)
+        return where +
+               fmt::format("the sampled values of run {} are not this study's draws", r.run);
+    }
+  }
+  return std::nullopt;
+}
 
 /// Checks the output directory and opens the journal. Returns an exit status and message on
 /// refusal (nothing written then).
@@ -541,6 +609,8 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
                                                    Prepared& p) {
   p.out = opt.out_dir.empty() ? fs::path("runs") / ("study-" + study.name) : fs::path(opt.out_dir);
   p.journal_path = p.out / "journal.jsonl";
+  // a second batch (or run) into the directory is refused before it reads the journal
+  p.lock = std::make_unique<DirectoryLock>(p.out);
   std::error_code ec;
   const bool exists = fs::exists(p.journal_path, ec) && fs::file_size(p.journal_path, ec) > 0;
   JournalContents contents;
@@ -571,6 +641,8 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
         p.journal_path, JournalHeader{study.fingerprint, study.source, REGIONTRACK_VERSION}));
   }
   const size_t n_controllers = study.controllers.size();
+  if (std::optional<std::string> bad = VerifyRecords(study, contents, p.journal_path))
+    return std::pair{kExitBadInput, *bad};
   for (const TaskRecord& r : contents.records) {
     const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
     if (r.run < 0 || r.run >= study.runs || it == study.controllers.end()) continue;
@@ -608,6 +680,8 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
   std::optional<std::pair<int, std::string>> refusal;
   try {
     refusal = Prepare(study, opt, p);
+  } catch (const OutputLockedError& e) {
+    refusal = std::pair{kExitBadInput, std::string(e.what())};
   } catch (const std::exception& e) {
     refusal = std::pair{kExitError, std::string(e.what())};
   }
@@ -621,9 +695,9 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
 
   const size_t n_controllers = study.controllers.size();
   const size_t total = static_cast<size_t>(study.runs) * n_controllers;
-  std::deque<int64_t> queue;
-  for (int64_t t = 0; t < static_cast<int64_t>(total); ++t)
-    if (!p.done.count(t)) queue.push_back(t);
+  // the tasks still to run, handed out in order without a per-task allocation (a study of
+  // 1e9 runs allocates nothing per run before it runs)
+  TaskCursor queue(static_cast<int64_t>(total), p.done);
   if (!opt.quiet) {
     std::cout << fmt::format("study {} ({}): {} runs x {} ({}) on {} ({} robots), master seed {}\n",
                              study.name, study.source, study.runs, n_controllers,
@@ -654,8 +728,7 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
     const auto idle_wait = std::chrono::milliseconds(cluster.size() > 1 ? 2 : 250);
     while (outstanding > 0 || active_workers > 0) {
       while (pool.in_flight() < jobs && !queue.empty()) {
-        pool.Submit(queue.front());
-        queue.pop_front();
+        pool.Submit(queue.Next());
       }
       bool busy = false;
       while (std::optional<Cluster::Message> m = cluster.Poll()) {
@@ -663,8 +736,7 @@ int RunRoot(const Study& study, const BatchOptions& opt, int jobs, Cluster& clus
         if (m->is_request) {
           std::vector<int64_t> tasks;
           while (static_cast<int>(tasks.size()) < m->count && !queue.empty()) {
-            tasks.push_back(queue.front());
-            queue.pop_front();
+            tasks.push_back(queue.Next());
           }
           cluster.SendTasks(m->source, tasks);
           if (tasks.empty()) --active_workers;

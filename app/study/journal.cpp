@@ -1,5 +1,7 @@
 #include "app/study/journal.h"
 
+#include "app/common/output_writer.h"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -35,13 +37,6 @@ void WriteAll(int fd, const std::string& text, const fs::path& path) {
     if (n <= 0) IoError("cannot write", path);
     done += static_cast<size_t>(n);
   }
-}
-
-void SyncDirectory(const fs::path& dir) {
-  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
 }
 
 }  // namespace
@@ -91,6 +86,7 @@ JournalContents ReadJournal(const fs::path& path) {
   const std::string text = buffer.str();
 
   size_t begin = 0;
+  int64_t line_number = 0;
   bool first = true;
   while (begin < text.size()) {
     const size_t end = text.find('\n', begin);
@@ -100,6 +96,7 @@ JournalContents ReadJournal(const fs::path& path) {
     }
     const std::string line = text.substr(begin, end - begin);
     begin = end + 1;
+    ++line_number;
     if (first) {
       first = false;
       try {
@@ -115,6 +112,7 @@ JournalContents ReadJournal(const fs::path& path) {
       return out;  // not a journal of ours: no header, nothing valid
     }
     if (std::optional<TaskRecord> record = ParseRecordLine(line)) {
+      record->line = line_number;
       out.records.push_back(std::move(*record));
     } else {
       ++out.bad_lines;
@@ -132,20 +130,7 @@ Journal Journal::Create(const fs::path& path, const JournalHeader& header) {
   j["study"] = header.study;
   j["regiontrack"] = header.version;
   const std::string line = Dump(j) + "\n";
-  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "." + std::string at -O2
-  std::string temp_name = ".";
-  temp_name += path.filename().string();
-  temp_name += ".tmp";
-  const fs::path temp = path.parent_path() / temp_name;
-  const int tfd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (tfd < 0) IoError("cannot create", temp);
-  WriteAll(tfd, line, temp);
-  if (::fsync(tfd) != 0) IoError("cannot write", temp);
-  ::close(tfd);
-  std::error_code ec;
-  fs::rename(temp, path, ec);
-  if (ec) throw std::runtime_error("cannot rename " + temp.string() + " to " + path.string());
-  SyncDirectory(path.parent_path());
+  WriteFileAtomically(path, line);
   return Continue(path, line.size());
 }
 

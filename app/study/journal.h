@@ -29,6 +29,7 @@ struct TaskRecord {
   std::string summary_json;  ///< the run's summary.json object (SummaryJson); empty if none
   std::string error;         ///< invalid / error: what went wrong
   int rank = 0;              ///< the MPI rank that ran it (timing.csv only)
+  int64_t line = 0;          ///< its line in the journal (1-based) when read back; not written
 };
 
 /// The record as one journal line (compact JSON, ending in '\n').
@@ -56,7 +57,8 @@ JournalContents ReadJournal(const std::filesystem::path& path);
 /// An open journal, appended to by one thread.
 class Journal {
  public:
-  /// Creates a journal with its header (written to a temporary file and renamed into place).
+  /// Creates a journal with its header (through the output writer: a unique temporary,
+  /// fsynced, renamed into place).
   static Journal Create(const std::filesystem::path& path, const JournalHeader& header);
   /// Opens an existing journal for appending, cutting it to `valid_bytes` first.
   static Journal Continue(const std::filesystem::path& path, uint64_t valid_bytes);

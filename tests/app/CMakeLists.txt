@@ -12,3 +12,9 @@ if(REGIONTRACK_BUILD_BENCHMARKS)
     target_link_libraries(step_benchmark PRIVATE regiontrack_sim benchmark::benchmark regiontrack_options)
   endif()
 endif()
+
+# Issue 8, run-time half: the one output writer, and the reliability of `run` end to end.
+regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regiontrack_common)
+regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
+target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
+add_dependencies(reliability_test regiontrack)

@@ -47,7 +47,8 @@ TEST_F(CliTest, RunWritesEveryOutputAtomically) {
   for (const char* name : {"summary.json", "timeseries.csv", "robots.csv", "scene.resolved.yaml"})
     EXPECT_TRUE(fs::exists(out / name)) << name;
   for (const auto& entry : fs::directory_iterator(out))
-    EXPECT_NE(entry.path().extension(), ".tmp") << "temporary file left behind: " << entry.path();
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos)
+        << "temporary file left behind: " << entry.path();
   const std::string summary = ReadFile(out / "summary.json");
   for (const char* key : {"\"scene\"",
                           "\"controller\"",
@@ -80,13 +81,14 @@ TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRu
   ASSERT_EQ(RunCli("run " + Smoke() + " --quiet --out " + b.string()).status, 0);
   EXPECT_EQ(ReadFile(a / "robots.csv"), ReadFile(b / "robots.csv"));
   EXPECT_EQ(ReadFile(a / "timeseries.csv"), ReadFile(b / "timeseries.csv"));
-  // summary.json equal except the timing fields
+  // summary.json equal except the timing fields and the run id (unique to each run)
   auto strip = [](std::string text) {
     std::istringstream in(text);
     std::string line, out;
     while (std::getline(in, line))
       if (line.find("wall_seconds") == std::string::npos &&
-          line.find("realtime_factor") == std::string::npos)
+          line.find("realtime_factor") == std::string::npos &&
+          line.find("run_id") == std::string::npos)
         out += line + "\n";
     return out;
   };

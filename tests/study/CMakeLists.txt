@@ -13,3 +13,8 @@ regiontrack_add_test(batch_cli_test SOURCES batch_cli_test.cpp LIBS regiontrack_
 target_compile_definitions(batch_cli_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>"
                                                   REGIONTRACK_MPIRUN="${REGIONTRACK_MPIRUN}")
 add_dependencies(batch_cli_test regiontrack)
+
+# Issue 8, run-time half, through `regiontrack batch`: lock, bounds, verified journal, manifest.
+regiontrack_add_test(batch_reliability_test SOURCES batch_reliability_test.cpp LIBS regiontrack_common)
+target_compile_definitions(batch_reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
+add_dependencies(batch_reliability_test regiontrack)

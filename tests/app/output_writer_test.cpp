@@ -1,0 +1,129 @@
+// The one output writer (app/common/output_writer.h): atomic and unique temporaries, checked
+// writes naming the file, the directory lock, the manifest and the run-directory check.
+#include "app/common/output_writer.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "tests/cli_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using rt::test::ReadFile;
+
+class OutputWriterTest : public rt::test::TempDirTest {
+ protected:
+  OutputWriterTest() : TempDirTest("regiontrack_writer_") {}
+  int CountTemporaries() const {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(dir_))
+      n += e.path().filename().string().find(".tmp") != std::string::npos;
+    return n;
+  }
+};
+
+TEST_F(OutputWriterTest, WritesAtomicallyWithTheSizeAndSha256) {
+  const rt::FileDigest d = rt::WriteFileAtomically(dir_ / "a.txt", "abc");
+  EXPECT_EQ(ReadFile(dir_ / "a.txt"), "abc");
+  EXPECT_EQ(d.name, "a.txt");
+  EXPECT_EQ(d.size, 3u);
+  // FIPS 180-2 test vector
+  EXPECT_EQ(d.sha256, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(rt::DigestFile(dir_ / "a.txt").sha256, d.sha256);
+  EXPECT_EQ(CountTemporaries(), 0);
+}
+
+TEST_F(OutputWriterTest, LargeWritesAreBufferedAndHashedWhole) {
+  const std::string big(3 << 20, 'x');
+  rt::AtomicFile f(dir_ / "big");
+  f.Write("head");
+  f.Write(big);
+  f.Write("tail");
+  EXPECT_FALSE(fs::exists(dir_ / "big")) << "nothing under the final name before Commit";
+  const rt::FileDigest d = f.Commit();
+  EXPECT_EQ(d.size, big.size() + 8);
+  EXPECT_EQ(ReadFile(dir_ / "big"), "head" + big + "tail");
+  EXPECT_EQ(rt::DigestFile(dir_ / "big").sha256, d.sha256);
+}
+
+TEST_F(OutputWriterTest, TemporariesAreUniquePerCallAndRemovedWhenNotCommitted) {
+  {
+    rt::AtomicFile a(dir_ / "same.csv"), b(dir_ / "same.csv");
+    EXPECT_NE(a.temp_path(), b.temp_path());
+    EXPECT_NE(a.temp_path().filename().string().find(std::to_string(::getpid())),
+              std::string::npos);
+    a.Write("from a\n");
+    b.Write("from b\n");
+    a.Commit();
+    EXPECT_EQ(ReadFile(dir_ / "same.csv"), "from a\n");
+    b.Commit();
+    EXPECT_EQ(ReadFile(dir_ / "same.csv"), "from b\n");  // whole files, never interleaved
+    rt::AtomicFile c(dir_ / "never.csv");
+    c.Write("lost");
+    c.Sync();
+  }  // c destroyed uncommitted
+  EXPECT_FALSE(fs::exists(dir_ / "never.csv"));
+  EXPECT_EQ(CountTemporaries(), 0);
+}
+
+TEST_F(OutputWriterTest, ErrorsNameTheFile) {
+  try {
+    rt::WriteFileAtomically(dir_ / "missing_dir" / "x.csv", "x");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("x.csv"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(OutputWriterTest, ASecondLockOnADirectoryIsRefusedNamingTheHolder) {
+  {
+    rt::DirectoryLock first(dir_ / "run");
+    // flock locks belong to the open file description: a second open in this process
+    // conflicts as a second process would
+    try {
+      rt::DirectoryLock second(dir_ / "run");
+      FAIL() << "the second lock must be refused";
+    } catch (const rt::OutputLockedError& e) {
+      EXPECT_NE(std::string(e.what()).find("pid " + std::to_string(::getpid())), std::string::npos)
+          << e.what();
+    }
+  }
+  rt::DirectoryLock again(dir_ / "run");  // released with the first
+}
+
+TEST_F(OutputWriterTest, ManifestCheckSaysOkPartialOrMixed) {
+  const fs::path run = dir_ / "run";
+  fs::create_directories(run);
+  EXPECT_EQ(rt::CheckRunDirectory(run).state, rt::RunDirectoryState::kPartial)  // no manifest
+      << "a directory without a manifest never finished writing";
+  const std::string id = rt::NewRunId();
+  EXPECT_EQ(id.size(), 32u);
+  EXPECT_NE(id, rt::NewRunId());
+  std::vector<rt::FileDigest> files;
+  files.push_back(rt::WriteFileAtomically(run / "a.csv", "1,2\n"));
+  files.push_back(rt::WriteFileAtomically(run / "summary.json", "{\"run_id\": \"" + id + "\"}\n"));
+  rt::WriteManifest(run, id, files);
+  rt::RunDirectoryCheck c = rt::CheckRunDirectory(run);
+  EXPECT_EQ(c.state, rt::RunDirectoryState::kOk);
+  EXPECT_EQ(c.run_id, id);
+
+  std::ofstream(run / "a.csv") << "1,3\n";  // same size, another run's content
+  c = rt::CheckRunDirectory(run);
+  EXPECT_EQ(c.state, rt::RunDirectoryState::kMixed);
+  ASSERT_FALSE(c.problems.empty());
+  EXPECT_NE(c.problems.front().find("a.csv"), std::string::npos) << c.problems.front();
+
+  fs::remove(run / "a.csv");
+  EXPECT_EQ(rt::CheckRunDirectory(run).state, rt::RunDirectoryState::kPartial);
+
+  rt::WriteFileAtomically(run / "a.csv", "1,2\n");
+  std::ofstream(run / "robots.csv") << "left by an earlier run\n";
+  EXPECT_EQ(rt::CheckRunDirectory(run).state, rt::RunDirectoryState::kMixed);
+}
+
+}  // namespace
