@@ -103,5 +103,22 @@ TEST_F(JournalTest, AFileThatIsNotAJournalHasNoHeader) {
   EXPECT_FALSE(ReadJournal(dir_ / "missing.jsonl").header);
 }
 
+// Records read back carry their journal line (1-based, the header is line 1), so that a
+// record that does not belong to the study is refused naming its line (batch.cpp).
+TEST_F(JournalTest, RecordsReadBackKnowTheirLine) {
+  const fs::path path = dir_ / "journal.jsonl";
+  {
+    Journal j = Journal::Create(path, JournalHeader{"fp", "study.yaml", "0"});
+    j.Append(RecordLine(Sample(0)) + "not a record\n" + RecordLine(Sample(1)));
+  }
+  const JournalContents c = ReadJournal(path);
+  ASSERT_EQ(c.records.size(), 2u);
+  EXPECT_EQ(c.records[0].line, 2);
+  EXPECT_EQ(c.records[1].line, 4);
+  EXPECT_EQ(c.bad_lines, 1);
+  for (const auto& e : fs::directory_iterator(dir_))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
 }  // namespace
 }  // namespace rt
