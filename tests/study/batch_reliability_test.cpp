@@ -100,8 +100,11 @@ TEST_F(BatchReliabilityTest, AHugeStudyAllocatesNothingPerRunBeforeRunning) {
 // refused naming the journal line
 TEST_F(BatchReliabilityTest, JournalRecordsAreVerifiedAgainstTheStudy) {
   const fs::path a = Write("a.yaml", Study(3, 1)), b = Write("b.yaml", Study(3, 2));
-  ASSERT_EQ(RunCli("batch " + a.string() + " --quiet --out " + Out("a").string()).status, 0);
-  ASSERT_EQ(RunCli("batch " + b.string() + " --quiet --out " + Out("b").string()).status, 0);
+  // one job: the journal lines are in run order
+  ASSERT_EQ(RunCli("batch " + a.string() + " --quiet --jobs 1 --out " + Out("a").string()).status,
+            0);
+  ASSERT_EQ(RunCli("batch " + b.string() + " --quiet --jobs 1 --out " + Out("b").string()).status,
+            0);
   const std::vector<std::string> ja = Lines(Out("a") / "journal.jsonl");
   const std::vector<std::string> jb = Lines(Out("b") / "journal.jsonl");
   ASSERT_EQ(ja.size(), 4u);
