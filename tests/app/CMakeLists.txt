@@ -22,3 +22,9 @@ regiontrack_add_test(lifetime_test SOURCES lifetime_test.cpp LIBS regiontrack_ou
 add_executable(bullet_only_benchmark bullet_only_benchmark.cpp)
 target_link_libraries(bullet_only_benchmark PRIVATE regiontrack_physics regiontrack_scenes
                                                     regiontrack_options)
+
+# Issue 8, run-time half: the one output writer, and the reliability of `run` end to end.
+regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regiontrack_common)
+regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
+target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
+add_dependencies(reliability_test regiontrack)
