@@ -21,7 +21,7 @@ wall() {  # wall seconds of a command, from the shell's clock
 : > "$out/bullet"
 i=0
 while [ "$i" -lt "$rounds" ]; do
-  wall "$build/app/cli/regiontrack" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv \
+  wall "$build/app/regiontrack" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv \
     --quiet --out "$out/r" >> "$out/run"
   wall "$build/tests/app/bullet_only_benchmark" "$root/scenes/paper2d.yaml" 20 >> "$out/bullet"
   i=$((i + 1))

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The cost of stepping from Python against the command line, on paper2d (49 robots, dt 1 ms).
 
-    tools/python_benchmark.py [--duration 20] [--repeat 3] [--binary build/app/cli/regiontrack]
+    tools/python_benchmark.py [--duration 20] [--repeat 3] [--binary build/app/regiontrack]
 
 Each variant runs the same scene (no per-robot CSV, no output directory for the module) and
 reports the median wall and CPU time of --repeat runs, the real-time factor (wall) and the CPU

@@ -6,5 +6,6 @@ configure_file(embedded_scenes.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/cl
 
 add_executable(regiontrack main.cpp)
 target_include_directories(regiontrack PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(regiontrack PRIVATE regiontrack_study regiontrack_output CLI11::CLI11 fmt::fmt
-                                         )
+target_link_libraries(regiontrack PRIVATE regiontrack_study regiontrack_output CLI11::CLI11 fmt::fmt)
+# build/app/regiontrack, the path the README, the tools and the users' scripts name
+set_target_properties(regiontrack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app)

@@ -15,7 +15,7 @@ def scene_path(name):
 @pytest.fixture(scope="session")
 def binary():
     path = os.environ.get("REGIONTRACK_BINARY")
-    for candidate in ("build/app/cli/regiontrack", "build/app/regiontrack"):
+    for candidate in ("build/app/regiontrack",):
         if not path and os.path.isfile(os.path.join(ROOT, candidate)):
             path = os.path.join(ROOT, candidate)
     if not path or not os.path.isfile(path):
