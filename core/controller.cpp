@@ -20,6 +20,23 @@ ControllerKind ParseControllerKind(const std::string& name) {
                               "'");
 }
 
+std::string SaturationModeName(SaturationMode mode) {
+  return mode == SaturationMode::kNone ? "none" : "freeze_adaptation";
+}
+
+SaturationMode ParseSaturationMode(const std::string& name) {
+  if (name == "none") return SaturationMode::kNone;
+  if (name == "freeze_adaptation") return SaturationMode::kFreezeAdaptation;
+  throw std::invalid_argument("saturation must be 'none' or 'freeze_adaptation', not '" + name +
+                              "'");
+}
+
+Vec3 SaturateInput(const Vec3& tau, double max_force) {
+  const double norm = tau.norm();
+  if (!(norm > max_force)) return tau;
+  return (max_force / norm) * tau;
+}
+
 void ValidateControllerModel(const ControllerModel& model) {
   if (model.dim != 2 && model.dim != 3) throw std::invalid_argument("dim must be 2 or 3");
   if (model.region.dim != model.dim) throw std::invalid_argument("region dim must equal dim");
@@ -30,6 +47,8 @@ void ValidateControllerModel(const ControllerModel& model) {
     throw std::invalid_argument("gravity must be finite and >= 0");
   if (model.dim == 2 && model.gravity != 0.0)
     throw std::invalid_argument("gravity must be 0 in 2D scenes");
+  if (!(model.region_smoothing_width > 0.0) || !std::isfinite(model.region_smoothing_width))
+    throw std::invalid_argument("region_smoothing_width must be positive and finite");
   for (size_t i = 0; i < model.gains.size(); ++i) {
     const RobotGains& g = model.gains[i];
     const std::string robot = " (robot " + std::to_string(i) + ")";
@@ -51,6 +70,8 @@ void ValidateControllerModel(const ControllerModel& model) {
     if (!(g.beta_hat0 >= 0.0) || !std::isfinite(g.beta_hat0))
       throw std::invalid_argument("beta_hat0 must be >= 0 and finite" + robot);
     if (!g.theta_hat0.allFinite()) throw std::invalid_argument("theta_hat0 must be finite" + robot);
+    if (!(g.max_force > 0.0))  // +inf (unlimited) is allowed
+      throw std::invalid_argument("max_force must be positive" + robot);
   }
 }
 
@@ -65,9 +86,12 @@ ControllerData MakeControllerData(const ControllerModel& model) {
     data.beta_hat[i] = model.gains[i].beta_hat0;
     data.delta[i] = model.gains[i].delta0;
   }
-  for (auto* v : {&data.dx, &data.T, &data.T_dot, &data.dxi, &data.drho, &data.dzeta,
-                  &data.dzeta_dot, &data.xdot_r, &data.xddot_r, &data.s, &data.v_robust, &data.tau})
+  for (auto* v :
+       {&data.dx, &data.T, &data.T_dot, &data.dxi, &data.drho, &data.dzeta, &data.dzeta_dot,
+        &data.xdot_r, &data.xddot_r, &data.s, &data.v_robust, &data.tau, &data.tau_applied})
     v->assign(n, Vec3::Zero());
+  data.saturated.assign(n, 0);
+  data.adaptation_frozen.assign(n, 0);
   data.region_potential.assign(n, 0.0);
   data.collision_potential.assign(n, 0.0);
   data.max_row.assign(n, 0.0);
@@ -120,13 +144,14 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
 
       // region force dxi and its rate H_P Tdot
       const RegionPotentialEval region =
-          EvaluateRegionPotential(model.region, potential_kind, g.k_g, data.T[i]);
+          EvaluateRegionPotential(model.region, potential_kind, g.k_g, data.T[i],
+                                  model.region_smoothing, model.region_smoothing_width);
       data.dxi[i] = region.force;
       data.max_row[i] = region.max_row;
       data.region_potential[i] = g.alpha * region.potential;
 
       // collision force drho and its rate
-      const CollisionGains cg{g.k_p, g.R, g.r};
+      const CollisionGains cg{g.k_p, g.R, g.r, model.collision_potential};
       const double R2 = g.R * g.R, r2 = g.r * g.r;
       Vec3 drho = Vec3::Zero(), drho_dot = Vec3::Zero();
       double collision = 0.0;
@@ -196,16 +221,42 @@ Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const Contro
   return Y;
 }
 
+namespace {
+
+/// tau_i = -k_s s - A^T dzeta + Y theta_hat + v_robust for the given estimates; the robust
+/// term is written to `v_robust`.
+Vec3 ControlLaw(const RobotGains& g, const Mat3& A_T, const Vec3& s, const Vec3& dzeta,
+                const Eigen::Matrix<double, 3, 2>& Y, const Vec2& theta_hat, double beta_hat,
+                double delta, Vec3& v_robust) {
+  const double denominator = beta_hat * s.norm() + delta;
+  v_robust = denominator > 0.0 ? Vec3(-(beta_hat * beta_hat / denominator) * s) : Vec3::Zero();
+  return -g.k_s * s - A_T * dzeta + Y * theta_hat + v_robust;
+}
+
+}  // namespace
+
 void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerData& data,
                            const ParallelFor& parallel) {
   const int n = static_cast<int>(model.gains.size());
+  const bool freeze = model.saturation == SaturationMode::kFreezeAdaptation;
+  const Mat3 A_T = data.frame.A.transpose();
   parallel(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       const RobotGains& g = model.gains[i];
       const Eigen::Matrix<double, 3, 2> Y = Regressor(model, data, i);
-      data.theta_hat[i] -= dt * g.k_theta * (Y.transpose() * data.s[i]);
-      data.beta_hat[i] += dt * g.k_beta * data.s[i].norm();
       data.delta[i] *= std::exp(-g.k_delta * dt);
+      const Vec2 theta_next = data.theta_hat[i] - dt * g.k_theta * (Y.transpose() * data.s[i]);
+      const double beta_next = data.beta_hat[i] + dt * g.k_beta * data.s[i].norm();
+      if (freeze) {
+        // conditional integration: skip the step if the input it yields exceeds the limit
+        Vec3 v_robust;
+        const Vec3 tau = ControlLaw(g, A_T, data.s[i], data.dzeta[i], Y, theta_next, beta_next,
+                                    data.delta[i], v_robust);
+        data.adaptation_frozen[i] = tau.norm() > g.max_force ? 1 : 0;
+        if (data.adaptation_frozen[i]) continue;
+      }
+      data.theta_hat[i] = theta_next;
+      data.beta_hat[i] = beta_next;
     }
   });
 }
@@ -217,13 +268,11 @@ void ComputeControlInput(const ControllerModel& model, ControllerData& data,
   parallel(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       const RobotGains& g = model.gains[i];
-      const Vec3& s = data.s[i];
-      const double beta_hat = data.beta_hat[i];
-      const double denominator = beta_hat * s.norm() + data.delta[i];
-      data.v_robust[i] =
-          denominator > 0.0 ? Vec3(-(beta_hat * beta_hat / denominator) * s) : Vec3::Zero();
-      data.tau[i] = -g.k_s * s - A_T * data.dzeta[i] +
-                    Regressor(model, data, i) * data.theta_hat[i] + data.v_robust[i];
+      data.tau[i] =
+          ControlLaw(g, A_T, data.s[i], data.dzeta[i], Regressor(model, data, i), data.theta_hat[i],
+                     data.beta_hat[i], data.delta[i], data.v_robust[i]);
+      data.tau_applied[i] = SaturateInput(data.tau[i], g.max_force);
+      data.saturated[i] = data.tau[i].norm() > g.max_force ? 1 : 0;
     }
   });
 }

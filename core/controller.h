@@ -31,7 +31,15 @@
 ///   k_theta |Y|^2 dt^2 / M < 4 - 2 k_s dt / M,
 /// which the simulator monitors (it knows the true M) and reports as `adaptation_step_ratio`.
 /// delta is integrated exactly (delta_{k+1} = delta_k exp(-k_delta dt)).
+///
+/// Actuator limits (docs/saturation.md). The plant receives sat(tau) = tau min(1, F / |tau|)
+/// with F = RobotGains::max_force (+inf: unlimited, sat(tau) = tau exactly). With
+/// SaturationMode::kNone the law is the paper's and only the plant clips. With
+/// kFreezeAdaptation (conditional integration) the adaptive step of theta_hat and beta_hat is
+/// taken only when the input it produces is within the limit; otherwise both keep their
+/// values (delta decays as always), so neither integrates an error the actuator cannot remove.
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -55,6 +63,20 @@ std::string ControllerName(ControllerKind kind);
 /// Parses a controller name; throws std::invalid_argument on anything else.
 ControllerKind ParseControllerKind(const std::string& name);
 
+/// What the controller does about its actuator limit.
+enum class SaturationMode {
+  kNone,              ///< the paper's law; the plant clips (adaptation may wind up)
+  kFreezeAdaptation,  ///< no adaptive step of theta_hat, beta_hat when it would saturate
+};
+
+/// "none" or "freeze_adaptation".
+std::string SaturationModeName(SaturationMode mode);
+/// Parses a saturation mode name; throws std::invalid_argument on anything else.
+SaturationMode ParseSaturationMode(const std::string& name);
+
+/// sat(tau) = tau min(1, max_force / |tau|) (N); tau itself, bit for bit, when |tau| <= max_force.
+Vec3 SaturateInput(const Vec3& tau, double max_force);
+
 /// Gains and initial estimates of one robot's controller.
 struct RobotGains {
   double k_g = 1.0;                  ///< region potential gain k_g > 0
@@ -69,6 +91,7 @@ struct RobotGains {
   Vec2 theta_hat0 = Vec2(1.0, 1.0);  ///< initial [M_hat (kg), eta_hat (N s/m)]
   double beta_hat0 = 0.0;            ///< initial beta_hat >= 0, N
   double delta0 = 1.0;               ///< initial delta > 0, N
+  double max_force = std::numeric_limits<double>::infinity();  ///< actuator limit |tau| > 0, N
 };
 
 /// Immutable controller model: region, its motion, per-robot gains.
@@ -79,6 +102,10 @@ struct ControllerModel {
   RegionMotion motion;
   std::vector<RobotGains> gains;  ///< one per robot
   double gravity = 0.0;           ///< m/s^2 along -z (3D only); enters the regressor
+  CollisionPotentialKind collision_potential = CollisionPotentialKind::kPaper;
+  RegionSmoothing region_smoothing = RegionSmoothing::kPaper;
+  double region_smoothing_width = 0.1;  ///< w of the cubic blend, units of f (> 0)
+  SaturationMode saturation = SaturationMode::kNone;
 };
 
 /// Throws std::invalid_argument naming the parameter (and robot) of the first broken rule.
@@ -98,8 +125,10 @@ struct ControllerData {
   std::vector<double> max_row;              ///< max_l f_l(T_i - c_l): <= 0 inside
   NeighborList neighbors;
 
-  // control input at the current step
-  std::vector<Vec3> v_robust, tau;
+  // control input at the current step: commanded tau and applied sat(tau)
+  std::vector<Vec3> v_robust, tau, tau_applied;
+  std::vector<uint8_t> saturated;          ///< 1 if |tau_i| > max_force_i (tau_applied != tau)
+  std::vector<uint8_t> adaptation_frozen;  ///< 1 if the last adaptive step was skipped
 
   // safety: smallest T-space distance among neighbour pairs (+inf when none within R)
   double min_sep_T = 0.0;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace rt {
 
@@ -35,10 +36,86 @@ RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentia
   return out;
 }
 
+std::string RegionSmoothingName(RegionSmoothing smoothing) {
+  return smoothing == RegionSmoothing::kPaper ? "paper" : "cubic_blend";
+}
+
+RegionSmoothing ParseRegionSmoothing(const std::string& name) {
+  if (name == "paper") return RegionSmoothing::kPaper;
+  if (name == "cubic_blend") return RegionSmoothing::kCubicBlend;
+  throw std::invalid_argument("region_smoothing must be 'paper' or 'cubic_blend', not '" + name +
+                              "'");
+}
+
+SmoothRamp EvaluateSmoothRamp(double f, double width) {
+  SmoothRamp h;
+  if (!(f > 0.0)) return h;
+  if (f >= width) {
+    h.value = f - 0.5 * width;
+    h.slope = 1.0;
+    return h;
+  }
+  // u = f / w: h = w (u^3 - u^4 / 2), h' = 3u^2 - 2u^3, h'' = 6u (1 - u) / w
+  const double u = f / width;
+  const double u2 = u * u;
+  h.value = width * (u2 * u - 0.5 * u2 * u2);
+  h.slope = 3.0 * u2 - 2.0 * u2 * u;
+  h.curvature = 6.0 * u * (1.0 - u) / width;
+  return h;
+}
+
+RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
+                                            double k_g, const Vec3& T, RegionSmoothing smoothing,
+                                            double width) {
+  if (smoothing == RegionSmoothing::kPaper) return EvaluateRegionPotential(region, kind, k_g, T);
+  RegionPotentialEval out;
+  out.max_row = -std::numeric_limits<double>::infinity();
+  for (const RegionRow& row : region.rows) {
+    const double value = RowValue(row, T, region.dim);
+    out.max_row = std::max(out.max_row, value);
+    if (!(value > 0.0)) continue;
+    const RowEval f = EvaluateRow(row, T, region.dim);
+    const SmoothRamp h = EvaluateSmoothRamp(f.value, width);
+    // G(h), G'(h), G''(h)
+    double G = 0.0, dG = 0.0, ddG = 0.0;
+    if (kind == RegionPotentialKind::kLnCosh) {
+      G = LogCosh(h.value);
+      dG = std::tanh(h.value);
+      ddG = 1.0 - dG * dG;
+    } else {
+      G = 0.5 * h.value * h.value;
+      dG = h.value;
+      ddG = 1.0;
+    }
+    // grad = G' h' grad f; Hess = (G'' h'^2 + G' h'') grad f grad f^T + G' h' Hess f
+    out.potential += k_g * G;
+    out.force += (k_g * dG * h.slope) * f.gradient;
+    out.hessian +=
+        k_g * ((ddG * h.slope * h.slope + dG * h.curvature) * f.gradient * f.gradient.transpose() +
+               (dG * h.slope) * f.hessian);
+  }
+  return out;
+}
+
+std::string CollisionPotentialName(CollisionPotentialKind kind) {
+  return kind == CollisionPotentialKind::kPaper ? "paper" : "smooth";
+}
+
+CollisionPotentialKind ParseCollisionPotential(const std::string& name) {
+  if (name == "paper") return CollisionPotentialKind::kPaper;
+  if (name == "smooth") return CollisionPotentialKind::kSmooth;
+  throw std::invalid_argument("collision_potential must be 'paper' or 'smooth', not '" + name +
+                              "'");
+}
+
 double CollisionPotential(const CollisionGains& g, double q) {
   const double R2 = g.R * g.R, r2 = g.r * g.r;
   if (q >= R2) return 0.0;
   if (q <= r2) return std::numeric_limits<double>::infinity();
+  if (g.kind == CollisionPotentialKind::kSmooth) {
+    const double w = R2 - q, d = q - r2;
+    return g.k_p * w * w * w / ((R2 - r2) * d * d);
+  }
   const double w = (q - R2) / (q - r2);
   return g.k_p * w * w;
 }
@@ -47,6 +124,10 @@ double CollisionPhi(const CollisionGains& g, double q) {
   const double R2 = g.R * g.R, r2 = g.r * g.r;
   if (q >= R2 || q <= r2) return 0.0;
   const double d = q - r2;
+  if (g.kind == CollisionPotentialKind::kSmooth) {
+    const double w = R2 - q;
+    return -2.0 * g.k_p * w * w * (3.0 * d + 2.0 * w) / ((R2 - r2) * d * d * d);
+  }
   return 4.0 * g.k_p * (R2 - r2) * (q - R2) / (d * d * d);
 }
 
@@ -54,6 +135,8 @@ double CollisionPhiDerivative(const CollisionGains& g, double q) {
   const double R2 = g.R * g.R, r2 = g.r * g.r;
   if (q >= R2 || q <= r2) return 0.0;
   const double d = q - r2;
+  if (g.kind == CollisionPotentialKind::kSmooth)
+    return 12.0 * g.k_p * (R2 - r2) * (R2 - q) / (d * d * d * d);
   return 4.0 * g.k_p * (R2 - r2) * (3.0 * R2 - 2.0 * q - r2) / (d * d * d * d);
 }
 

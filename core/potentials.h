@@ -11,6 +11,17 @@
 ///   collision (u = T_i - T_j, q = |u|^2, r^2 < q < R^2):
 ///                        U_ij = k_p ((q - R^2) / (q - r^2))^2,  grad_u U = phi(q) u,
 ///                        Hess_u U = phi(q) I + 2 phi'(q) u u^T
+///
+/// Smooth (C2) variants, selectable, default the paper's (docs/smooth_potentials.md):
+///   collision kSmooth:   U_ij = k_p (R^2 - q)^3 / ((R^2 - r^2)(q - r^2)^2)
+///                        (the paper's U times (R^2 - q)/(R^2 - r^2): same barrier at r,
+///                        same support R, and U, phi, phi' all vanish at q = R^2)
+///   region kCubicBlend:  every row's f enters through the C2 ramp h(f) of width w,
+///                        h = w (u^3 - u^4/2) with u = f/w on [0, w], h = f - w/2 beyond;
+///                        P_G = sum_l k_g G(h(f_l)) with G = ln cosh (proposed) or x^2/2
+///                        (conventional), so value, force and Hessian vanish at f = 0.
+#include <string>
+
 #include "core/region.h"
 #include "core/types.h"
 
@@ -32,21 +43,57 @@ struct RegionPotentialEval {
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
                                             double k_g, const Vec3& T);
 
+/// How a row's violation f > 0 enters the region potential.
+enum class RegionSmoothing {
+  kPaper,       ///< G(max(0, f)): the Hessian jumps by k_g G''(0) grad f grad f^T at f = 0
+  kCubicBlend,  ///< G(h(f)) with the C2 ramp h of width w: C2 across f = 0
+};
+
+/// "paper" or "cubic_blend".
+std::string RegionSmoothingName(RegionSmoothing smoothing);
+/// Parses a region smoothing name; throws std::invalid_argument on anything else.
+RegionSmoothing ParseRegionSmoothing(const std::string& name);
+
+/// The ramp h(f) of width w > 0 and its first two derivatives (f > 0).
+struct SmoothRamp {
+  double value = 0.0, slope = 0.0, curvature = 0.0;  ///< h, h', h''
+};
+SmoothRamp EvaluateSmoothRamp(double f, double width);
+
+/// As above with a selectable smoothing; kPaper is bit-identical to the overload above.
+/// `width` (units of f, > 0) is used by kCubicBlend only.
+RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
+                                            double k_g, const Vec3& T, RegionSmoothing smoothing,
+                                            double width);
+
 /// ln cosh(x), accurate for large |x| (no overflow).
 double LogCosh(double x);
+
+enum class CollisionPotentialKind {
+  kPaper,   ///< k_p ((q - R^2)/(q - r^2))^2: C1 at q = R^2 (phi'(R^2) != 0, the Hessian jumps)
+  kSmooth,  ///< k_p (R^2 - q)^3 / ((R^2 - r^2)(q - r^2)^2): C2 at q = R^2
+};
+
+/// "paper" or "smooth".
+std::string CollisionPotentialName(CollisionPotentialKind kind);
+/// Parses a collision potential name; throws std::invalid_argument on anything else.
+CollisionPotentialKind ParseCollisionPotential(const std::string& name);
 
 /// Gains of the collision potential (T-space radii).
 struct CollisionGains {
   double k_p = 1.0;  ///< k_p > 0
   double R = 1.0;    ///< sensing radius R > r
   double r = 0.5;    ///< safe distance r > 0
+  CollisionPotentialKind kind = CollisionPotentialKind::kPaper;
 };
 
 /// U_ij(q); zero for q >= R^2; +infinity for q <= r^2 (outside the domain).
 double CollisionPotential(const CollisionGains& gains, double q);
-/// phi(q) = 4 k_p (R^2 - r^2)(q - R^2)/(q - r^2)^3 on (r^2, R^2), else 0.
+/// phi(q) = 2 dU/dq on (r^2, R^2), else 0. Paper: 4 k_p (R^2 - r^2)(q - R^2)/(q - r^2)^3;
+/// smooth: -2 k_p (R^2 - q)^2 (q + 2R^2 - 3r^2) / ((R^2 - r^2)(q - r^2)^3).
 double CollisionPhi(const CollisionGains& gains, double q);
-/// phi'(q) = 4 k_p (R^2 - r^2)(3R^2 - 2q - r^2)/(q - r^2)^4 on (r^2, R^2), else 0.
+/// phi'(q) on (r^2, R^2), else 0. Paper: 4 k_p (R^2 - r^2)(3R^2 - 2q - r^2)/(q - r^2)^4;
+/// smooth: 12 k_p (R^2 - r^2)(R^2 - q) / (q - r^2)^4.
 double CollisionPhiDerivative(const CollisionGains& gains, double q);
 
 }  // namespace rt

@@ -15,7 +15,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -428,6 +430,8 @@ struct LoopResult {
   double min_sep_T = std::numeric_limits<double>::infinity();
   double worst_lyapunov_increase = -std::numeric_limits<double>::infinity();  // relative
   double lyapunov_first = 0.0, lyapunov_last = 0.0;
+  double max_tau = 0.0, max_tau_applied = 0.0, max_beta_hat = 0.0, max_theta_hat = 0.0;
+  long saturated_steps = 0;  ///< robot-steps with |tau| > max_force
   ControllerData data;
 };
 
@@ -465,7 +469,14 @@ LoopResult RunLoop(const ControllerModel& model, PointMasses plant, double dt, i
       ComputeControlInput(model, d);
       IntegrateAdaptiveLaws(model, dt, d);
     }
-    plant.Step(t, dt, d.tau);
+    plant.Step(t, dt, d.tau_applied);  // sat(tau); tau itself when unlimited
+    for (int i = 0; i < static_cast<int>(d.tau.size()); ++i) {
+      out.max_tau = std::max(out.max_tau, d.tau[i].norm());
+      out.max_tau_applied = std::max(out.max_tau_applied, d.tau_applied[i].norm());
+      out.saturated_steps += d.saturated[i];
+      out.max_beta_hat = std::max(out.max_beta_hat, d.beta_hat[i]);
+      out.max_theta_hat = std::max(out.max_theta_hat, d.theta_hat[i].norm());
+    }
     t += dt;
   }
   for (size_t i = 0; i < d.s.size(); ++i) {
@@ -755,6 +766,276 @@ TEST(Controller, SingularTransformPropagates) {
   const std::vector<Vec3> x = {Vec3(0.0, 0.0, 0.0), Vec3(3.0, 0.0, 0.0)}, v(2, Vec3::Zero());
   EXPECT_NO_THROW(ComputeTrackingTerms(model, 0.5, x, v, d));
   EXPECT_THROW(ComputeTrackingTerms(model, 1.0, x, v, d), SingularTransformError);
+}
+
+// ---- smooth potentials in the controller ----
+
+struct Variant {
+  std::string name;
+  CollisionPotentialKind collision;
+  RegionSmoothing smoothing;
+};
+
+std::vector<Variant> SmoothVariants() {
+  return {{"smooth collision", CollisionPotentialKind::kSmooth, RegionSmoothing::kPaper},
+          {"cubic blend", CollisionPotentialKind::kPaper, RegionSmoothing::kCubicBlend},
+          {"both smooth", CollisionPotentialKind::kSmooth, RegionSmoothing::kCubicBlend}};
+}
+
+TEST(ControllerSmooth, ReferenceAccelerationIsTheTimeDerivativeOfReferenceVelocity) {
+  SplitMix64 rng(707);
+  const double h = 1e-5;
+  for (const int dim : {2, 3}) {
+    for (const ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
+      for (const Variant& variant : SmoothVariants()) {
+        ControllerModel model =
+            MakeModel(dim, kind, 6, dim == 2 ? Vec3(1.5, 1.2, 1.0) : Vec3(1.5, 1.2, 1.1));
+        model.collision_potential = variant.collision;
+        model.region_smoothing = variant.smoothing;
+        model.region_smoothing_width = 0.3;  // some robots in the blend band
+        ASSERT_NO_THROW(ValidateControllerModel(model));
+        for (const double t0 : {0.35, 2.1}) {
+          SCOPED_TRACE("dim " + std::to_string(dim) + ", " + KindName(kind) + ", " + variant.name +
+                       ", t0 " + std::to_string(t0));
+          const Trajectory traj = MakeTrajectory(model, t0, rng);
+          ControllerData d = MakeControllerData(model), dp = d, dm = d;
+          ComputeTrackingTerms(model, t0, traj.X(t0), traj.V(t0), d);
+          ComputeTrackingTerms(model, t0 + h, traj.X(t0 + h), traj.V(t0 + h), dp);
+          ComputeTrackingTerms(model, t0 - h, traj.X(t0 - h), traj.V(t0 - h), dm);
+          int collision_active = 0, region_active = 0;
+          for (int i = 0; i < 6; ++i) {
+            if (d.drho[i].norm() > 1e-4) ++collision_active;
+            if (d.dxi[i].norm() > 1e-4) ++region_active;
+            EXPECT_LT(RelErr(d.xddot_r[i], Vec3((dp.xdot_r[i] - dm.xdot_r[i]) / (2.0 * h))), 1e-6)
+                << "robot " << i;
+            EXPECT_LT(RelErr(d.dzeta_dot[i], Vec3((dp.dzeta[i] - dm.dzeta[i]) / (2.0 * h))), 1e-6)
+                << "robot " << i;
+          }
+          EXPECT_GE(collision_active, 5);
+          EXPECT_GE(region_active, 3);
+        }
+      }
+    }
+  }
+}
+
+TEST(ControllerSmooth, CollisionForcesAndRatesSumToZero) {
+  SplitMix64 rng(5151);
+  for (const int dim : {2, 3}) {
+    ControllerModel model =
+        MakeModel(dim, ControllerKind::kProposed, 40, Vec3::Constant(1e6));  // no region force
+    model.collision_potential = CollisionPotentialKind::kSmooth;
+    for (int trial = 0; trial < 10; ++trial) {
+      const RegionFrame fr = EvaluateMotion(model.motion, trial * 0.3);
+      std::vector<Vec3> x(40), v(40);
+      for (;;) {
+        for (Vec3& p : x) p = fr.A_bar * RandomVec(rng, -2.5, 2.5, dim) + fr.origin;
+        bool ok = true;
+        for (int i = 0; i < 40 && ok; ++i)
+          for (int j = i + 1; j < 40 && ok; ++j)
+            ok = (fr.A * (x[i] - x[j])).norm() > model.gains[0].r + 1e-3;
+        if (ok) break;
+      }
+      for (Vec3& p : v) p = RandomVec(rng, -1.0, 1.0, dim);
+      ControllerData d = MakeControllerData(model);
+      ComputeTrackingTerms(model, trial * 0.3, x, v, d);
+      Vec3 sum = Vec3::Zero(), sum_rate = Vec3::Zero();
+      double scale = 0.0, scale_rate = 0.0;
+      int active = 0;
+      for (int i = 0; i < 40; ++i) {
+        sum += d.drho[i];
+        sum_rate += d.dzeta_dot[i];
+        scale += d.drho[i].norm();
+        scale_rate += d.dzeta_dot[i].norm();
+        if (d.drho[i].norm() > 0.0) ++active;
+      }
+      EXPECT_GT(active, 5);
+      EXPECT_LT(sum.norm(), 1e-13 * scale) << "dim " << dim << " trial " << trial;
+      EXPECT_LT(sum_rate.norm(), 1e-13 * scale_rate) << "dim " << dim << " trial " << trial;
+    }
+  }
+}
+
+TEST(ControllerSmooth, CollisionRateIsContinuousWhenANeighbourEntersR) {
+  // two robots approaching, at T-distance just inside and just outside R: the paper's dzeta_dot
+  // jumps by 2 phi'(R^2) (u . du) u, the smooth one does not
+  for (const CollisionPotentialKind kind :
+       {CollisionPotentialKind::kPaper, CollisionPotentialKind::kSmooth}) {
+    ControllerModel model = MakeModel(2, ControllerKind::kProposed, 2, Vec3::Constant(1e6));
+    model.motion = RegionMotion();  // T = x
+    model.collision_potential = kind;
+    const double R = model.gains[0].R;
+    const std::vector<Vec3> v = {Vec3(0.5, 0.0, 0.0), Vec3(-0.5, 0.0, 0.0)};
+    double rate[2];
+    int k = 0;
+    for (const double d : {R * (1.0 - 1e-9), R * (1.0 + 1e-9)}) {
+      ControllerData data = MakeControllerData(model);
+      ComputeTrackingTerms(model, 0.0, std::vector<Vec3>{Vec3::Zero(), Vec3(d, 0.0, 0.0)}, v, data);
+      rate[k++] = data.dzeta_dot[0].norm();
+    }
+    EXPECT_EQ(rate[1], 0.0);
+    if (kind == CollisionPotentialKind::kPaper) {
+      EXPECT_GT(rate[0], 0.1) << "the paper's potential is only C1 at R";
+    } else {
+      EXPECT_LT(rate[0], 1e-7);
+    }
+  }
+}
+
+TEST(ControllerSmooth, LyapunovFunctionNeverIncreasesWithExactParameters) {
+  for (const int dim : {2, 3}) {
+    for (const ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
+      for (const Variant& variant : SmoothVariants()) {
+        SCOPED_TRACE("dim " + std::to_string(dim) + ", " + KindName(kind) + ", " + variant.name);
+        ControllerModel model;
+        PointMasses plant;
+        MakeTrackingLoop(dim, kind, 0.0, model, plant);
+        model.collision_potential = variant.collision;
+        model.region_smoothing = variant.smoothing;
+        for (int i = 0; i < 4; ++i) {
+          model.gains[i].theta_hat0 = Vec2(plant.mass[i], plant.damping[i]);
+          model.gains[i].beta_hat0 = 0.0;
+          model.gains[i].k_s = 0.3;
+        }
+        const std::vector<double> beta(4, 0.0);
+        const LoopResult res = RunLoop(model, plant, 1e-4, 20000, Order::kSemiImplicit, &beta);
+        ASSERT_TRUE(res.finite);
+        EXPECT_FALSE(res.ever_violated);
+        EXPECT_LT(res.worst_lyapunov_increase, 1e-9);
+        EXPECT_LT(res.lyapunov_last, 0.5 * res.lyapunov_first);
+      }
+    }
+  }
+}
+
+// ---- actuator limits ----
+
+TEST(Saturation, SaturateInput) {
+  const Vec3 tau(3.0, -4.0, 0.0);  // |tau| = 5
+  EXPECT_EQ(SaturateInput(tau, std::numeric_limits<double>::infinity()), tau);
+  EXPECT_EQ(SaturateInput(tau, 5.0), tau);
+  EXPECT_EQ(SaturateInput(tau, 7.0), tau);
+  const Vec3 clipped = SaturateInput(tau, 2.0);
+  EXPECT_NEAR(clipped.norm(), 2.0, 1e-15);
+  EXPECT_LT((clipped - 0.4 * tau).norm(), 1e-15);  // same direction
+  EXPECT_EQ(SaturateInput(Vec3::Zero(), 1.0), Vec3::Zero());
+  for (const SaturationMode mode : {SaturationMode::kNone, SaturationMode::kFreezeAdaptation})
+    EXPECT_EQ(ParseSaturationMode(SaturationModeName(mode)), mode);
+  EXPECT_THROW(ParseSaturationMode("freeze"), std::invalid_argument);
+}
+
+TEST(Saturation, AppliedInputAndFrozenAdaptation) {
+  SplitMix64 rng(12);
+  ControllerModel model = MakeModel(2, ControllerKind::kProposed, 6, Vec3(1.5, 1.2, 1.0));
+  const Trajectory traj = MakeTrajectory(model, 1.0, rng);
+  // unlimited: applied = commanded, bit for bit
+  ControllerData free = MakeControllerData(model);
+  ComputeTrackingTerms(model, 1.0, traj.X(1.0), traj.V(1.0), free);
+  const ControllerData before = free;
+  IntegrateAdaptiveLaws(model, 0.01, free);
+  ComputeControlInput(model, free);
+  // a limit between the robots' |tau|: some saturate, some do not
+  std::vector<double> norms;
+  for (const Vec3& tau : free.tau) norms.push_back(tau.norm());
+  std::vector<double> sorted = norms;
+  std::sort(sorted.begin(), sorted.end());
+  const double limit = 0.5 * (sorted[2] + sorted[3]);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(free.tau_applied[i], free.tau[i]);
+    EXPECT_EQ(free.saturated[i], 0);
+  }
+  for (const SaturationMode mode : {SaturationMode::kNone, SaturationMode::kFreezeAdaptation}) {
+    SCOPED_TRACE(SaturationModeName(mode));
+    ControllerModel limited = model;
+    limited.saturation = mode;
+    for (RobotGains& g : limited.gains) g.max_force = limit;
+    ASSERT_NO_THROW(ValidateControllerModel(limited));
+    ControllerData d = before;
+    IntegrateAdaptiveLaws(limited, 0.01, d);
+    ComputeControlInput(limited, d);
+    int saturated = 0;
+    for (int i = 0; i < 6; ++i) {
+      const bool over = norms[i] > limit;
+      saturated += over;
+      EXPECT_EQ(d.delta[i], free.delta[i]);  // delta decays in every mode
+      if (mode == SaturationMode::kNone || !over) {
+        // the paper's step, the paper's input; the plant clips it
+        EXPECT_EQ(d.theta_hat[i], free.theta_hat[i]);
+        EXPECT_EQ(d.beta_hat[i], free.beta_hat[i]);
+        EXPECT_EQ(d.tau[i], free.tau[i]);
+        EXPECT_EQ(d.adaptation_frozen[i], 0);
+      } else {
+        // frozen: the estimates keep their step-k values, tau is computed with them
+        EXPECT_EQ(d.adaptation_frozen[i], 1);
+        EXPECT_EQ(d.theta_hat[i], before.theta_hat[i]);
+        EXPECT_EQ(d.beta_hat[i], before.beta_hat[i]);
+      }
+      EXPECT_EQ(d.saturated[i], d.tau[i].norm() > limit ? 1 : 0);
+      EXPECT_LE(d.tau_applied[i].norm(), limit * (1.0 + 1e-15));
+      if (!d.saturated[i]) {
+        EXPECT_EQ(d.tau_applied[i], d.tau[i]);
+      } else {
+        EXPECT_LT((d.tau_applied[i] - d.tau[i] * (limit / d.tau[i].norm())).norm(), 1e-12);
+      }
+    }
+    EXPECT_EQ(saturated, 3);
+  }
+  ControllerModel bad = model;
+  for (const double f : {0.0, -1.0, std::nan("")}) {
+    bad.gains[4].max_force = f;
+    ExpectInvalid(bad, "max_force must be positive", "robot 4");
+  }
+  bad = model;
+  bad.region_smoothing_width = 0.0;
+  ExpectInvalid(bad, "region_smoothing_width", "");
+}
+
+// Plain clipping winds the adaptive laws up: with a 2 N or 1 N limit (the unlimited peak is
+// 29.5 N) the robots still reach the region, but beta_hat and theta_hat integrate errors the
+// actuator cannot remove (robot 0's mass estimate even turns negative) and the controller then
+// demands more: it saturates for most of the run. Freezing the adaptation while saturated keeps
+// both estimates within their unlimited-run values and saturates an order of magnitude less.
+TEST(SaturationLoop, PlainClippingWindsUpFreezingBoundsTheEstimates) {
+  auto run = [](double limit, SaturationMode mode) {
+    ControllerModel model;
+    PointMasses plant;
+    MakeTrackingLoop(2, ControllerKind::kProposed, 0.5, model, plant);
+    model.saturation = mode;
+    for (RobotGains& g : model.gains) g.max_force = limit;
+    return RunLoop(model, plant, 1e-3, 40000);
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  const LoopResult unlimited = run(inf, SaturationMode::kNone);
+  ASSERT_TRUE(unlimited.finite);
+  EXPECT_EQ(unlimited.saturated_steps, 0);
+  EXPECT_EQ(unlimited.max_tau_applied, unlimited.max_tau);
+  double previous_plain_beta = 0.0;
+  for (const double limit : {2.0, 1.0}) {
+    SCOPED_TRACE("max_force " + std::to_string(limit));
+    const LoopResult plain = run(limit, SaturationMode::kNone);
+    const LoopResult aware = run(limit, SaturationMode::kFreezeAdaptation);
+    for (const LoopResult* res : {&plain, &aware}) {
+      ASSERT_TRUE(res->finite);
+      EXPECT_FALSE(res->ever_violated);
+      EXPECT_GT(res->max_tau, 10.0 * limit);                   // commanded beyond the limit
+      EXPECT_LE(res->max_tau_applied, limit * (1.0 + 1e-15));  // applied never
+      EXPECT_GT(res->saturated_steps, 0);
+      EXPECT_LE(res->final_max_row, 5e-3);  // both still reach the region
+    }
+    // windup: the estimates drift far beyond the unlimited run's
+    EXPECT_GT(plain.max_beta_hat, 2.5 * unlimited.max_beta_hat);
+    EXPECT_GT(plain.max_theta_hat, 2.0 * unlimited.max_theta_hat);
+    EXPECT_LT(plain.data.theta_hat[0].x(), 0.0) << "robot 0's mass estimate (true 1.5 kg)";
+    // and grow with the time spent saturated (a weaker actuator saturates longer)
+    EXPECT_GT(plain.max_beta_hat, previous_plain_beta);
+    previous_plain_beta = plain.max_beta_hat;
+    // freezing: never beyond the unlimited run's estimates
+    EXPECT_LE(aware.max_beta_hat, unlimited.max_beta_hat);
+    EXPECT_LE(aware.max_theta_hat, unlimited.max_theta_hat);
+    EXPECT_GT(aware.data.theta_hat[0].x(), 0.5);
+    // and the wound-up plain law saturates for far longer
+    EXPECT_GT(plain.saturated_steps, 5 * aware.saturated_steps);
+  }
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -309,6 +310,244 @@ TEST(CollisionPotential, ZeroBeyondRInfiniteInsideR) {
     const double u = CollisionPotential(kGains, r2 + (R2 - r2) * k / 100.0);
     EXPECT_LT(u, previous);
     previous = u;
+  }
+}
+
+}  // namespace
+}  // namespace rt
+
+// ---- smooth (C2) variants ----
+
+namespace rt {
+namespace {
+// (the helpers above: same anonymous namespace)
+
+const CollisionGains kSmoothGains{2.5, 1.2, 0.4, CollisionPotentialKind::kSmooth};
+
+TEST(SmoothCollisionPotential, PhiAndPhiDerivativeMatchDifferences) {
+  const double r2 = kSmoothGains.r * kSmoothGains.r, R2 = kSmoothGains.R * kSmoothGains.R;
+  for (int k = 1; k < 50; ++k) {
+    const double q = r2 + (R2 - r2) * (0.02 + 0.96 * k / 50.0);
+    const double h = 1e-6;
+    const double dphi =
+        (CollisionPhi(kSmoothGains, q + h) - CollisionPhi(kSmoothGains, q - h)) / (2.0 * h);
+    EXPECT_NEAR(CollisionPhiDerivative(kSmoothGains, q), dphi, 1e-6 * std::max(1.0, std::abs(dphi)))
+        << "q = " << q;
+    const double dU =
+        (CollisionPotential(kSmoothGains, q + h) - CollisionPotential(kSmoothGains, q - h)) /
+        (2.0 * h);
+    EXPECT_NEAR(CollisionPhi(kSmoothGains, q), 2.0 * dU, 1e-6 * std::max(1.0, std::abs(dU)));
+    // the smooth potential is the paper's times (R^2 - q) / (R^2 - r^2)
+    CollisionGains paper = kSmoothGains;
+    paper.kind = CollisionPotentialKind::kPaper;
+    EXPECT_NEAR(CollisionPotential(kSmoothGains, q),
+                CollisionPotential(paper, q) * (R2 - q) / (R2 - r2),
+                1e-13 * CollisionPotential(paper, q));
+  }
+}
+
+TEST(SmoothCollisionPotential, GradientAndHessianMatchDifferences) {
+  SplitMix64 rng(81);
+  for (const int dim : {2, 3}) {
+    for (int k = 0; k < 100; ++k) {
+      Vec3 dir = RandomVec(rng, -1.0, 1.0, dim);
+      if (dir.norm() < 0.1) continue;
+      dir.normalize();
+      const double d = rng.Uniform(kSmoothGains.r + 0.03, kSmoothGains.R - 0.01);
+      const Vec3 u = d * dir;
+      const double q = u.squaredNorm();
+      const Vec3 grad_fd =
+          FdGradient([&](const Vec3& p) { return U_of_u(kSmoothGains, p); }, u, dim, 1e-6);
+      EXPECT_LT(RelErr(Grad_of_u(kSmoothGains, u), grad_fd), kTol) << "d = " << d;
+      Mat3 hess = CollisionPhi(kSmoothGains, q) * Mat3::Identity() +
+                  2.0 * CollisionPhiDerivative(kSmoothGains, q) * u * u.transpose();
+      ProjectToDim(dim, hess);
+      const Mat3 hess_fd =
+          FdJacobian([&](const Vec3& p) { return Grad_of_u(kSmoothGains, p); }, u, dim, 1e-6);
+      EXPECT_LT(RelErr(hess, hess_fd), kTol) << "d = " << d;
+      // repulsive, positive
+      EXPECT_LT(CollisionPhi(kSmoothGains, q), 0.0);
+      EXPECT_GT(CollisionPotential(kSmoothGains, q), 0.0);
+    }
+  }
+}
+
+TEST(SmoothCollisionPotential, HessianIsContinuousAtRWhereThePapersJumps) {
+  const double R2 = kSmoothGains.R * kSmoothGains.R, r2 = kSmoothGains.r * kSmoothGains.r;
+  CollisionGains paper = kSmoothGains;
+  paper.kind = CollisionPotentialKind::kPaper;
+  const Vec3 dir = Vec3(0.6, 0.8, 0.0);
+  auto hessian = [&](const CollisionGains& g, double q) {
+    const Vec3 u = std::sqrt(q) * dir;
+    return Mat3(CollisionPhi(g, q) * Mat3::Identity() +
+                2.0 * CollisionPhiDerivative(g, q) * u * u.transpose());
+  };
+  for (const double eps : {1e-4, 1e-6, 1e-8}) {
+    const double inside = R2 * (1.0 - eps), outside = R2 * (1.0 + eps);
+    // smooth: U, phi, phi' and the Hessian all tend to zero at R from inside (zero outside)
+    EXPECT_LT(CollisionPotential(kSmoothGains, inside), 1e3 * eps * eps * eps);
+    EXPECT_LT(std::abs(CollisionPhi(kSmoothGains, inside)), 1e3 * eps * eps);
+    EXPECT_LT(std::abs(CollisionPhiDerivative(kSmoothGains, inside)), 1e3 * eps);
+    EXPECT_LT(hessian(kSmoothGains, inside).norm(), 1e3 * eps);
+    EXPECT_EQ(hessian(kSmoothGains, outside).norm(), 0.0);
+    // paper: phi'(R^2) = 4 k_p (R^2 - r^2)^2 / (R^2 - r^2)^4 != 0, the Hessian jumps
+    const double jump = 4.0 * paper.k_p / ((R2 - r2) * (R2 - r2));
+    EXPECT_NEAR(CollisionPhiDerivative(paper, inside), jump, 1e-3 * jump);
+    EXPECT_GT(hessian(paper, inside).norm(), 0.5 * 2.0 * jump * R2);
+  }
+}
+
+TEST(SmoothCollisionPotential, SameBarrierAtRZeroBeyondR) {
+  const double r2 = kSmoothGains.r * kSmoothGains.r, R2 = kSmoothGains.R * kSmoothGains.R;
+  CollisionGains paper = kSmoothGains;
+  paper.kind = CollisionPotentialKind::kPaper;
+  // the barrier: U_smooth / U_paper -> 1 as q -> r^2, and both -> infinity
+  for (const double eps : {1e-3, 1e-6, 1e-9}) {
+    const double q = r2 + eps * (R2 - r2);
+    EXPECT_NEAR(CollisionPotential(kSmoothGains, q) / CollisionPotential(paper, q), 1.0, 2.0 * eps);
+  }
+  EXPECT_GT(CollisionPotential(kSmoothGains, r2 * (1.0 + 1e-6)), 1e10);
+  for (double q : {R2, R2 * (1.0 + 1e-12), 2.0 * R2}) {
+    EXPECT_EQ(CollisionPotential(kSmoothGains, q), 0.0);
+    EXPECT_EQ(CollisionPhi(kSmoothGains, q), 0.0);
+    EXPECT_EQ(CollisionPhiDerivative(kSmoothGains, q), 0.0);
+  }
+  for (double q : {r2, 0.5 * r2, 0.0}) {
+    EXPECT_EQ(CollisionPotential(kSmoothGains, q), std::numeric_limits<double>::infinity());
+    EXPECT_EQ(CollisionPhi(kSmoothGains, q), 0.0);
+    EXPECT_EQ(CollisionPhiDerivative(kSmoothGains, q), 0.0);
+  }
+  double previous = std::numeric_limits<double>::infinity();
+  for (int k = 1; k < 100; ++k) {
+    const double u = CollisionPotential(kSmoothGains, r2 + (R2 - r2) * k / 100.0);
+    EXPECT_LT(u, previous);
+    previous = u;
+  }
+}
+
+TEST(SmoothCollisionPotential, Names) {
+  for (const auto kind : {CollisionPotentialKind::kPaper, CollisionPotentialKind::kSmooth})
+    EXPECT_EQ(ParseCollisionPotential(CollisionPotentialName(kind)), kind);
+  EXPECT_THROW(ParseCollisionPotential("Smooth"), std::invalid_argument);
+  for (const auto s : {RegionSmoothing::kPaper, RegionSmoothing::kCubicBlend})
+    EXPECT_EQ(ParseRegionSmoothing(RegionSmoothingName(s)), s);
+  EXPECT_THROW(ParseRegionSmoothing("cubic"), std::invalid_argument);
+}
+
+TEST(SmoothRamp, DerivativesMatchDifferencesAndAreContinuous) {
+  const double w = 0.3, h = 1e-6;
+  for (int k = 1; k < 80; ++k) {
+    const double f = 2.0 * w * k / 80.0;
+    if (std::abs(f - w) < 1e-3) continue;
+    const SmoothRamp r = EvaluateSmoothRamp(f, w);
+    const SmoothRamp p = EvaluateSmoothRamp(f + h, w), m = EvaluateSmoothRamp(f - h, w);
+    EXPECT_NEAR(r.slope, (p.value - m.value) / (2.0 * h), 1e-8) << f;
+    EXPECT_NEAR(r.curvature, (p.slope - m.slope) / (2.0 * h), 1e-7) << f;
+    EXPECT_GE(r.slope, 0.0);
+    EXPECT_LE(r.slope, 1.0);
+  }
+  // C2 at f = 0 (h = h' = h'' = 0 there, as for f <= 0) and at f = w
+  const SmoothRamp zero = EvaluateSmoothRamp(1e-9, w);
+  EXPECT_LT(zero.value, 1e-20);
+  EXPECT_LT(zero.slope, 1e-16);
+  EXPECT_LT(zero.curvature, 1e-7);
+  const SmoothRamp below = EvaluateSmoothRamp(w * (1.0 - 1e-9), w);
+  const SmoothRamp above = EvaluateSmoothRamp(w * (1.0 + 1e-9), w);
+  EXPECT_NEAR(below.value, above.value, 1e-9);
+  EXPECT_NEAR(below.slope, above.slope, 1e-8);
+  EXPECT_NEAR(below.curvature, above.curvature, 1e-7);
+  EXPECT_EQ(EvaluateSmoothRamp(-0.5, w).value, 0.0);
+  EXPECT_EQ(EvaluateSmoothRamp(5.0, w).value, 5.0 - 0.5 * w);
+}
+
+TEST(SmoothRegionPotential, ForceIsGradientAndHessianIsJacobian) {
+  SplitMix64 rng(4048);
+  const double width = 0.2;
+  for (const RegionPotentialKind kind :
+       {RegionPotentialKind::kLnCosh, RegionPotentialKind::kQuadratic}) {
+    for (const NamedRegion& nr : Regions()) {
+      SCOPED_TRACE(nr.name + (kind == RegionPotentialKind::kLnCosh ? ", ln cosh" : ", quadratic"));
+      const Region& region = nr.region;
+      const int dim = region.dim;
+      const double k_g = 1.7;
+      int outside = 0, in_band = 0;
+      while (outside < 40 || in_band < 10) {
+        // half the samples near the boundary, in the blend band 0 < f < w
+        const Vec3 T = RandomVec(rng, -5.0, 5.0, dim);
+        if (!AwayFromKinks(region, T, 1e-3)) continue;
+        bool near_w = false, band = false;
+        for (const RegionRow& row : region.rows) {
+          const double f = RowValue(row, T, dim);
+          near_w = near_w || std::abs(f - width) < 1e-3;
+          band = band || (f > 0.0 && f < width);
+        }
+        if (near_w) continue;
+        const RegionPotentialEval e =
+            EvaluateRegionPotential(region, kind, k_g, T, RegionSmoothing::kCubicBlend, width);
+        if (e.max_row <= 0.0) {
+          EXPECT_EQ(e.potential, 0.0);
+          EXPECT_EQ(e.force, Vec3::Zero());
+          EXPECT_EQ(e.hessian, Mat3::Zero());
+          continue;
+        }
+        if (!band && outside >= 40) continue;
+        ++outside;
+        if (band) ++in_band;
+        auto eval = [&](const Vec3& p) {
+          return EvaluateRegionPotential(region, kind, k_g, p, RegionSmoothing::kCubicBlend, width);
+        };
+        const Vec3 force_fd =
+            FdGradient([&](const Vec3& p) { return eval(p).potential; }, T, dim, kH);
+        const Mat3 hess_fd = FdJacobian([&](const Vec3& p) { return eval(p).force; }, T, dim, kH);
+        EXPECT_LT(RelErr(e.force, force_fd), kTol) << "T = " << T.transpose();
+        EXPECT_LT(RelErr(e.hessian, hess_fd), kTol) << "T = " << T.transpose();
+        // the ln cosh force stays bounded by k_g |grad f| per row (h' <= 1, tanh < 1)
+        if (kind == RegionPotentialKind::kLnCosh) {
+          double cap = 0.0;
+          for (const RegionRow& row : region.rows)
+            if (RowValue(row, T, dim) > 0.0) cap += k_g * EvaluateRow(row, T, dim).gradient.norm();
+          EXPECT_LE(e.force.norm(), cap * (1.0 + 1e-12));
+        }
+      }
+    }
+  }
+}
+
+TEST(SmoothRegionPotential, HessianIsContinuousAcrossTheBoundary) {
+  Region region;
+  region.dim = 2;
+  region.rows = {MakeEllipsoid(Vec3::Zero(), Vec3(2.0, 1.0, 1.0))};
+  for (const RegionPotentialKind kind :
+       {RegionPotentialKind::kLnCosh, RegionPotentialKind::kQuadratic}) {
+    const Vec3 just_out(2.0 + 1e-9, 0.0, 0.0), just_in(2.0 - 1e-9, 0.0, 0.0);
+    const RegionPotentialEval out =
+        EvaluateRegionPotential(region, kind, 3.0, just_out, RegionSmoothing::kCubicBlend, 0.1);
+    const RegionPotentialEval in =
+        EvaluateRegionPotential(region, kind, 3.0, just_in, RegionSmoothing::kCubicBlend, 0.1);
+    EXPECT_LT(out.force.norm(), 1e-15);
+    EXPECT_LT(out.hessian.norm(), 1e-6);  // the paper's jumps by 3 * 0.25 here
+    EXPECT_EQ(in.hessian, Mat3::Zero());
+    // the paper's smoothing through the new overload is the old function, bit for bit
+    const RegionPotentialEval paper =
+        EvaluateRegionPotential(region, kind, 3.0, just_out, RegionSmoothing::kPaper, 0.1);
+    const RegionPotentialEval old = EvaluateRegionPotential(region, kind, 3.0, just_out);
+    EXPECT_EQ(paper.hessian, old.hessian);
+    EXPECT_EQ(paper.force, old.force);
+    EXPECT_NEAR(paper.hessian(0, 0), 0.75, 1e-8);
+    // across f = w (world x = 2 (1 + w)) the Hessian is continuous too
+    const double x_w = 2.0 * 1.1;
+    const RegionPotentialEval below = EvaluateRegionPotential(
+        region, kind, 3.0, Vec3(x_w - 1e-9, 0.0, 0.0), RegionSmoothing::kCubicBlend, 0.1);
+    const RegionPotentialEval above = EvaluateRegionPotential(
+        region, kind, 3.0, Vec3(x_w + 1e-9, 0.0, 0.0), RegionSmoothing::kCubicBlend, 0.1);
+    EXPECT_LT((below.hessian - above.hessian).norm(), 1e-7);
+    // far away the ln cosh force is the paper's shifted by w/2
+    if (kind == RegionPotentialKind::kLnCosh) {
+      const Vec3 far(8.0, 0.0, 0.0);  // f = 3
+      const RegionPotentialEval s =
+          EvaluateRegionPotential(region, kind, 3.0, far, RegionSmoothing::kCubicBlend, 0.1);
+      EXPECT_NEAR(s.force.x(), 3.0 * std::tanh(3.0 - 0.05) * 0.5, 1e-12);
+    }
   }
 }
 
