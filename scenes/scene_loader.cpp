@@ -36,6 +36,7 @@ constexpr uint64_t kJitterStream = 0x7363656e656a6974ULL;        // "scenejit"
 constexpr uint64_t kRandomLayoutStream = 0x7363656e656c6179ULL;  // "scenelay"
 constexpr uint64_t kMassStream = 0x7363656e656d6173ULL;          // "scenemas"
 constexpr uint64_t kDampingStream = 0x7363656e6564616dULL;       // "scenedam"
+constexpr uint64_t kMaxForceStream = 0x7363656e656d6178ULL;      // "scenemax"
 
 constexpr int64_t kMaxRobots = 10'000'000;
 constexpr int kPlacementTries = 10'000;  // per robot, random layout
@@ -235,6 +236,7 @@ class SceneCompiler {
   std::vector<Vec3> positions_, velocities_;
   std::vector<std::string> robot_paths_;  // where each robot was placed, for pair errors
   RobotGains gains_;
+  std::vector<double> max_force_;  // robots.max_force per robot, +inf when absent
 
   // canonical (resolved) forms of what the Scene cannot give back exactly
   std::vector<Node> row_nodes_;
@@ -347,13 +349,15 @@ void SceneCompiler::ReadRender(const Ref& ref) {
 }
 
 void SceneCompiler::ReadRobots(const Ref& ref) {
-  const MapReader m(ref, {"layout", "radius", "mass", "damping"});
+  const MapReader m(ref, {"layout", "radius", "mass", "damping", "max_force"});
   const RobotSpec defaults;
   const double radius = m.Positive("radius", defaults.radius);
   ReadLayout(m.Require("layout"), radius);
   const std::vector<double> mass = ReadPerRobot(m.Get("mass"), defaults.mass, true, kMassStream);
   const std::vector<double> damping =
       ReadPerRobot(m.Get("damping"), defaults.damping, false, kDampingStream);
+  max_force_ = ReadPerRobot(m.Get("max_force"), std::numeric_limits<double>::infinity(), true,
+                            kMaxForceStream);
   scene_.robots.resize(positions_.size());
   for (size_t i = 0; i < positions_.size(); ++i) {
     RobotSpec& robot = scene_.robots[i];
@@ -781,7 +785,8 @@ SceneCompiler::ParsedTf SceneCompiler::ReadTerm(const Ref& ref) const {
 
 void SceneCompiler::ReadController(const Ref& ref) {
   const MapReader m(ref, {"type", "k_g", "alpha", "k_p", "R", "r", "k_s", "k_beta", "k_delta",
-                          "k_theta", "theta_hat0", "beta_hat0", "delta0"});
+                          "k_theta", "theta_hat0", "beta_hat0", "delta0", "saturation",
+                          "collision_potential", "region_smoothing", "region_smoothing_width"});
   ControllerModel& model = scene_.controller;
   model.dim = dim_;
   if (const std::optional<Ref> type = m.Get("type"))
@@ -806,7 +811,18 @@ void SceneCompiler::ReadController(const Ref& ref) {
   g.beta_hat0 = m.Number("beta_hat0", g.beta_hat0);
   g.delta0 = m.Number("delta0", g.delta0);
   model.gains.assign(positions_.size(), g);
+  for (size_t i = 0; i < model.gains.size(); ++i) model.gains[i].max_force = max_force_[i];
   model.gravity = scene_.physics.gravity;
+  // actuator limits and smooth potentials (docs/saturation.md, docs/smooth_potentials.md)
+  if (const std::optional<Ref> mode = m.Get("saturation"))
+    model.saturation = ParseSaturationMode(yaml::ReadChoice(*mode, {"none", "freeze_adaptation"}));
+  if (const std::optional<Ref> kind = m.Get("collision_potential"))
+    model.collision_potential =
+        ParseCollisionPotential(yaml::ReadChoice(*kind, {"paper", "smooth"}));
+  if (const std::optional<Ref> smoothing = m.Get("region_smoothing"))
+    model.region_smoothing =
+        ParseRegionSmoothing(yaml::ReadChoice(*smoothing, {"paper", "cubic_blend"}));
+  model.region_smoothing_width = m.Positive("region_smoothing_width", model.region_smoothing_width);
 }
 
 void SceneCompiler::ReadDisturbance(const Ref& ref) {
@@ -899,6 +915,8 @@ void SceneCompiler::Validate() {
     for (const char* key : kGainKeys)
       if (word == key) path = ChildPath("controller", key);
     if (word == "gravity") path = "physics.gravity";
+    if (word == "max_force") path = "robots.max_force";
+    if (word == "region_smoothing_width") path = "controller.region_smoothing_width";
     FailAt(path, message);
   }
 
@@ -986,6 +1004,8 @@ Node SceneCompiler::Resolve() const {
   robots.Add("radius", yaml::NumberNode(scene_.robots.front().radius));
   robots.Add("mass", yaml::NumberListNode(mass, flow));
   robots.Add("damping", yaml::NumberListNode(damping, flow));
+  if (std::any_of(max_force_.begin(), max_force_.end(), [](double f) { return std::isfinite(f); }))
+    robots.Add("max_force", yaml::NumberListNode(max_force_, flow));
   root.Add("robots", std::move(robots));
 
   Node region = Node::Map();
@@ -1016,6 +1036,12 @@ Node SceneCompiler::Resolve() const {
   controller.Add("theta_hat0", yaml::NumberListNode({g.theta_hat0[0], g.theta_hat0[1]}));
   controller.Add("beta_hat0", yaml::NumberNode(g.beta_hat0));
   controller.Add("delta0", yaml::NumberNode(g.delta0));
+  const ControllerModel& model = scene_.controller;
+  controller.Add("saturation", yaml::WordNode(SaturationModeName(model.saturation)));
+  controller.Add("collision_potential",
+                 yaml::WordNode(CollisionPotentialName(model.collision_potential)));
+  controller.Add("region_smoothing", yaml::WordNode(RegionSmoothingName(model.region_smoothing)));
+  controller.Add("region_smoothing_width", yaml::NumberNode(model.region_smoothing_width));
   root.Add("controller", std::move(controller));
 
   const DisturbanceSpec& d = scene_.disturbance;
