@@ -4,7 +4,8 @@
     tools/plot_run.py RUN_DIR [RUN_DIR2 ...] [--out DIR]
 
 Figures: robot trajectories with the region at several instants (the first run), max and mean
-|tau_i(t)| over time with every run on one axis (the paper's reduced-input claim when the runs
+|tau_i(t)| over time with every run on one axis (and the applied, saturated input when the scene
+has robots.max_force) (the paper's reduced-input claim when the runs
 are the two controllers on one scene), max region violation over time, minimum T-space
 separation with the safe distance r, and the adaptive estimates theta_hat and beta_hat.
 """
@@ -98,6 +99,13 @@ def plot_input(runs, out_dir):
                         label=f"{run.label}: max, peak {run.summary['peak_tau_norm']:.3g} N")
         ax.plot(t, column(run.timeseries, "mean_tau"), lw=1.0, ls="--", color=line.get_color(),
                 label=f"{run.label}: mean")
+        # actuator limit (robots.max_force): the applied input sat(tau) beside the commanded one
+        limited = run.summary.get("saturated_fraction", 0.0) > 0.0
+        if limited and "max_tau_applied" in run.timeseries[0]:
+            ax.plot(t, column(run.timeseries, "max_tau_applied"), lw=1.5, ls=":",
+                    color=line.get_color(),
+                    label=f"{run.label}: max applied, peak {run.summary['peak_tau_applied']:.3g} N, "
+                          f"saturated {100 * run.summary['saturated_fraction']:.1f}% of robot-steps")
     ax.set_yscale("log")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("|tau_i| (N)")

@@ -88,6 +88,11 @@ std::string SummaryJson(const RunSummary& s) {
   j["final_max_s"] = s.final_max_s;
   j["final_max_dzeta"] = s.final_max_dzeta;
   j["max_adaptation_step_ratio"] = s.max_adaptation_step_ratio;
+  j["peak_tau_applied"] = s.peak_tau_applied;
+  j["saturated_fraction"] = s.saturated_fraction;
+  j["longest_saturation_s"] = s.longest_saturation_s;
+  j["peak_tau_jump"] = s.peak_tau_jump;
+  j["tau_jump_steps"] = s.tau_jump_steps;
   j["completed"] = s.completed;
   j["success"] = s.success;
   j["failure_reason"] = s.failure_reason ? nlohmann::json(*s.failure_reason) : nullptr;
@@ -103,7 +108,7 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
   Open(timeseries_, "timeseries.csv");
   std::fputs(
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
-      "min_clearance_world,max_s,max_dzeta\n",
+      "min_clearance_world,max_s,max_dzeta,max_tau_applied,n_saturated\n",
       timeseries_.handle);
   if (scene.dim == 2) {
     // the region's boundary at seven instants, for plots (tools/plot_run.py)
@@ -114,7 +119,9 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
   if (write_robots_) {
     Open(robots_, "robots.csv");
     const bool d3 = scene.dim == 3;
-    std::fputs(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z," : "t,id,x,y,vx,vy,tau_x,tau_y,",
+    std::fputs(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z,tau_applied_x,tau_applied_y,"
+                    "tau_applied_z,"
+                  : "t,id,x,y,vx,vy,tau_x,tau_y,tau_applied_x,tau_applied_y,",
                robots_.handle);
     std::fputs("s_norm,violation,beta_hat,theta_hat_M,theta_hat_eta\n", robots_.handle);
   }
@@ -161,9 +168,9 @@ void RunRecorder::OnStep(const Simulation& sim) {
   }
   if (k % scene_.output.record_every != 0) return;
   // shortest round-trip formatting: deterministic and exact
-  fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
+  fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
              m.mean_tau, m.max_violation, m.max_row, m.n_inside, m.n_inside_strict, m.min_sep_T,
-             m.min_clearance_world, m.max_s, m.max_dzeta);
+             m.min_clearance_world, m.max_s, m.max_dzeta, m.max_tau_applied, m.n_saturated);
   if (!write_robots_) return;
   const ControllerData& c = sim.controller();
   const auto& x = sim.positions();
@@ -176,6 +183,7 @@ void RunRecorder::OnStep(const Simulation& sim) {
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", x[i][k2]);
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", v[i][k2]);
     for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", c.tau[i][k2]);
+    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", c.tau_applied[i][k2]);
     fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i], c.beta_hat[i],
                    c.theta_hat[i][0], c.theta_hat[i][1]);
   }
@@ -228,6 +236,11 @@ std::string Verdict(const RunSummary& s, const std::string& out_dir) {
                       s.final_n_inside_strict, s.n_robots, s.final_max_row);
   text +=
       fmt::format("  peak |tau| = {:.4g} N at t = {:.3f} s\n", s.peak_tau_norm, s.peak_tau_time);
+  if (s.actuator_limited)  // saturation is never silent
+    text += fmt::format(
+        "  actuator limit: peak applied |tau| = {:.4g} N, saturated {:.2f}% of robot-steps, "
+        "longest episode {:.3f} s\n",
+        s.peak_tau_applied, 100.0 * s.saturated_fraction, s.longest_saturation_s);
   text += fmt::format(
       "  min separation: T space {:.4g} (r = {:.4g}), world clearance {}{:.4g} m "
       "(FCL); collision steps: {}\n",

@@ -80,6 +80,8 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
   T_after_.resize(n);
   violation_.assign(n, 0.0);
   tau_norm_.assign(n, 0.0);
+  tau_applied_norm_.assign(n, 0.0);
+  tau_jump_.assign(n, 0.0);
   adaptation_ratio_.assign(n, 0.0);
 
   ReadState();
@@ -167,8 +169,11 @@ bool Simulation::ControlAndPhysics() {
   parallel_(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       tau_d_[i] = disturbance_[i].Eval(t);
-      force_[i] = ctrl_.tau[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
+      // the plant receives sat(tau) (ctrl_.tau itself when the robot has no max_force)
+      force_[i] = ctrl_.tau_applied[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
       tau_norm_[i] = ctrl_.tau[i].norm();
+      tau_applied_norm_[i] = ctrl_.tau_applied[i].norm();
+      tau_jump_[i] = tau_previous_.empty() ? 0.0 : (ctrl_.tau[i] - tau_previous_[i]).norm();
       violation_[i] = ctrl_.max_row[i] > 0.0
                           ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
                           : 0.0;
@@ -185,6 +190,7 @@ bool Simulation::ControlAndPhysics() {
       return false;
     }
   UpdateMetrics();
+  tau_previous_ = ctrl_.tau;
 
   // check the separation of x(t): on a worker thread, when there is one, while the physics
   // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
@@ -239,6 +245,9 @@ void Simulation::UpdateMetrics() {
     m.max_s = std::max(m.max_s, ctrl_.s[i].norm());
     m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
     m.adaptation_step_ratio = std::max(m.adaptation_step_ratio, adaptation_ratio_[i]);
+    m.max_tau_applied = std::max(m.max_tau_applied, tau_applied_norm_[i]);
+    m.n_saturated += ctrl_.saturated[i];
+    m.max_tau_jump = std::max(m.max_tau_jump, tau_jump_[i]);
   }
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
@@ -267,11 +276,25 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   bool warned_adaptation = false;
   StepMetrics last;
   last.max_row = 0.0;
+  for (const RobotGains& g : scene.controller.gains)
+    summary.actuator_limited = summary.actuator_limited || std::isfinite(g.max_force);
+  std::vector<long> saturated_run(scene.n_robots(), 0);  // current episode per robot, steps
+  long saturated_robot_steps = 0, robot_steps = 0, longest_run = 0;
   while (sim.step_index() < total) {
     const bool ok = sim.Step();
     if (sim.step_metrics_fresh()) {
       const StepMetrics& m = sim.metrics();
       last = m;
+      summary.peak_tau_applied = std::max(summary.peak_tau_applied, m.max_tau_applied);
+      summary.peak_tau_jump = std::max(summary.peak_tau_jump, m.max_tau_jump);
+      summary.tau_jump_steps += m.max_tau_jump > kTauJumpThreshold;
+      saturated_robot_steps += m.n_saturated;
+      robot_steps += summary.n_robots;
+      if (summary.actuator_limited)
+        for (int i = 0; i < summary.n_robots; ++i) {
+          saturated_run[i] = sim.controller().saturated[i] ? saturated_run[i] + 1 : 0;
+          longest_run = std::max(longest_run, saturated_run[i]);
+        }
       if (m.max_tau > summary.peak_tau_norm) {
         summary.peak_tau_norm = m.max_tau;
         summary.peak_tau_time = m.time;
@@ -300,6 +323,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   }
   const auto end = std::chrono::steady_clock::now();
 
+  summary.saturated_fraction =
+      robot_steps > 0 ? static_cast<double>(saturated_robot_steps) / robot_steps : 0.0;
+  summary.longest_saturation_s = static_cast<double>(longest_run) * scene.dt;
   summary.steps = sim.step_index();
   summary.wall_seconds = std::chrono::duration<double>(end - start).count();
   summary.realtime_factor = summary.wall_seconds > 0.0 ? sim.time() / summary.wall_seconds : 0.0;

@@ -38,6 +38,9 @@ struct StepMetrics {
   double max_s = 0.0;            ///< max_i |s_i|, m/s
   double max_dzeta = 0.0;        ///< max_i |dzeta_i|
   double adaptation_step_ratio = 0.0;  ///< max_i k_theta |Y_i|^2 dt^2 / M_i (stable below ~4)
+  double max_tau_applied = 0.0;        ///< max_i |sat(tau_i)|, N (= max_tau when unlimited)
+  int n_saturated = 0;                 ///< robots with |tau_i| > max_force_i
+  double max_tau_jump = 0.0;           ///< max_i |tau_i(k) - tau_i(k-1)|, N (0 at the first step)
 };
 
 /// What a finished (or stopped) run reports: the keys of summary.json.
@@ -64,11 +67,21 @@ struct RunSummary {
   long collision_steps = 0;
   double final_max_s = 0.0, final_max_dzeta = 0.0;
   double max_adaptation_step_ratio = 0.0;
-  bool completed = false;  ///< ran for the whole duration
+  // actuator limits (robots.max_force) and input smoothness
+  bool actuator_limited = false;      ///< some robot has a finite max_force
+  double peak_tau_applied = 0.0;      ///< max over steps and robots of |sat(tau_i)|, N
+  double saturated_fraction = 0.0;    ///< saturated robot-steps / robot-steps
+  double longest_saturation_s = 0.0;  ///< longest saturation episode of any robot, s
+  double peak_tau_jump = 0.0;         ///< max one-step change max_i |tau_i(k) - tau_i(k-1)|, N
+  long tau_jump_steps = 0;            ///< steps whose max_tau_jump exceeds kTauJumpThreshold
+  bool completed = false;             ///< ran for the whole duration
   bool success = false;
   std::optional<std::string> failure_reason;
   std::vector<std::string> warnings;
 };
+
+/// One-step input jumps above this (N) are counted in RunSummary::tau_jump_steps.
+inline constexpr double kTauJumpThreshold = 5.0;
 
 /// How a simulation uses the machine. Results are bit-identical for every setting.
 struct SimulationOptions {
@@ -129,6 +142,8 @@ class Simulation {
   ControllerData ctrl_;
   std::vector<Vec3> x_, v_, x_step_, v_step_, tau_d_, force_, T_after_;
   std::vector<double> violation_, tau_norm_, adaptation_ratio_;
+  std::vector<double> tau_applied_norm_, tau_jump_;
+  std::vector<Vec3> tau_previous_;
   double time_ = 0.0;
   long step_ = 0;
   StepMetrics metrics_;

@@ -8,6 +8,7 @@
 #include <bit>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -141,7 +142,12 @@ void ExpectSameScene(const Scene& a, const Scene& b) {
     EXPECT_SAME_BITS(ga.theta_hat0[1], gb.theta_hat0[1]);
     EXPECT_SAME_BITS(ga.beta_hat0, gb.beta_hat0);
     EXPECT_SAME_BITS(ga.delta0, gb.delta0);
+    EXPECT_SAME_BITS(ga.max_force, gb.max_force);
   }
+  EXPECT_EQ(ca.saturation, cb.saturation);
+  EXPECT_EQ(ca.collision_potential, cb.collision_potential);
+  EXPECT_EQ(ca.region_smoothing, cb.region_smoothing);
+  EXPECT_SAME_BITS(ca.region_smoothing_width, cb.region_smoothing_width);
 
   const DisturbanceSpec &da = a.disturbance, &db = b.disturbance;
   EXPECT_EQ(da.kind, db.kind);
@@ -585,6 +591,79 @@ TEST(SceneLoader, PerRobotListsAndUniformDraws) {
     EXPECT_NE(s.robots[i].damping, other.robots[i].damping);
   }
   ExpectRoundTrip(s);
+}
+
+// --- actuator limits and smooth potentials ---------------------------------------------------
+
+TEST(SceneLoader, ActuatorLimitsAndSmoothPotentials) {
+  // defaults: unlimited, the paper's law and potentials
+  const Scene d = Load(Minimal2d());
+  for (const RobotGains& g : d.controller.gains)
+    EXPECT_EQ(g.max_force, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(d.controller.saturation, SaturationMode::kNone);
+  EXPECT_EQ(d.controller.collision_potential, CollisionPotentialKind::kPaper);
+  EXPECT_EQ(d.controller.region_smoothing, RegionSmoothing::kPaper);
+  EXPECT_EQ(d.controller.region_smoothing_width, 0.1);
+  EXPECT_EQ(d.resolved_yaml.find("max_force"), std::string::npos);  // absent stays absent
+  EXPECT_NE(d.resolved_yaml.find("saturation: none"), std::string::npos);
+  ExpectRoundTrip(d);
+
+  const std::string robots = R"(robots:
+  layout: {type: list, positions: [[0, 0], [1, 0], [2, 0]]}
+  max_force: [5, 7.5, 10]
+controller:
+  saturation: freeze_adaptation
+  collision_potential: smooth
+  region_smoothing: cubic_blend
+  region_smoothing_width: 0.25
+)";
+  const Scene s = Load(std::string(kHead2d) + robots + kEllipse);
+  EXPECT_EQ(s.controller.gains[0].max_force, 5.0);
+  EXPECT_EQ(s.controller.gains[1].max_force, 7.5);
+  EXPECT_EQ(s.controller.gains[2].max_force, 10.0);
+  EXPECT_EQ(s.controller.saturation, SaturationMode::kFreezeAdaptation);
+  EXPECT_EQ(s.controller.collision_potential, CollisionPotentialKind::kSmooth);
+  EXPECT_EQ(s.controller.region_smoothing, RegionSmoothing::kCubicBlend);
+  EXPECT_EQ(s.controller.region_smoothing_width, 0.25);
+  ExpectRoundTrip(s);
+
+  // a number for every robot, a seeded uniform draw, and --set
+  const Scene one = Load(Minimal2d(), {"robots.max_force=20"});
+  EXPECT_EQ(one.controller.gains[1].max_force, 20.0);
+  ExpectRoundTrip(one);
+  const Scene drawn = Load(Minimal2d(), {"robots.max_force={uniform: [10, 20]}"});
+  EXPECT_GE(drawn.controller.gains[0].max_force, 10.0);
+  EXPECT_LT(drawn.controller.gains[0].max_force, 20.0);
+  EXPECT_NE(drawn.controller.gains[0].max_force, drawn.controller.gains[1].max_force);
+  ExpectRoundTrip(drawn);
+  // a limit draw does not change the other draws (its own stream)
+  const Scene masses = Load(Minimal2d(), {"robots.mass={uniform: [1, 2]}"});
+  const Scene both =
+      Load(Minimal2d(), {"robots.mass={uniform: [1, 2]}", "robots.max_force={uniform: [10, 20]}"});
+  EXPECT_EQ(masses.robots[1].mass, both.robots[1].mass);
+}
+
+TEST(SceneErrors, ActuatorLimitAndPotentialNames) {
+  ExpectErrorAt(LoadError(std::string(kHead2d) +
+                          "robots:\n  layout: {type: list, positions: [[0, 0], [1, 0]]}\n"
+                          "  max_force: 0\n" +
+                          kEllipse),
+                6, 14, "robots.max_force", "must be > 0, got 0");
+  {
+    const SceneError e = LoadError(std::string(kHead2d) +
+                                   "robots:\n  layout: {type: list, positions: [[0, 0], [1, 0]]}\n"
+                                   "  max_force: [3, -1]\n" +
+                                   kEllipse);
+    ExpectErrorAt(e, 6, 18, "robots.max_force.1", "must be > 0, got -1");
+  }
+  ExpectErrorAt(LoadError(Minimal2d() + "controller: {saturation: clip}\n"), 8, 26,
+                "controller.saturation", "must be one of none, freeze_adaptation, not 'clip'");
+  ExpectErrorAt(LoadError(Minimal2d() + "controller: {collision_potential: smoth}\n"), 8, 35,
+                "controller.collision_potential", "(did you mean smooth?)");
+  ExpectErrorAt(LoadError(Minimal2d() + "controller: {region_smoothing: cubic}\n"), 8, 32,
+                "controller.region_smoothing", "must be one of paper, cubic_blend");
+  ExpectErrorAt(LoadError(Minimal2d() + "controller: {region_smoothing_width: 0}\n"), 8, 38,
+                "controller.region_smoothing_width", "> 0");
 }
 
 // --- overrides -------------------------------------------------------------------------------

@@ -1,0 +1,112 @@
+// Actuator limits on a real scene (Bullet, FCL): paper2d, shortened, with robots.max_force below
+// the unlimited peak input. The commanded input exceeds the limit, the applied one never does,
+// the saturation figures are reported; plain clipping winds beta_hat up where the
+// freeze_adaptation variant keeps it below the unlimited run's (docs/saturation.md).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "app/output/run_outputs.h"
+#include "app/sim/simulation.h"
+#include "scenes/scene_loader.h"
+
+namespace rt {
+namespace {
+
+constexpr double kLimit = 20.0;  // N; the unlimited proposed peak on paper2d is 58 N
+
+Scene LoadPaper2d(std::vector<std::string> overrides) {
+  overrides.push_back("duration=12");
+  return LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml", overrides);
+}
+
+/// Largest estimates and applied input over a run, read from the controller every step.
+class EstimateObserver : public RunObserver {
+ public:
+  void OnStep(const Simulation& sim) override {
+    const ControllerData& c = sim.controller();
+    for (size_t i = 0; i < c.beta_hat.size(); ++i) {
+      max_beta_hat = std::max(max_beta_hat, c.beta_hat[i]);
+      const Vec2 truth(sim.scene().robots[i].mass, sim.scene().robots[i].damping);
+      max_theta_error = std::max(max_theta_error, (c.theta_hat[i] - truth).norm());
+      max_applied = std::max(max_applied, c.tau_applied[i].norm());
+      max_commanded = std::max(max_commanded, c.tau[i].norm());
+      saturated_steps += c.saturated[i];
+    }
+  }
+  double max_beta_hat = 0.0, max_theta_error = 0.0, max_applied = 0.0, max_commanded = 0.0;
+  long saturated_steps = 0;
+};
+
+struct Measured {
+  RunSummary summary;
+  EstimateObserver estimates;
+};
+
+Measured RunPaper2d(const std::vector<std::string>& overrides) {
+  Measured m;
+  const Scene scene = LoadPaper2d(overrides);
+  m.summary = RunScene(scene, {&m.estimates});
+  const RunSummary& s = m.summary;
+  std::printf(
+      "%-60s peak tau %.2f applied %.2f saturated %.4f longest %.3f s max beta_hat %.3f "
+      "max |theta err| %.3f inside %s min sep %.4f\n",
+      (overrides.empty() ? std::string("unlimited") : overrides.back()).c_str(), s.peak_tau_norm,
+      s.peak_tau_applied, s.saturated_fraction, s.longest_saturation_s, m.estimates.max_beta_hat,
+      m.estimates.max_theta_error,
+      s.time_all_inside ? std::to_string(*s.time_all_inside).c_str() : "never", s.min_sep_T);
+  return m;
+}
+
+TEST(Saturation, Paper2dAppliedInputNeverExceedsTheLimit) {
+  const Measured unlimited = RunPaper2d({});
+  EXPECT_FALSE(unlimited.summary.actuator_limited);
+  EXPECT_EQ(unlimited.summary.peak_tau_applied, unlimited.summary.peak_tau_norm);
+  EXPECT_EQ(unlimited.summary.saturated_fraction, 0.0);
+  EXPECT_EQ(unlimited.summary.longest_saturation_s, 0.0);
+  ASSERT_GT(unlimited.summary.peak_tau_norm, kLimit);
+
+  const std::string limit = "robots.max_force=" + std::to_string(kLimit);
+  std::vector<Measured> limited;
+  for (const std::string mode : {"none", "freeze_adaptation"}) {
+    SCOPED_TRACE(mode);
+    limited.push_back(RunPaper2d({limit, "controller.saturation=" + mode}));
+    const Measured& m = limited.back();
+    const RunSummary& s = m.summary;
+    EXPECT_TRUE(s.actuator_limited);
+    EXPECT_TRUE(s.completed) << s.failure_reason.value_or("");
+    EXPECT_GT(s.peak_tau_norm, kLimit);                     // commanded beyond the limit
+    EXPECT_LE(s.peak_tau_applied, kLimit * (1.0 + 1e-12));  // applied never
+    EXPECT_LE(m.estimates.max_applied, kLimit * (1.0 + 1e-12));
+    EXPECT_GT(s.saturated_fraction, 0.0);
+    EXPECT_LT(s.saturated_fraction, 1.0);
+    EXPECT_GT(s.longest_saturation_s, s.dt);
+    EXPECT_EQ(s.peak_tau_norm, m.estimates.max_commanded);
+  }
+  // saturation is never silent: the verdict and summary.json report it
+  const std::string verdict = Verdict(limited[0].summary, "");
+  EXPECT_NE(verdict.find("actuator limit: peak applied |tau| = 20 N"), std::string::npos)
+      << verdict;
+  EXPECT_EQ(Verdict(unlimited.summary, "").find("actuator limit"), std::string::npos);
+  const std::string json = SummaryJson(limited[0].summary);
+  for (const char* key : {"\"peak_tau_applied\"", "\"saturated_fraction\"",
+                          "\"longest_saturation_s\"", "\"tau_jump_steps\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key << "\n" << json;
+
+  // measured (12 s, 20 N): plain clipping winds beta_hat up to about twice the unlimited run's
+  // largest value (0.31 against 0.16); freezing keeps it below the unlimited run's (0.13). The
+  // mass/damping error is not improved by freezing on this scene (1.29 against 1.11 unlimited,
+  // 1.11 plain; it starts at 1.1): freezing only stops the integration while saturated.
+  const Measured &plain = limited[0], &aware = limited[1];
+  EXPECT_GT(plain.estimates.max_beta_hat, 1.5 * unlimited.estimates.max_beta_hat);
+  EXPECT_LE(aware.estimates.max_beta_hat, unlimited.estimates.max_beta_hat);
+  EXPECT_LT(aware.estimates.max_theta_error, 1.25 * unlimited.estimates.max_theta_error);
+  // the wound-up plain law commands more than the frozen one
+  EXPECT_GT(plain.summary.peak_tau_norm, aware.summary.peak_tau_norm);
+}
+
+}  // namespace
+}  // namespace rt
