@@ -108,5 +108,27 @@ TEST(Saturation, Paper2dAppliedInputNeverExceedsTheLimit) {
   EXPECT_GT(plain.summary.peak_tau_norm, aware.summary.peak_tau_norm);
 }
 
+// With a 10 N limit the plain law winds up until it diverges: theta_hat grows without bound
+// (measured over the full 40 s scene: |theta_hat - theta| 3e12, commanded |tau| 1e26 N) and the
+// run stops at t = 3.8 s with two robots within r in T space. freeze_adaptation completes with
+// bounded estimates (docs/saturation.md, README "Actuator limits").
+TEST(Saturation, Paper2dPlainClippingDivergesAtTenNewtonsFreezingDoesNot) {
+  const Measured plain = RunPaper2d({"robots.max_force=10", "controller.saturation=none"});
+  const Measured aware =
+      RunPaper2d({"robots.max_force=10", "controller.saturation=freeze_adaptation"});
+  EXPECT_FALSE(plain.summary.completed);
+  ASSERT_TRUE(plain.summary.failure_reason.has_value());
+  EXPECT_NE(plain.summary.failure_reason->find("within the safe distance"), std::string::npos)
+      << *plain.summary.failure_reason;
+  EXPECT_GT(plain.estimates.max_theta_error, 1e3);
+  EXPECT_GT(plain.estimates.max_beta_hat, 10.0);
+  EXPECT_TRUE(aware.summary.completed) << aware.summary.failure_reason.value_or("");
+  EXPECT_LT(aware.estimates.max_theta_error, 2.5);
+  EXPECT_LT(aware.estimates.max_beta_hat, 0.5);
+  EXPECT_LE(aware.summary.peak_tau_applied, 10.0 * (1.0 + 1e-12));
+  EXPECT_GT(aware.summary.min_sep_T, aware.summary.safe_distance_r);
+  EXPECT_EQ(aware.summary.collision_steps, 0);
+}
+
 }  // namespace
 }  // namespace rt
