@@ -51,16 +51,15 @@ SmoothRamp EvaluateSmoothRamp(double f, double width) {
   SmoothRamp h;
   if (!(f > 0.0)) return h;
   if (f >= width) {
-    h.value = f - 0.5 * width;
+    h.value = f - width / 3.0;
     h.slope = 1.0;
     return h;
   }
-  // u = f / w: h = w (u^3 - u^4 / 2), h' = 3u^2 - 2u^3, h'' = 6u (1 - u) / w
+  // u = f / w: h = w (u^2 - u^3 / 3), h' = 2u - u^2, h'' = 2 (1 - u) / w
   const double u = f / width;
-  const double u2 = u * u;
-  h.value = width * (u2 * u - 0.5 * u2 * u2);
-  h.slope = 3.0 * u2 - 2.0 * u2 * u;
-  h.curvature = 6.0 * u * (1.0 - u) / width;
+  h.value = width * u * u * (1.0 - u / 3.0);
+  h.slope = u * (2.0 - u);
+  h.curvature = 2.0 * (1.0 - u) / width;
   return h;
 }
 

@@ -18,7 +18,7 @@
 ///                        (the paper's U times (R^2 - q)/(R^2 - r^2): same barrier at r,
 ///                        same support R, and U, phi, phi' all vanish at q = R^2)
 ///   region kCubicBlend:  every row's f enters through the C2 ramp h(f) of width w,
-///                        h = w (u^3 - u^4/2) with u = f/w on [0, w], h = f - w/2 beyond;
+///                        h = w (u^2 - u^3/3) with u = f/w on [0, w], h = f - w/3 beyond;
 ///                        P_G = sum_l k_g G(h(f_l)) with G = ln cosh (proposed) or x^2/2
 ///                        (conventional), so value, force and Hessian vanish at f = 0.
 #include <string>
@@ -47,7 +47,7 @@ RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentia
 /// How a row's violation f > 0 enters the region potential.
 enum class RegionSmoothing {
   kPaper,       ///< G(max(0, f)): the Hessian jumps by k_g G''(0) grad f grad f^T at f = 0
-  kCubicBlend,  ///< G(h(f)) with the C2 ramp h of width w: C2 across f = 0
+  kCubicBlend,  ///< G(h(f)) with the ramp h of width w (h' a quadratic blend): C2 across f = 0
 };
 
 /// "paper" or "cubic_blend".
@@ -55,7 +55,7 @@ std::string RegionSmoothingName(RegionSmoothing smoothing);
 /// Parses a region smoothing name; throws std::invalid_argument on anything else.
 RegionSmoothing ParseRegionSmoothing(const std::string& name);
 
-/// The ramp h(f) of width w > 0 and its first two derivatives (f > 0).
+/// The ramp h(f) of width w > 0 and its first two derivatives (zero for f <= 0).
 struct SmoothRamp {
   double value = 0.0, slope = 0.0, curvature = 0.0;  ///< h, h', h''
 };

@@ -446,18 +446,19 @@ TEST(SmoothRamp, DerivativesMatchDifferencesAndAreContinuous) {
     EXPECT_GE(r.slope, 0.0);
     EXPECT_LE(r.slope, 1.0);
   }
-  // C2 at f = 0 (h = h' = h'' = 0 there, as for f <= 0) and at f = w
+  // at f = 0: h = h' = 0 (h'' = 2/w is multiplied by G'(0) = 0 in the potential, so G(h) is
+  // C2 there); at f = w: h, h', h'' continuous
   const SmoothRamp zero = EvaluateSmoothRamp(1e-9, w);
-  EXPECT_LT(zero.value, 1e-20);
-  EXPECT_LT(zero.slope, 1e-16);
-  EXPECT_LT(zero.curvature, 1e-7);
+  EXPECT_LT(zero.value, 1e-17);
+  EXPECT_LT(zero.slope, 1e-8);
+  EXPECT_NEAR(zero.curvature, 2.0 / w, 1e-7);
   const SmoothRamp below = EvaluateSmoothRamp(w * (1.0 - 1e-9), w);
   const SmoothRamp above = EvaluateSmoothRamp(w * (1.0 + 1e-9), w);
   EXPECT_NEAR(below.value, above.value, 1e-9);
   EXPECT_NEAR(below.slope, above.slope, 1e-8);
   EXPECT_NEAR(below.curvature, above.curvature, 1e-7);
   EXPECT_EQ(EvaluateSmoothRamp(-0.5, w).value, 0.0);
-  EXPECT_EQ(EvaluateSmoothRamp(5.0, w).value, 5.0 - 0.5 * w);
+  EXPECT_EQ(EvaluateSmoothRamp(5.0, w).value, 5.0 - w / 3.0);
 }
 
 TEST(SmoothRegionPotential, ForceIsGradientAndHessianIsJacobian) {
@@ -541,12 +542,12 @@ TEST(SmoothRegionPotential, HessianIsContinuousAcrossTheBoundary) {
     const RegionPotentialEval above = EvaluateRegionPotential(
         region, kind, 3.0, Vec3(x_w + 1e-9, 0.0, 0.0), RegionSmoothing::kCubicBlend, 0.1);
     EXPECT_LT((below.hessian - above.hessian).norm(), 1e-7);
-    // far away the ln cosh force is the paper's shifted by w/2
+    // far away the ln cosh force is the paper's shifted by w/3
     if (kind == RegionPotentialKind::kLnCosh) {
       const Vec3 far(8.0, 0.0, 0.0);  // f = 3
       const RegionPotentialEval s =
           EvaluateRegionPotential(region, kind, 3.0, far, RegionSmoothing::kCubicBlend, 0.1);
-      EXPECT_NEAR(s.force.x(), 3.0 * std::tanh(3.0 - 0.05) * 0.5, 1e-12);
+      EXPECT_NEAR(s.force.x(), 3.0 * std::tanh(3.0 - 0.1 / 3.0) * 0.5, 1e-12);
     }
   }
 }
