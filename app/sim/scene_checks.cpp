@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "core/controller.h"
 
@@ -70,6 +72,21 @@ std::string DescribeScene(const Scene& s) {
       "  controller {}: k_g {} alpha {} k_p {} R {} r {} k_s {} k_beta {} k_delta {} k_theta {}\n",
       ControllerName(s.controller.kind), g.k_g, g.alpha, g.k_p, g.R, g.r, g.k_s, g.k_beta,
       g.k_delta, g.k_theta);
+  // actuator limits and smooth potentials (docs/saturation.md, docs/smooth_potentials.md)
+  const ControllerModel& c = s.controller;
+  double f_lo = std::numeric_limits<double>::infinity(), f_hi = 0.0;
+  for (const RobotGains& robot : c.gains) {
+    f_lo = std::min(f_lo, robot.max_force);
+    f_hi = std::max(f_hi, robot.max_force);
+  }
+  if (std::isfinite(f_lo))
+    text += fmt::format("  actuator limit max_force {:.4g}..{:.4g} N, saturation {}\n", f_lo, f_hi,
+                        SaturationModeName(c.saturation));
+  if (c.collision_potential != CollisionPotentialKind::kPaper ||
+      c.region_smoothing != RegionSmoothing::kPaper)
+    text += fmt::format("  potentials: collision {}, region smoothing {} (width {})\n",
+                        CollisionPotentialName(c.collision_potential),
+                        RegionSmoothingName(c.region_smoothing), c.region_smoothing_width);
   text += fmt::format("  disturbance {} with bound {} N; inside tolerance {} m\n",
                       DisturbanceName(s.disturbance.kind), s.disturbance.bound, s.inside_tolerance);
   return text;
