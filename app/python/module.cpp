@@ -182,6 +182,8 @@ class PySimulation {
     d["min_clearance_world"] = m.min_clearance_world;
     d["max_s"] = m.max_s;
     d["max_dzeta"] = m.max_dzeta;
+    d["max_tau_applied"] = m.max_tau_applied;
+    d["n_saturated"] = m.n_saturated;
     return d;
   }
 
