@@ -1,6 +1,7 @@
 #include "app/python/run_tally.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -33,6 +34,9 @@ RunTally::RunTally(const Scene& scene) : scene_(scene) {
   s.min_sep_T_controller = std::numeric_limits<double>::infinity();
   s.min_clearance_world = std::numeric_limits<double>::infinity();
   last_.max_row = 0.0;
+  for (const RobotGains& g : scene.controller.gains)
+    s.actuator_limited = s.actuator_limited || std::isfinite(g.max_force);
+  saturated_run_.assign(scene.n_robots(), 0);
 }
 
 void RunTally::Observe(const Simulation& sim) {
@@ -43,6 +47,16 @@ void RunTally::Observe(const Simulation& sim) {
     s.peak_tau_norm = m.max_tau;
     s.peak_tau_time = m.time;
   }
+  s.peak_tau_applied = std::max(s.peak_tau_applied, m.max_tau_applied);
+  s.peak_tau_jump = std::max(s.peak_tau_jump, m.max_tau_jump);
+  s.tau_jump_steps += m.max_tau_jump > kTauJumpThreshold;
+  saturated_robot_steps_ += m.n_saturated;
+  robot_steps_ += s.n_robots;
+  if (s.actuator_limited)
+    for (int i = 0; i < s.n_robots; ++i) {
+      saturated_run_[i] = sim.saturated()[i] ? saturated_run_[i] + 1 : 0;
+      longest_run_ = std::max(longest_run_, saturated_run_[i]);
+    }
   if (m.n_inside < s.n_robots) last_not_inside_ = m.time;
   if (m.n_inside_strict < s.n_robots) last_not_inside_strict_ = m.time;
   s.min_sep_T = std::min(s.min_sep_T, m.min_sep_T);
@@ -86,6 +100,9 @@ RunSummary RunTally::Summarise(const Simulation& sim, double wall_seconds, bool 
   s.realtime_factor = wall_seconds > 0.0 ? sim.time() / wall_seconds : 0.0;
   s.completed = completed;
   s.stage_seconds = sim.stage_seconds();
+  s.saturated_fraction =
+      robot_steps_ > 0 ? static_cast<double>(saturated_robot_steps_) / robot_steps_ : 0.0;
+  s.longest_saturation_s = static_cast<double>(longest_run_) * scene_.dt;
   const Simulation::Separation& final_sep = sim.separation();
   s.min_sep_T = std::min(s.min_sep_T, final_sep.min_sep_T);
   if (final_sep.min_clearance_world < s.min_clearance_world) {

@@ -4,6 +4,7 @@
 /// which tests/python/test_simulation.py checks by comparing both summaries on real scenes.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "app/sim/simulation.h"
 
@@ -27,6 +28,9 @@ class RunTally {
   std::optional<double> last_not_inside_, last_not_inside_strict_;
   bool warned_adaptation_ = false;
   StepMetrics last_;
+  // actuator limits, as in RunScene
+  std::vector<long> saturated_run_;  // current saturation episode per robot, steps
+  long saturated_robot_steps_ = 0, robot_steps_ = 0, longest_run_ = 0;
 };
 
 }  // namespace rt

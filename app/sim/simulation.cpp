@@ -151,6 +151,11 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   violation_.assign(n, 0.0);
   tau_norm_.assign(n, 0.0);
   adaptation_ratio_.assign(n, 0.0);
+  tau_saturated_.assign(n, Vec3::Zero());
+  tau_previous_.assign(n, Vec3::Zero());
+  tau_saturated_norm_.assign(n, 0.0);
+  tau_jump_.assign(n, 0.0);
+  saturated_.assign(n, 0);
 
   ReadState();
   x_step_ = x_;
@@ -304,7 +309,11 @@ void Simulation::ApplyForces(double t) {
   parallel_(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       tau_d_[i] = disturbance_[i].Eval(t);
-      force_[i] = tau_applied_[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
+      // the plant receives sat(tau) (tau itself when the robot has no max_force)
+      const double max_force = scene_.controller.gains[i].max_force;
+      tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force);
+      saturated_[i] = tau_applied_[i].norm() > max_force ? 1 : 0;
+      force_[i] = tau_saturated_[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
     }
   });
   clock.Lap(Stage::kForces);
@@ -365,6 +374,8 @@ void Simulation::UpdateMetrics() {
     const double dt = scene_.dt;
     for (int i = begin; i < end; ++i) {
       tau_norm_[i] = tau_applied_[i].norm();
+      tau_saturated_norm_[i] = tau_saturated_[i].norm();
+      tau_jump_[i] = has_previous_input_ ? (tau_applied_[i] - tau_previous_[i]).norm() : 0.0;
       violation_[i] = ctrl_.max_row[i] > 0.0
                           ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
                           : 0.0;
@@ -387,7 +398,12 @@ void Simulation::UpdateMetrics() {
     m.max_s = std::max(m.max_s, ctrl_.s[i].norm());
     m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
     m.adaptation_step_ratio = std::max(m.adaptation_step_ratio, adaptation_ratio_[i]);
+    m.max_tau_applied = std::max(m.max_tau_applied, tau_saturated_norm_[i]);
+    m.n_saturated += saturated_[i];
+    m.max_tau_jump = std::max(m.max_tau_jump, tau_jump_[i]);
   }
+  std::copy(tau_applied_.begin(), tau_applied_.end(), tau_previous_.begin());
+  has_previous_input_ = true;
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
   clock.Lap(Stage::kMetrics);
@@ -417,11 +433,25 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   double recording_seconds = 0.0;
   StepMetrics last;
   last.max_row = 0.0;
+  for (const RobotGains& g : scene.controller.gains)
+    summary.actuator_limited = summary.actuator_limited || std::isfinite(g.max_force);
+  std::vector<long> saturated_run(scene.n_robots(), 0);  // current episode per robot, steps
+  long saturated_robot_steps = 0, robot_steps = 0, longest_run = 0;
   while (sim.step_index() < total) {
     const bool ok = sim.Step();
     if (sim.step_metrics_fresh()) {
       const StepMetrics& m = sim.metrics();
       last = m;
+      summary.peak_tau_applied = std::max(summary.peak_tau_applied, m.max_tau_applied);
+      summary.peak_tau_jump = std::max(summary.peak_tau_jump, m.max_tau_jump);
+      summary.tau_jump_steps += m.max_tau_jump > kTauJumpThreshold;
+      saturated_robot_steps += m.n_saturated;
+      robot_steps += summary.n_robots;
+      if (summary.actuator_limited)
+        for (int i = 0; i < summary.n_robots; ++i) {
+          saturated_run[i] = sim.saturated()[i] ? saturated_run[i] + 1 : 0;
+          longest_run = std::max(longest_run, saturated_run[i]);
+        }
       if (m.max_tau > summary.peak_tau_norm) {
         summary.peak_tau_norm = m.max_tau;
         summary.peak_tau_time = m.time;
@@ -455,6 +485,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   const auto end = std::chrono::steady_clock::now();
 
   for (RunObserver* o : observers) o->OnEnd(sim);
+  summary.saturated_fraction =
+      robot_steps > 0 ? static_cast<double>(saturated_robot_steps) / robot_steps : 0.0;
+  summary.longest_saturation_s = static_cast<double>(longest_run) * scene.dt;
   summary.steps = sim.step_index();
   summary.stage_seconds = sim.stage_seconds();
   summary.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_seconds;

@@ -13,6 +13,7 @@
 /// anything, Step(tau) applies any input through the same plant (Bullet, damping,
 /// disturbances, monitors, metrics), and Step() is Step(ComputeControl()) bit for bit.
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -46,6 +47,9 @@ struct StepMetrics {
   double max_s = 0.0;                  ///< max_i |s_i|, m/s
   double max_dzeta = 0.0;              ///< max_i |dzeta_i|
   double adaptation_step_ratio = 0.0;  ///< max_i k_theta |Y_i|^2 dt^2 / M_i (stable below ~4)
+  double max_tau_applied = 0.0;        ///< max_i |sat(tau_i)|, N (= max_tau when unlimited)
+  int n_saturated = 0;                 ///< robots with |tau_i| > max_force_i
+  double max_tau_jump = 0.0;           ///< max_i |tau_i(k) - tau_i(k-1)|, N (0 at the first step)
 };
 
 /// The stages of a step whose wall time is accumulated (MuJoCo's timers): steady_clock reads
@@ -90,12 +94,22 @@ struct RunSummary {
   long collision_steps = 0;
   double final_max_s = 0.0, final_max_dzeta = 0.0;
   double max_adaptation_step_ratio = 0.0;
-  bool completed = false;  ///< ran for the whole duration
+  // actuator limits (robots.max_force) and input smoothness
+  bool actuator_limited = false;      ///< some robot has a finite max_force
+  double peak_tau_applied = 0.0;      ///< max over steps and robots of |sat(tau_i)|, N
+  double saturated_fraction = 0.0;    ///< saturated robot-steps / robot-steps
+  double longest_saturation_s = 0.0;  ///< longest saturation episode of any robot, s
+  double peak_tau_jump = 0.0;         ///< max one-step change max_i |tau_i(k) - tau_i(k-1)|, N
+  long tau_jump_steps = 0;            ///< steps whose max_tau_jump exceeds kTauJumpThreshold
+  bool completed = false;             ///< ran for the whole duration
   bool success = false;
   std::optional<std::string> failure_reason;
   std::vector<std::string> warnings;
   StageSeconds stage_seconds{};  ///< wall time per stage over the run (not deterministic)
 };
+
+/// One-step input jumps above this (N) are counted in RunSummary::tau_jump_steps.
+inline constexpr double kTauJumpThreshold = 5.0;
 
 /// How a simulation uses the machine. Results are bit-identical for every setting.
 struct SimulationOptions {
@@ -150,6 +164,11 @@ class Simulation {
   /// The input applied in the last step (the built-in law's ctrl_.tau unless Step(tau) was
   /// given another one), N.
   const std::vector<Vec3>& applied_input() const { return tau_applied_; }
+  /// What the plant received in the last step: sat(applied_input()) with each robot's
+  /// max_force (docs/saturation.md); applied_input() itself, bit for bit, when unlimited. N.
+  const std::vector<Vec3>& saturated_input() const { return tau_saturated_; }
+  /// Per robot, 1 when |applied_input()| exceeded max_force in the last step.
+  const std::vector<uint8_t>& saturated() const { return saturated_; }
   /// Per-robot world distance to the region at the last step's start.
   const std::vector<double>& robot_violation() const { return violation_; }
   /// Wall seconds per stage accumulated over the steps so far (kRecording stays 0 here).
@@ -196,6 +215,10 @@ class Simulation {
   ControllerData ctrl_;
   std::vector<Vec3> x_, v_, x_step_, v_step_, tau_d_, force_, T_after_, tau_applied_;
   std::vector<double> violation_, tau_norm_, adaptation_ratio_;
+  std::vector<double> tau_saturated_norm_, tau_jump_;
+  std::vector<Vec3> tau_saturated_, tau_previous_;  // sat(tau); the last step's input
+  std::vector<uint8_t> saturated_;
+  bool has_previous_input_ = false;
   double time_ = 0.0;
   long step_ = 0;
   StepMetrics metrics_;
