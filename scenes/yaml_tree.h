@@ -6,6 +6,7 @@
 /// command line into the file's tree, and every node must keep its own origin (file and line,
 /// or the override text) for error messages; the loader also builds the resolved scene as a
 /// tree and hands it back here to be emitted.
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -49,8 +50,16 @@ struct Entry {
   Node value;
 };
 
-/// Parses the first document of `text`. Throws SceneError (scenes/scene_loader.h) on a syntax
-/// error, on a non-scalar map key and on an unsupported tag.
+/// Deepest nesting of lists and maps Parse accepts (a scene needs about 8).
+constexpr int kMaxDepth = 64;
+/// Most nodes that anchors and aliases may copy in one text (a scene needs a handful).
+constexpr size_t kMaxAliasNodes = 100'000;
+
+/// Parses the one document of `text` (none: a null node). Throws SceneError
+/// (scenes/scene_loader.h) on a syntax error, on text that is not valid UTF-8, on a second
+/// document, on nesting deeper than kMaxDepth, on a recursive alias or aliases that expand
+/// beyond kMaxAliasNodes nodes, on a non-scalar map key and on an unsupported tag. Time and
+/// memory are linear in the text's size; no input makes it recurse deeper than kMaxDepth.
 Node Parse(const std::string& text, const std::string& source);
 
 /// Block-style YAML of a tree, `comments` as leading "# ..." lines.
