@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/validation_error.h"
+
 namespace rt {
 
 std::string ControllerName(ControllerKind kind) {
@@ -21,21 +23,28 @@ ControllerKind ParseControllerKind(const std::string& name) {
 }
 
 void ValidateControllerModel(const ControllerModel& model) {
-  if (model.dim != 2 && model.dim != 3) throw std::invalid_argument("dim must be 2 or 3");
-  if (model.region.dim != model.dim) throw std::invalid_argument("region dim must equal dim");
-  if (model.motion.dim != model.dim) throw std::invalid_argument("motion dim must equal dim");
+  if (model.dim != 2 && model.dim != 3)
+    throw ValidationError(ValidationSubject::kController, "dim", "dim must be 2 or 3");
+  if (model.region.dim != model.dim)
+    throw ValidationError(ValidationSubject::kController, "dim", "region dim must equal dim");
+  if (model.motion.dim != model.dim)
+    throw ValidationError(ValidationSubject::kController, "dim", "motion dim must equal dim");
   ValidateRegion(model.region);
   ValidateMotion(model.motion);
   if (!std::isfinite(model.gravity) || model.gravity < 0.0)
-    throw std::invalid_argument("gravity must be finite and >= 0");
+    throw ValidationError(ValidationSubject::kController, "gravity",
+                          "gravity must be finite and >= 0");
   if (model.dim == 2 && model.gravity != 0.0)
-    throw std::invalid_argument("gravity must be 0 in 2D scenes");
+    throw ValidationError(ValidationSubject::kController, "gravity",
+                          "gravity must be 0 in 2D scenes");
   for (size_t i = 0; i < model.gains.size(); ++i) {
     const RobotGains& g = model.gains[i];
     const std::string robot = " (robot " + std::to_string(i) + ")";
     auto positive = [&](double value, const char* name) {
       if (!(value > 0.0) || !std::isfinite(value))
-        throw std::invalid_argument(std::string(name) + " must be positive and finite" + robot);
+        throw ValidationError(ValidationSubject::kController, name,
+                              std::string(name) + " must be positive and finite" + robot,
+                              static_cast<int>(i));
     };
     positive(g.k_g, "k_g");
     positive(g.alpha, "alpha");
@@ -47,10 +56,15 @@ void ValidateControllerModel(const ControllerModel& model) {
     positive(g.k_delta, "k_delta");
     positive(g.k_theta, "k_theta");
     positive(g.delta0, "delta0");
-    if (!(g.r < g.R)) throw std::invalid_argument("r must be smaller than R" + robot);
+    if (!(g.r < g.R))
+      throw ValidationError(ValidationSubject::kController, "r", "r must be smaller than R" + robot,
+                            static_cast<int>(i));
     if (!(g.beta_hat0 >= 0.0) || !std::isfinite(g.beta_hat0))
-      throw std::invalid_argument("beta_hat0 must be >= 0 and finite" + robot);
-    if (!g.theta_hat0.allFinite()) throw std::invalid_argument("theta_hat0 must be finite" + robot);
+      throw ValidationError(ValidationSubject::kController, "beta_hat0",
+                            "beta_hat0 must be >= 0 and finite" + robot, static_cast<int>(i));
+    if (!g.theta_hat0.allFinite())
+      throw ValidationError(ValidationSubject::kController, "theta_hat0",
+                            "theta_hat0 must be finite" + robot, static_cast<int>(i));
   }
 }
 

@@ -81,7 +81,8 @@ struct ControllerModel {
   double gravity = 0.0;           ///< m/s^2 along -z (3D only); enters the regressor
 };
 
-/// Throws std::invalid_argument naming the parameter (and robot) of the first broken rule.
+/// Throws ValidationError (core/validation_error.h) naming the parameter (and robot) of the
+/// first broken rule.
 void ValidateControllerModel(const ControllerModel& model);
 
 /// Per-step and adaptive state of the controller (one entry per robot).

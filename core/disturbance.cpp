@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "core/random.h"
+#include "core/validation_error.h"
 
 namespace rt {
 
@@ -37,36 +38,47 @@ DisturbanceKind ParseDisturbanceKind(const std::string& name) {
 
 void ValidateDisturbance(const DisturbanceSpec& spec, int dim) {
   if (!(spec.bound >= 0.0) || !std::isfinite(spec.bound))
-    throw std::invalid_argument("bound must be >= 0 and finite");
+    throw ValidationError(ValidationSubject::kDisturbance, "bound",
+                          "bound must be >= 0 and finite");
   if (spec.kind == DisturbanceKind::kConstant || spec.kind == DisturbanceKind::kStep) {
     Vec3 direction = spec.direction;
     ProjectToDim(dim, direction);
     if (!spec.random_direction && !(direction.norm() > 0.0))
-      throw std::invalid_argument(dim == 2 ? "direction must have a non-zero x or y component"
-                                           : "direction must be a non-zero vector");
+      throw ValidationError(ValidationSubject::kDisturbance, "direction",
+                            dim == 2 ? "direction must have a non-zero x or y component"
+                                     : "direction must be a non-zero vector");
   }
   if (spec.kind == DisturbanceKind::kSinusoid) {
     if (spec.frequencies_hz.empty())
-      throw std::invalid_argument("frequencies must list at least one frequency");
+      throw ValidationError(ValidationSubject::kDisturbance, "frequencies_hz",
+                            "frequencies must list at least one frequency");
     for (double f : spec.frequencies_hz)
       if (!(f >= 0.0) || !std::isfinite(f))
-        throw std::invalid_argument("frequencies must be >= 0 and finite");
+        throw ValidationError(ValidationSubject::kDisturbance, "frequencies_hz",
+                              "frequencies must be >= 0 and finite");
     if (!spec.weights.empty()) {
       if (spec.weights.size() != spec.frequencies_hz.size())
-        throw std::invalid_argument("weights must have one entry per frequency");
+        throw ValidationError(ValidationSubject::kDisturbance, "weights",
+                              "weights must have one entry per frequency");
       double sum = 0.0;
       for (double w : spec.weights) {
-        if (!(w >= 0.0) || !std::isfinite(w)) throw std::invalid_argument("weights must be >= 0");
+        if (!(w >= 0.0) || !std::isfinite(w))
+          throw ValidationError(ValidationSubject::kDisturbance, "weights", "weights must be >= 0");
         sum += w;
       }
-      if (!(sum > 0.0)) throw std::invalid_argument("weights must not all be zero");
+      if (!(sum > 0.0))
+        throw ValidationError(ValidationSubject::kDisturbance, "weights",
+                              "weights must not all be zero");
     }
   }
   if (spec.kind == DisturbanceKind::kRandom) {
-    if (spec.components < 1) throw std::invalid_argument("components must be >= 1");
+    if (spec.components < 1)
+      throw ValidationError(ValidationSubject::kDisturbance, "components",
+                            "components must be >= 1");
     if (!(spec.frequency_min_hz >= 0.0) || !(spec.frequency_max_hz >= spec.frequency_min_hz) ||
         !std::isfinite(spec.frequency_max_hz))
-      throw std::invalid_argument("need 0 <= frequency_min <= frequency_max, finite");
+      throw ValidationError(ValidationSubject::kDisturbance, "frequency_min_hz",
+                            "need 0 <= frequency_min <= frequency_max, finite");
   }
 }
 

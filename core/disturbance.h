@@ -41,8 +41,8 @@ struct DisturbanceSpec {
   double frequency_max_hz = 2.0;               ///< random
 };
 
-/// Throws std::invalid_argument naming the broken rule (a 2D scene's direction must have a
-/// non-zero x or y: its z component is dropped).
+/// Throws ValidationError (core/validation_error.h) naming the broken rule (a 2D scene's direction
+/// must have a non-zero x or y: its z component is dropped).
 void ValidateDisturbance(const DisturbanceSpec& spec, int dim = 3);
 
 /// One robot's compiled disturbance.

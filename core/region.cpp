@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/validation_error.h"
+
 namespace rt {
 namespace {
 
@@ -136,25 +138,35 @@ std::vector<RegionRow> MakeAnnulus(const Vec3& centre, const Vec3& inner_semi_ax
 }
 
 void ValidateRegion(const Region& region) {
-  if (region.dim != 2 && region.dim != 3) throw std::invalid_argument("region: dim must be 2 or 3");
-  if (region.rows.empty()) throw std::invalid_argument("region: needs at least one row");
+  if (region.dim != 2 && region.dim != 3)
+    throw ValidationError(ValidationSubject::kRegion, "dim", "region: dim must be 2 or 3");
+  if (region.rows.empty())
+    throw ValidationError(ValidationSubject::kRegion, "rows", "region: needs at least one row");
   for (size_t l = 0; l < region.rows.size(); ++l) {
     const RegionRow& row = region.rows[l];
     const std::string where = "region row " + std::to_string(l) + ": ";
-    if (!row.centre.allFinite()) throw std::invalid_argument(where + "centre must be finite");
+    const int row_index = static_cast<int>(l);
+    if (!row.centre.allFinite())
+      throw ValidationError(ValidationSubject::kRegion, "centre", where + "centre must be finite",
+                            row_index);
     if (row.shape == RowShape::kSuperellipsoid) {
       for (int k = 0; k < region.dim; ++k)
         if (!(row.semi_axes[k] > 0.0) || !std::isfinite(row.semi_axes[k]))
-          throw std::invalid_argument(where + "semi-axes must be positive and finite");
+          throw ValidationError(ValidationSubject::kRegion, "semi_axes",
+                                where + "semi-axes must be positive and finite", row_index);
       if (!(row.exponent >= 2.0) || !std::isfinite(row.exponent))
-        throw std::invalid_argument(where + "exponent must be >= 2 (C2 and bounded gradient)");
+        throw ValidationError(ValidationSubject::kRegion, "exponent",
+                              where + "exponent must be >= 2 (C2 and bounded gradient)", row_index);
     } else {
       Vec3 n = row.normal;
       ProjectToDim(region.dim, n);
       if (!(std::abs(n.norm() - 1.0) < 1e-9))
-        throw std::invalid_argument(where +
-                                    "normal must be a non-zero vector in the scene's plane");
-      if (!std::isfinite(row.offset)) throw std::invalid_argument(where + "offset must be finite");
+        throw ValidationError(ValidationSubject::kRegion, "normal",
+                              where + "normal must be a non-zero vector in the scene's plane",
+                              row_index);
+      if (!std::isfinite(row.offset))
+        throw ValidationError(ValidationSubject::kRegion, "offset", where + "offset must be finite",
+                              row_index);
     }
   }
 }

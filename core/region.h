@@ -61,8 +61,8 @@ RegionRow MakeHalfSpace(const Vec3& centre, const Vec3& normal, double offset);
 std::vector<RegionRow> MakeAnnulus(const Vec3& centre, const Vec3& inner_semi_axes,
                                    const Vec3& outer_semi_axes);
 
-/// Throws std::invalid_argument naming the broken rule (non-positive axis, p < 2, zero normal,
-/// dim not 2 or 3, no rows).
+/// Throws ValidationError (core/validation_error.h) naming the broken rule and row (non-positive
+/// axis, p < 2, zero normal, dim not 2 or 3, no rows).
 void ValidateRegion(const Region& region);
 
 }  // namespace rt

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/validation_error.h"
+
 namespace rt {
 namespace {
 
@@ -39,9 +41,10 @@ SingularTransformError::SingularTransformError(double t, const std::string& para
 
 void ValidateMotion(const RegionMotion& motion) {
   if (motion.dim != 2 && motion.dim != 3)
-    throw std::invalid_argument("region motion: dim must be 2 or 3");
+    throw ValidationError(ValidationSubject::kMotion, "dim", "region motion: dim must be 2 or 3");
   if (motion.dim == 3 && std::abs(motion.rotation_axis.norm() - 1.0) > 1e-9)
-    throw std::invalid_argument("region motion: rotation_axis must be a unit vector");
+    throw ValidationError(ValidationSubject::kMotion, "rotation_axis",
+                          "region motion: rotation_axis must be a unit vector");
 }
 
 RegionFrame EvaluateMotion(const RegionMotion& motion, double t) {

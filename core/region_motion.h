@@ -44,7 +44,7 @@ class SingularTransformError : public std::runtime_error {
 /// Evaluates the frame at t. Throws SingularTransformError when a scale factor vanishes.
 RegionFrame EvaluateMotion(const RegionMotion& motion, double t);
 
-/// Validates the motion's static parameters (unit axis, dim); throws std::invalid_argument.
+/// Validates the motion's static parameters (unit axis, dim); throws ValidationError.
 void ValidateMotion(const RegionMotion& motion);
 
 }  // namespace rt

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/validation_error.h"
+
 namespace rt {
 
 TimeFunction::Term TimeFunction::MakeTerm(Kind kind, double a, double b, double c, double d) {
@@ -38,7 +40,9 @@ TimeFunction TimeFunction::Sinusoid(double offset, double amplitude, double freq
 }
 
 TimeFunction TimeFunction::SmoothStep(double from, double to, double t0, double t1) {
-  if (!(t1 > t0)) throw std::invalid_argument("smooth_step: t1 must be greater than t0");
+  if (!(t1 > t0))
+    throw ValidationError(ValidationSubject::kTimeFunction, "t1",
+                          "smooth_step: t1 must be greater than t0");
   TimeFunction f;
   f.terms_.push_back(MakeTerm(Kind::kSmoothStep, from, to, t0, t1));
   return f;
@@ -47,11 +51,15 @@ TimeFunction TimeFunction::SmoothStep(double from, double to, double t0, double 
 TimeFunction TimeFunction::Spline(const std::vector<double>& times,
                                   const std::vector<double>& values) {
   if (times.size() != values.size())
-    throw std::invalid_argument("spline: times and values must have the same length");
-  if (times.size() < 2) throw std::invalid_argument("spline: needs at least two waypoints");
+    throw ValidationError(ValidationSubject::kTimeFunction, "values",
+                          "spline: times and values must have the same length");
+  if (times.size() < 2)
+    throw ValidationError(ValidationSubject::kTimeFunction, "times",
+                          "spline: needs at least two waypoints");
   for (size_t k = 1; k < times.size(); ++k)
     if (!(times[k] > times[k - 1]))
-      throw std::invalid_argument("spline: times must be strictly increasing");
+      throw ValidationError(ValidationSubject::kTimeFunction, "times",
+                            "spline: times must be strictly increasing");
   // natural cubic spline: solve the tridiagonal system for the knot second derivatives
   const size_t m = times.size();
   std::vector<double> second(m, 0.0);

@@ -1,8 +1,10 @@
 #include "scenes/scene_loader.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -17,6 +19,7 @@
 #include "core/region.h"
 #include "core/region_motion.h"
 #include "core/time_function.h"
+#include "core/validation_error.h"
 #include "scenes/yaml_reader.h"
 #include "scenes/yaml_tree.h"
 
@@ -40,6 +43,30 @@ constexpr uint64_t kDampingStream = 0x7363656e6564616dULL;       // "scenedam"
 constexpr int64_t kMaxRobots = 10'000'000;
 constexpr int kPlacementTries = 10'000;  // per robot, random layout
 constexpr double kMaxSteps = 1.0e9;
+/// duration must be a whole number of steps of dt within this relative tolerance.
+constexpr double kStepTolerance = 1.0e-9;
+
+// Memory of a run, per robot and per neighbour pair within controller.R at the start (bytes).
+// Measured: peak RSS of `regiontrack run --no-robots-csv` for 2 steps of 1e5 and 1e6 robots on
+// a 7x7-like grid (README.md, "Reliability: input files"), rounded up.
+constexpr double kBytesPerRobot = 12'000.0;
+constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
+constexpr double kBytesBase = 64.0e6;   // the process without robots
+
+/// Physical memory of the machine (bytes): the budget a scene's estimate must fit. Physical,
+/// not available, memory so that the same scene is accepted or refused on every load.
+double MachineMemoryBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES);
+  const long page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page_size <= 0) return 1.0e18;  // unknown: no limit
+  return static_cast<double>(pages) * static_cast<double>(page_size);
+}
+
+std::string Gigabytes(double bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g GB", bytes / 1.0e9);
+  return text;
+}
 
 std::string FormatWhat(const std::string& file, int line, int column, const std::string& key_path,
                        const std::string& rule) {
@@ -62,8 +89,6 @@ std::string StripRobotSuffix(std::string message) {
   if (at != std::string::npos && message.back() == ')') message.erase(at);
   return message;
 }
-
-std::string FirstWord(const std::string& message) { return message.substr(0, message.find(' ')); }
 
 /// The first pair (i < j, smallest i, then j) of points within `radius` for which `close`
 /// holds. Uses core's O(N) grid; falls back to all pairs when the coordinates in cells would
@@ -127,7 +152,15 @@ void ApplyOverride(Node& root, const std::string& text) {
   }
   Relocate(value, where);
 
-  if (root.kind == Node::Kind::kNull) root = Node::Map();
+  // the document itself: an empty one becomes a map (keeping its file for errors); anything
+  // but a map is the document's fault, not the override's
+  if (root.kind == Node::Kind::kNull) {
+    const Location file = root.where;
+    root = Node::Map();
+    root.where = file;
+  }
+  if (root.kind != Node::Kind::kMap)
+    yaml::Fail(root.where, "", "a scene is a map of keys, got " + yaml::Describe(root));
   Node* current = &root;
   std::string path;
   for (size_t s = 0; s < segments.size(); ++s) {
@@ -217,6 +250,9 @@ class SceneCompiler {
   void ReadController(const Ref& ref);
   void ReadDisturbance(const Ref& ref);
   void Validate();
+  void CheckRobotCount(int64_t count, const Ref& at) const;
+  void CheckPairMemory(const std::vector<Vec3>& T) const;
+  void CheckFinite();
   Node Resolve() const;
 
   /// Location of the node at `path`, or of its nearest existing parent.
@@ -238,7 +274,8 @@ class SceneCompiler {
 
   // canonical (resolved) forms of what the Scene cannot give back exactly
   std::vector<Node> row_nodes_;
-  std::vector<int> row_owner_;  // core row -> scene row (an annulus is two core rows)
+  std::vector<int> row_owner_;             // core row -> scene row (an annulus is two core rows)
+  std::vector<std::string> row_axes_key_;  // core row -> key of its semi-axes in the scene row
   Node origin_node_, rotation_node_, axis_node_, scale_node_, shear_node_;
 };
 
@@ -287,14 +324,29 @@ Scene SceneCompiler::Compile() {
   if (dim != 2 && dim != 3) dim_ref.Fail("must be 2 or 3, got " + std::to_string(dim));
   dim_ = scene_.dim = static_cast<int>(dim);
 
-  const Ref name_ref = top.Require("name");
-  scene_.name = yaml::ReadString(name_ref);
-  if (scene_.name.empty()) name_ref.Fail("must not be empty");
-  scene_.duration = yaml::ReadPositive(top.Require("duration"));
+  scene_.name = yaml::ReadName(top.Require("name"));
+  const Ref duration_ref = top.Require("duration");
+  scene_.duration = yaml::ReadPositive(duration_ref);
   scene_.dt = top.Positive("dt", scene_.dt);
   if (scene_.duration / scene_.dt > kMaxSteps)
     FailAt("dt", "duration / dt = " + Num(scene_.duration / scene_.dt) +
                      " steps exceeds the limit of 1e9 steps");
+  {
+    // a whole number of steps, at least one: the run simulates exactly `duration`
+    const double dt = scene_.dt, duration = scene_.duration;
+    const double steps = std::round(duration / dt);
+    if (steps < 1.0)
+      duration_ref.Fail("duration = " + Num(duration) + " s is shorter than one step of dt = " +
+                        Num(dt) + " s: the shortest valid duration is " + Num(dt) + " s");
+    if (!(std::abs(steps * dt - duration) <= kStepTolerance * duration)) {
+      const double below = std::max(1.0, std::floor(duration / dt));
+      const double above = std::max(below + 1.0, std::ceil(duration / dt));
+      duration_ref.Fail("duration = " + Num(duration) +
+                        " s is not a whole number of steps of dt = " + Num(dt) + " s (" +
+                        Num(duration / dt) + " steps): the nearest valid durations are " +
+                        Num(below * dt) + " s and " + Num(above * dt) + " s (or change dt)");
+    }
+  }
   if (const std::optional<Ref> seed = top.Get("seed")) scene_.seed = yaml::ReadUnsigned(*seed);
   scene_.inside_tolerance = top.NonNegative("inside_tolerance", scene_.inside_tolerance);
 
@@ -307,6 +359,7 @@ Scene SceneCompiler::Compile() {
   ReadController(Section(top, "controller"));
   ReadDisturbance(Section(top, "disturbance"));
   Validate();
+  CheckFinite();
 
   std::vector<std::string> comments = {
       "regiontrack resolved scene: every default filled in, every random draw made",
@@ -391,6 +444,7 @@ void SceneCompiler::ReadLayout(const Ref& ref, double radius) {
       if (total > kMaxRobots)
         counts_ref.Fail("places more than " + std::to_string(kMaxRobots) + " robots");
     }
+    CheckRobotCount(total, counts_ref);
     Vec3 spacing = Vec3::Zero();
     const Ref spacing_ref = m.Require("spacing");
     if (spacing_ref.IsScalar()) {
@@ -424,7 +478,9 @@ void SceneCompiler::ReadLayout(const Ref& ref, double radius) {
     robot_paths_.assign(positions_.size(), ref.path);
   } else if (type == "list") {
     const MapReader m(ref, {"type", "positions", "velocities"});
-    for (const Ref& item : yaml::ReadList(m.Require("positions"), 1)) {
+    const Ref positions_ref = m.Require("positions");
+    CheckRobotCount(static_cast<int64_t>(yaml::ReadList(positions_ref, 1).size()), positions_ref);
+    for (const Ref& item : yaml::ReadList(positions_ref, 1)) {
       positions_.push_back(yaml::ReadVector(item, dim));
       robot_paths_.push_back(item.path);
     }
@@ -441,7 +497,9 @@ void SceneCompiler::ReadLayout(const Ref& ref, double radius) {
     }
   } else {
     const MapReader m(ref, {"type", "count", "box_min", "box_max", "min_spacing"});
-    const int64_t count = yaml::ReadInteger(m.Require("count"), 1, kMaxRobots);
+    const Ref count_ref = m.Require("count");
+    const int64_t count = yaml::ReadInteger(count_ref, 1, kMaxRobots);
+    CheckRobotCount(count, count_ref);
     const Vec3 box_min = yaml::ReadVector(m.Require("box_min"), dim);
     const Ref box_max_ref = m.Require("box_max");
     const Vec3 box_max = yaml::ReadVector(box_max_ref, dim);
@@ -612,9 +670,10 @@ void SceneCompiler::ReadRow(const Ref& ref) {
     canonical.Add("center", yaml::VectorNode(center, dim));
     canonical.Add("outside", yaml::BoolNode(outside));
   }
-  for (const RegionRow& row : rows) {
-    scene_.controller.region.rows.push_back(row);
+  for (size_t k = 0; k < rows.size(); ++k) {
+    scene_.controller.region.rows.push_back(rows[k]);
     row_owner_.push_back(static_cast<int>(row_nodes_.size()));
+    row_axes_key_.push_back(shape == "annulus" ? (k == 0 ? "outer" : "inner") : "semi_axes");
   }
   row_nodes_.push_back(std::move(canonical));
 }
@@ -759,7 +818,7 @@ SceneCompiler::ParsedTf SceneCompiler::ReadTerm(const Ref& ref) const {
     fields.Add("t1", yaml::NumberNode(t1));
     try {
       return term(TimeFunction::SmoothStep(from, to, t0, t1));
-    } catch (const std::invalid_argument& e) {
+    } catch (const ValidationError& e) {
       t1_ref.Fail(e.what());
     }
   }
@@ -773,9 +832,8 @@ SceneCompiler::ParsedTf SceneCompiler::ReadTerm(const Ref& ref) const {
   fields.Add("values", yaml::NumberListNode(values));
   try {
     return term(TimeFunction::Spline(times, values));
-  } catch (const std::invalid_argument& e) {
-    const std::string message = e.what();
-    (message.find("same length") != std::string::npos ? values_ref : times_ref).Fail(message);
+  } catch (const ValidationError& e) {
+    (e.parameter == "values" ? values_ref : times_ref).Fail(e.what());
   }
 }
 
@@ -843,39 +901,25 @@ void SceneCompiler::ReadDisturbance(const Ref& ref) {
 
 void SceneCompiler::Validate() {
   ControllerModel& model = scene_.controller;
-
-  // region rows (core's rules), reported at the scene row that made the core row
+  // core's rules: each ValidationError says which parameter (and row) broke a rule, and
+  // SceneKeyOf maps that to the scene key; the message text plays no part in the location
+  auto fail = [&](const ValidationError& e) {
+    std::string message = e.what();
+    if (e.subject == ValidationSubject::kController && e.index >= 0)
+      message = StripRobotSuffix(message);  // the scene's gains are shared by every robot
+    if (e.subject == ValidationSubject::kRegion && e.index >= 0) {
+      const size_t colon = message.find(": ");  // "region row N: " numbers core rows
+      if (colon != std::string::npos) message = message.substr(colon + 2);
+    }
+    FailAt(SceneKeyOf(e, row_owner_, row_axes_key_), message);
+  };
   try {
     ValidateRegion(model.region);
-  } catch (const std::invalid_argument& e) {
-    std::string message = e.what();
-    std::string path = "region.rows";
-    const std::string prefix = "region row ";
-    if (message.rfind(prefix, 0) == 0) {
-      const size_t colon = message.find(": ");
-      const int core_row = std::stoi(message.substr(prefix.size()));
-      path = ChildPath(path, static_cast<size_t>(row_owner_.at(core_row)));
-      if (colon != std::string::npos) message = message.substr(colon + 2);
-      static const std::pair<const char*, const char*> kKeys[] = {{"semi-axes", "semi_axes"},
-                                                                  {"exponent", "exponent"},
-                                                                  {"normal", "normal"},
-                                                                  {"centre", "center"},
-                                                                  {"offset", "offset"}};
-      for (const auto& [word, key] : kKeys)
-        if (message.find(word) != std::string::npos) {
-          path = ChildPath(path, key);
-          break;
-        }
-    }
-    FailAt(path, message);
-  }
-
-  // region motion: static parameters, then a regular transform at t = 0
-  try {
     ValidateMotion(model.motion);
-  } catch (const std::invalid_argument& e) {
-    FailAt("region.motion.axis", e.what());
+  } catch (const ValidationError& e) {
+    fail(e);
   }
+  // region motion: a regular transform at t = 0
   try {
     (void)EvaluateMotion(model.motion, 0.0);
   } catch (const SingularTransformError& e) {
@@ -885,35 +929,11 @@ void SceneCompiler::Validate() {
       path = ChildPath("region.motion.scale", std::string(1, e.parameter[bracket + 6]));
     FailAt(path, e.what());
   }
-
-  // controller gains (core's rules)
   try {
     ValidateControllerModel(model);
-  } catch (const std::invalid_argument& e) {
-    const std::string message = StripRobotSuffix(e.what());
-    const std::string word = FirstWord(message);
-    static const char* kGainKeys[] = {"k_g",     "alpha",  "k_p",       "R",
-                                      "r",       "k_s",    "k_beta",    "k_delta",
-                                      "k_theta", "delta0", "beta_hat0", "theta_hat0"};
-    std::string path = "controller";
-    for (const char* key : kGainKeys)
-      if (word == key) path = ChildPath("controller", key);
-    if (word == "gravity") path = "physics.gravity";
-    FailAt(path, message);
-  }
-
-  // disturbance (core's rules)
-  try {
     ValidateDisturbance(scene_.disturbance, scene_.dim);
-  } catch (const std::invalid_argument& e) {
-    const std::string message = e.what();
-    static const std::pair<const char*, const char*> kKeys[] = {
-        {"bound", "bound"},     {"direction", "direction"},   {"frequencies", "frequencies_hz"},
-        {"weights", "weights"}, {"components", "components"}, {"need", "frequency_min_hz"}};
-    std::string path = "disturbance";
-    for (const auto& [word, key] : kKeys)
-      if (FirstWord(message) == word) path = ChildPath("disturbance", key);
-    FailAt(path, message);
+  } catch (const ValidationError& e) {
+    fail(e);
   }
 
   // initial robot states
@@ -943,6 +963,7 @@ void SceneCompiler::Validate() {
   const RegionFrame frame = EvaluateMotion(model.motion, 0.0);
   std::vector<Vec3> T(n);
   for (int i = 0; i < n; ++i) T[i] = frame.A * (positions_[i] - frame.origin);
+  CheckPairMemory(T);
   const double r = gains_.r;
   auto t_distance = [&](int i, int j) { return (T[i] - T[j]).norm(); };
   if (const auto pair =
@@ -953,6 +974,118 @@ void SceneCompiler::Validate() {
                Num(t_distance(i, j)) + " <= controller.r = " + Num(r) +
                " (T = A(0) (x - x_o(0))): the collision potential is undefined there");
   }
+}
+
+void SceneCompiler::CheckRobotCount(int64_t count, const Ref& at) const {
+  const double estimate = kBytesBase + kBytesPerRobot * static_cast<double>(count);
+  const double memory = MachineMemoryBytes();
+  if (estimate > memory)
+    at.Fail("places " + std::to_string(count) + " robots: a run needs about " +
+            Gigabytes(estimate) + " (" + Num(kBytesPerRobot / 1000.0) +
+            " kB per robot), more than " + "this machine's " + Gigabytes(memory) +
+            " of memory: lower the robot count here");
+}
+
+void SceneCompiler::CheckPairMemory(const std::vector<Vec3>& T) const {
+  // Neighbour pairs within R at the start, bounded below without visiting pairs: two points in
+  // one grid cell of side R / sqrt(dim) are within R of each other. O(N) hashing.
+  const double R = gains_.R;
+  const double cell = R / std::sqrt(static_cast<double>(dim_));
+  double extent = 0.0;
+  for (const Vec3& p : T) extent = std::max(extent, p.cwiseAbs().maxCoeff());
+  double pairs = 0.0;
+  if (extent / cell < 1.0e15) {
+    std::unordered_map<uint64_t, int64_t> counts;
+    counts.reserve(T.size());
+    for (const Vec3& p : T) {
+      uint64_t key = 0;
+      for (int k = 0; k < dim_; ++k)
+        key = key * 0x9e3779b97f4a7c15ULL +
+              static_cast<uint64_t>(static_cast<int64_t>(std::floor(p[k] / cell)));
+      ++counts[key];
+    }
+    for (const auto& [key, c] : counts)
+      pairs += 0.5 * static_cast<double>(c) * static_cast<double>(c - 1);
+  }
+  const double estimate =
+      kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) + kBytesPerPair * pairs;
+  const double memory = MachineMemoryBytes();
+  if (estimate > memory)
+    FailAt("controller.R",
+           "controller.R = " + Num(R) + " puts at least " + Num(pairs) +
+               " pairs of robots within sensing range at the start: a run needs at least " +
+               Gigabytes(estimate) + ", more than this machine's " + Gigabytes(memory) +
+               " of memory: lower controller.R (or the robot count)");
+}
+
+void SceneCompiler::CheckFinite() {
+  // Numbers that are finite each but too large together (a centre near 1.8e308, a ramp of
+  // 1e308 m/s) make derived quantities infinite: evaluate them where the run will.
+  const ControllerModel& model = scene_.controller;
+  const RegionMotion& motion = model.motion;
+  constexpr int kSamples = 64;
+  auto finite = [](const TimeSample& s) {
+    return std::isfinite(s.value) && std::isfinite(s.rate) && std::isfinite(s.accel);
+  };
+  auto check_function = [&](const TimeFunction& fn, const std::string& path) {
+    for (int k = 0; k <= kSamples; ++k) {
+      const double t = scene_.duration * static_cast<double>(k) / kSamples;
+      if (!finite(fn.Eval(t)))
+        FailAt(path, "this time function is not finite at t = " + Num(t) +
+                         " s (value or derivative too large)");
+    }
+  };
+  for (int k = 0; k < dim_; ++k) {
+    check_function(motion.origin[k], ChildPath("region.motion.origin", static_cast<size_t>(k)));
+    check_function(motion.scale[k], ChildPath("region.motion.scale", static_cast<size_t>(k)));
+  }
+  check_function(motion.rotation_angle, "region.motion.rotation");
+  for (size_t k = 0; k < (dim_ == 2 ? 1u : 3u); ++k)
+    check_function(motion.shear[k], ChildPath("region.motion.shear", k));
+
+  // the transform over the run (a singular one at t > 0 stops the run, not the load)
+  for (int k = 0; k <= kSamples; ++k) {
+    const double t = scene_.duration * static_cast<double>(k) / kSamples;
+    RegionFrame frame;
+    try {
+      frame = EvaluateMotion(motion, t);
+    } catch (const SingularTransformError&) {
+      continue;
+    }
+    if (!(frame.A.allFinite() && frame.A_dot.allFinite() && frame.A_ddot.allFinite() &&
+          frame.origin.allFinite() && frame.origin_dot.allFinite() &&
+          frame.origin_ddot.allFinite()))
+      FailAt("region.motion",
+             "the region's transform is not finite at t = " + Num(t) + " s (values too large)");
+  }
+
+  // every row at every robot's start, then the whole control law at t = 0
+  const int n = scene_.n_robots();
+  const RegionFrame frame = EvaluateMotion(motion, 0.0);
+  const Region& region = model.region;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 T = frame.A * (positions_[i] - frame.origin);
+    if (!T.allFinite())
+      FailAt(robot_paths_[i], "robot " + std::to_string(i) +
+                                  "'s normalised position T = A(0) (x - x_o(0)) is not finite");
+    for (size_t l = 0; l < region.rows.size(); ++l) {
+      const RowEval row = EvaluateRow(region.rows[l], T, dim_);
+      if (!(std::isfinite(row.value) && row.gradient.allFinite() && row.hessian.allFinite()))
+        FailAt(ChildPath("region.rows", static_cast<size_t>(row_owner_[l])),
+               "this row is not finite at robot " + std::to_string(i) +
+                   "'s start (its numbers are too large)");
+    }
+  }
+  ControllerData data = MakeControllerData(model);
+  ComputeTrackingTerms(model, 0.0, positions_, velocities_, data);
+  IntegrateAdaptiveLaws(model, scene_.dt, data);
+  ComputeControlInput(model, data);
+  for (int i = 0; i < n; ++i)
+    if (!(data.tau[i].allFinite() && data.s[i].allFinite() && data.xddot_r[i].allFinite() &&
+          data.theta_hat[i].allFinite() && std::isfinite(data.beta_hat[i])))
+      FailAt("controller",
+             "the control input of robot " + std::to_string(i) +
+                 " at t = 0 is not finite: the gains, region or start are too large together");
 }
 
 Node SceneCompiler::Resolve() const {
@@ -1063,6 +1196,34 @@ Scene Compile(Node root, const std::string& source, const std::vector<std::strin
 }
 
 }  // namespace
+
+std::string SceneKeyOf(const ValidationError& e, const std::vector<int>& row_owner,
+                       const std::vector<std::string>& row_axes_key) {
+  switch (e.subject) {
+    case ValidationSubject::kController:
+      if (e.parameter == "gravity") return "physics.gravity";
+      if (e.parameter == "dim") return "dim";
+      return ChildPath("controller", e.parameter);
+    case ValidationSubject::kRegion: {
+      if (e.parameter == "dim") return "dim";
+      if (e.index < 0 || static_cast<size_t>(e.index) >= row_owner.size()) return "region.rows";
+      const std::string row = ChildPath("region.rows", static_cast<size_t>(row_owner[e.index]));
+      if (e.parameter == "centre") return ChildPath(row, "center");
+      if (e.parameter == "semi_axes" && static_cast<size_t>(e.index) < row_axes_key.size())
+        return ChildPath(row, row_axes_key[e.index]);
+      return ChildPath(row, e.parameter);  // exponent, normal, offset
+    }
+    case ValidationSubject::kMotion:
+      if (e.parameter == "rotation_axis") return "region.motion.axis";
+      if (e.parameter == "dim") return "dim";
+      return "region.motion";
+    case ValidationSubject::kDisturbance:
+      return ChildPath("disturbance", e.parameter);  // core's names are the scene's keys
+    case ValidationSubject::kTimeFunction:
+      return e.parameter;
+  }
+  return "";
+}
 
 SceneError::SceneError(std::string file_in, int line_in, int column_in, std::string key_path_in,
                        std::string rule_in)

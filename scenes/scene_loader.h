@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/validation_error.h"
 #include "scenes/scene.h"
 
 namespace rt {
@@ -34,5 +35,12 @@ Scene LoadSceneFile(const std::string& path, const std::vector<std::string>& ove
 /// Scene::source. Throws SceneError.
 Scene LoadSceneString(const std::string& yaml_text, const std::string& source_name,
                       const std::vector<std::string>& overrides = {});
+
+/// The scene key path a core ValidationError is about, from its structured fields only (the
+/// message text plays no part): `row_owner` maps core region rows to scene rows (an annulus is
+/// two core rows) and `row_axes_key` names each core row's semi-axes key ("semi_axes", or
+/// "outer" / "inner" of an annulus). Exposed for its test.
+std::string SceneKeyOf(const ValidationError& e, const std::vector<int>& row_owner,
+                       const std::vector<std::string>& row_axes_key);
 
 }  // namespace rt

@@ -201,6 +201,28 @@ std::string ReadString(const Ref& ref) {
   return ref.node->scalar;
 }
 
+std::string NameProblem(const std::string& name) {
+  if (name.empty()) return "must not be empty";
+  if (name == "." || name == "..") return "must be a plain file name, not '" + name + "'";
+  if (name.size() > 255) return "must be at most 255 bytes long (a file name)";
+  for (const char c : name) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (c == '/' || c == '\\')
+      return "must be a plain file name (it names the output directory): no '/' or '\\'";
+    if (byte < 0x20 || byte == 0x7F)
+      return "must be a plain file name: no NUL or other control characters (byte " +
+             std::to_string(byte) + ")";
+  }
+  return "";
+}
+
+std::string ReadName(const Ref& ref) {
+  const std::string name = ReadString(ref);
+  const std::string problem = NameProblem(name);
+  if (!problem.empty()) ref.Fail(problem);
+  return name;
+}
+
 std::string ReadChoice(const Ref& ref, const std::vector<std::string>& choices) {
   if (!ref.IsScalar())
     ref.Fail("expected one of " + JoinWords(choices) + ", got " + Describe(*ref.node));

@@ -56,6 +56,11 @@ uint64_t ReadUnsigned(const Ref& ref);
 bool ReadBool(const Ref& ref);
 /// Any scalar, as text.
 std::string ReadString(const Ref& ref);
+/// A scene or study name: a plain file name (it names the output directory), so not empty,
+/// not "." or "..", at most 255 bytes, without '/', '\\', NUL or other control characters.
+std::string ReadName(const Ref& ref);
+/// "" when `name` is such a plain file name, else the rule it breaks.
+std::string NameProblem(const std::string& name);
 /// One of `choices`; the error lists them and suggests the closest.
 std::string ReadChoice(const Ref& ref, const std::vector<std::string>& choices);
 /// The entries of a list with at least `min_size` entries.

@@ -621,7 +621,7 @@ TEST(SceneLoader, OverridesCreateSectionsAndAppendListEntries) {
 // --- resolved YAML ---------------------------------------------------------------------------
 
 TEST(SceneLoader, ResolvedYamlReloadsBitForBit) {
-  const Scene s = Load(std::string(kHead2d) + R"(dt: 0.0007
+  const Scene s = Load(std::string(kHead2d) + R"(dt: 0.0008
 seed: 12345
 robots:
   layout: {type: grid, counts: [3, 3], spacing: 0.9, center: [-4, 0.1], jitter: 0.05}
