@@ -5,6 +5,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -53,13 +54,11 @@ constexpr double kBytesPerRobot = 12'000.0;
 constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
 constexpr double kBytesBase = 64.0e6;   // the process without robots
 
-/// Physical memory of the machine (bytes): the budget a scene's estimate must fit. Physical,
-/// not available, memory so that the same scene is accepted or refused on every load.
-double MachineMemoryBytes() {
-  const long pages = sysconf(_SC_PHYS_PAGES);
-  const long page_size = sysconf(_SC_PAGE_SIZE);
-  if (pages <= 0 || page_size <= 0) return 1.0e18;  // unknown: no limit
-  return static_cast<double>(pages) * static_cast<double>(page_size);
+/// 12 significant digits: a duration suggested to the user (whole steps within kStepTolerance).
+std::string Short(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.12g", value);
+  return text;
 }
 
 std::string Gigabytes(double bytes) {
@@ -335,7 +334,7 @@ Scene SceneCompiler::Compile() {
     // a whole number of steps, at least one: the run simulates exactly `duration`
     const double dt = scene_.dt, duration = scene_.duration;
     const double steps = std::round(duration / dt);
-    if (steps < 1.0)
+    if (duration / dt < 1.0 - kStepTolerance)
       duration_ref.Fail("duration = " + Num(duration) + " s is shorter than one step of dt = " +
                         Num(dt) + " s: the shortest valid duration is " + Num(dt) + " s");
     if (!(std::abs(steps * dt - duration) <= kStepTolerance * duration)) {
@@ -343,8 +342,8 @@ Scene SceneCompiler::Compile() {
       const double above = std::max(below + 1.0, std::ceil(duration / dt));
       duration_ref.Fail("duration = " + Num(duration) +
                         " s is not a whole number of steps of dt = " + Num(dt) + " s (" +
-                        Num(duration / dt) + " steps): the nearest valid durations are " +
-                        Num(below * dt) + " s and " + Num(above * dt) + " s (or change dt)");
+                        Short(duration / dt) + " steps): the nearest valid durations are " +
+                        Short(below * dt) + " s and " + Short(above * dt) + " s (or change dt)");
     }
   }
   if (const std::optional<Ref> seed = top.Get("seed")) scene_.seed = yaml::ReadUnsigned(*seed);
@@ -978,7 +977,7 @@ void SceneCompiler::Validate() {
 
 void SceneCompiler::CheckRobotCount(int64_t count, const Ref& at) const {
   const double estimate = kBytesBase + kBytesPerRobot * static_cast<double>(count);
-  const double memory = MachineMemoryBytes();
+  const double memory = MemoryBudgetBytes();
   if (estimate > memory)
     at.Fail("places " + std::to_string(count) + " robots: a run needs about " +
             Gigabytes(estimate) + " (" + Num(kBytesPerRobot / 1000.0) +
@@ -1009,7 +1008,7 @@ void SceneCompiler::CheckPairMemory(const std::vector<Vec3>& T) const {
   }
   const double estimate =
       kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) + kBytesPerPair * pairs;
-  const double memory = MachineMemoryBytes();
+  const double memory = MemoryBudgetBytes();
   if (estimate > memory)
     FailAt("controller.R",
            "controller.R = " + Num(R) + " puts at least " + Num(pairs) +
@@ -1076,16 +1075,34 @@ void SceneCompiler::CheckFinite() {
                    "'s start (its numbers are too large)");
     }
   }
-  ControllerData data = MakeControllerData(model);
-  ComputeTrackingTerms(model, 0.0, positions_, velocities_, data);
-  IntegrateAdaptiveLaws(model, scene_.dt, data);
-  ComputeControlInput(model, data);
-  for (int i = 0; i < n; ++i)
-    if (!(data.tau[i].allFinite() && data.s[i].allFinite() && data.xddot_r[i].allFinite() &&
-          data.theta_hat[i].allFinite() && std::isfinite(data.beta_hat[i])))
-      FailAt("controller",
-             "the control input of robot " + std::to_string(i) +
-                 " at t = 0 is not finite: the gains, region or start are too large together");
+  // both controllers: a study or the command line may run the scene with either
+  for (const ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
+    ControllerModel trial = model;
+    trial.kind = kind;
+    ControllerData data = MakeControllerData(trial);
+    ComputeTrackingTerms(trial, 0.0, positions_, velocities_, data);
+    IntegrateAdaptiveLaws(trial, scene_.dt, data);
+    ComputeControlInput(trial, data);
+    const std::string which = " with the " + ControllerName(kind) + " controller";
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(data.region_potential[i])) {
+        // the row with the largest value at this robot makes the potential overflow
+        const Vec3 T = data.T[i];
+        size_t worst = 0;
+        for (size_t l = 1; l < region.rows.size(); ++l)
+          if (RowValue(region.rows[l], T, dim_) > RowValue(region.rows[worst], T, dim_)) worst = l;
+        FailAt(ChildPath("region.rows", static_cast<size_t>(row_owner_[worst])),
+               "the region potential at robot " + std::to_string(i) + "'s start is not finite" +
+                   which + " (this row's value times controller.k_g overflows)");
+      }
+      if (!(data.tau[i].allFinite() && data.s[i].allFinite() && data.xddot_r[i].allFinite() &&
+            data.theta_hat[i].allFinite() && std::isfinite(data.beta_hat[i]) &&
+            std::isfinite(data.collision_potential[i])))
+        FailAt("controller", "the control input of robot " + std::to_string(i) +
+                                 " at t = 0 is not finite" + which +
+                                 ": the gains, region or start are too large together");
+    }
+  }
 }
 
 Node SceneCompiler::Resolve() const {
@@ -1240,11 +1257,37 @@ Scene LoadSceneString(const std::string& yaml_text, const std::string& source_na
 }
 
 Scene LoadSceneFile(const std::string& path, const std::vector<std::string>& overrides) {
+  std::string text;
+  if (const std::string problem = ReadInputFile(path, "scene file", text); !problem.empty())
+    throw SceneError(path, 0, 0, "", problem);
+  return LoadSceneString(text, path, overrides);
+}
+
+std::string ReadInputFile(const std::string& path, const std::string& what, std::string& text) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, 0, 0, "", "cannot open the scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return LoadSceneString(text.str(), path, overrides);
+  if (!in) return "cannot open the " + what;
+  text.clear();
+  std::vector<char> chunk(size_t{1} << 16);
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    text.append(chunk.data(), static_cast<size_t>(in.gcount()));
+    if (text.size() > kMaxInputFileBytes)
+      return "the " + what + " is larger than " + std::to_string(kMaxInputFileBytes >> 20) + " MB";
+  }
+  if (in.bad()) return "cannot read the " + what;
+  return "";
+}
+
+double MemoryBudgetBytes() {
+  if (const char* limit = std::getenv("REGIONTRACK_MEMORY_LIMIT")) {
+    char* end = nullptr;
+    const double bytes = std::strtod(limit, &end);
+    if (end != limit && *end == '\0' && bytes > 0.0) return bytes;
+  }
+  const long pages = sysconf(_SC_PHYS_PAGES);
+  const long page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page_size <= 0) return 1.0e18;  // unknown: no limit
+  return static_cast<double>(pages) * static_cast<double>(page_size);
 }
 
 }  // namespace rt

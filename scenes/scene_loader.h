@@ -36,6 +36,19 @@ Scene LoadSceneFile(const std::string& path, const std::vector<std::string>& ove
 Scene LoadSceneString(const std::string& yaml_text, const std::string& source_name,
                       const std::vector<std::string>& overrides = {});
 
+/// Largest scene or study file the loaders read (bytes): a listed 1e6-robot scene is ~100 MB.
+constexpr size_t kMaxInputFileBytes = size_t{256} << 20;
+
+/// Reads a whole input file of at most kMaxInputFileBytes into `text`. Returns "" on success,
+/// else what went wrong ("cannot open ...", "... larger than ..."), with `what` naming the file's
+/// role ("scene file"). Reads no further than the limit (a device such as /dev/zero included).
+std::string ReadInputFile(const std::string& path, const std::string& what, std::string& text);
+
+/// Memory a scene or study may be estimated to need (bytes): the machine's physical memory, or
+/// the environment variable REGIONTRACK_MEMORY_LIMIT (bytes) when set (tests, fuzzing, a
+/// shared machine). Physical, not available, memory: the same input is accepted on every load.
+double MemoryBudgetBytes();
+
 /// The scene key path a core ValidationError is about, from its structured fields only (the
 /// message text plays no part): `row_owner` maps core region rows to scene rows (an annulus is
 /// two core rows) and `row_axes_key` names each core row's semi-axes key ("semi_axes", or

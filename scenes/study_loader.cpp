@@ -25,6 +25,12 @@ using yaml::Node;
 using yaml::Ref;
 
 constexpr int64_t kMaxRuns = 1'000'000'000;
+// Memory of one run's record (one controller) until the outputs are written, in bytes: a fixed
+// part, the summary's numbers (about 40 cells) and the parameter columns, 16 bytes a cell
+// (the number and its place in the journal record), 8 bytes per per-robot draw.
+constexpr int64_t kRecordBaseBytes = 512;
+constexpr int64_t kSummaryCells = 40;
+constexpr int64_t kBytesPerCell = 16;
 /// A truncated normal is drawn by rejection: refuse intervals that would need too many tries.
 constexpr double kMinTruncatedMass = 1.0e-3;
 
@@ -342,12 +348,10 @@ Study StudyCompiler::Compile() {
   study_.source = source_;
 
   study_.name = fs::path(source_).stem().string();
-  if (const std::optional<Ref> name = top.Get("name")) {
-    study_.name = yaml::ReadString(*name);
-    if (study_.name.empty()) name->Fail("must not be empty");
-  }
-  if (study_.name.empty()) study_.name = "study";
-  study_.runs = yaml::ReadInteger(top.Require("runs"), 1, kMaxRuns);
+  if (const std::optional<Ref> name = top.Get("name")) study_.name = yaml::ReadName(*name);
+  if (!yaml::NameProblem(study_.name).empty()) study_.name = "study";  // an odd file stem
+  const Ref runs_ref = top.Require("runs");
+  study_.runs = yaml::ReadInteger(runs_ref, 1, kMaxRuns);
   if (const std::optional<Ref> seed = top.Get("seed")) study_.seed = yaml::ReadUnsigned(*seed);
 
   if (const std::optional<Ref> controllers = top.Get("controllers")) {
@@ -366,6 +370,8 @@ Study StudyCompiler::Compile() {
   if (const std::optional<Ref> set = top.Get("set")) ReadSet(*set);
   CompileBase();
   if (const std::optional<Ref> parameters = top.Get("parameters")) ReadParameters(*parameters);
+  if (const std::string problem = StudySizeProblem(study_, study_.runs); !problem.empty())
+    runs_ref.Fail(problem);
 
   std::string canonical = "regiontrack study v1\nseed " + std::to_string(study_.seed) + "\n";
   for (const std::string& c : study_.controllers) canonical += "controller " + c + "\n";
@@ -387,13 +393,9 @@ void StudyCompiler::ReadBase(const MapReader& top) {
     fs::path path(given);
     if (path.is_relative()) path = fs::path(base_dir_) / path;
     path = path.lexically_normal();
-    std::ifstream in(path, std::ios::binary);
-    if (!in)
-      base.Fail("cannot open the base scene " + path.string() +
-                " (a relative path is relative to the study file)");
-    std::ostringstream text;
-    text << in.rdbuf();
-    study_.base_yaml = text.str();
+    const std::string problem = ReadInputFile(path.string(), "base scene", study_.base_yaml);
+    if (!problem.empty())
+      base.Fail(problem + " " + path.string() + " (a relative path is relative to the study file)");
     study_.base_source = path.string();
     base_tree_ = yaml::Parse(study_.base_yaml, study_.base_source);
   } else if (base.IsMap()) {
@@ -558,6 +560,36 @@ void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& e
 
 }  // namespace
 
+std::string StudySizeProblem(const Study& study, int64_t runs) {
+  // one record per run and controller: the summary's cells, the parameter columns and the
+  // per-robot draws, kept until the outputs are written
+  int64_t columns = kSummaryCells;
+  int64_t per_robot = 0;
+  for (const StudyParameter& p : study.parameters) {
+    columns += static_cast<int64_t>(p.columns.size());
+    if (p.shape == ParameterShape::kPerRobot) per_robot += study.base_robots;
+  }
+  const int64_t record_bytes = kRecordBaseBytes + kBytesPerCell * columns + 8 * per_robot;
+  const int64_t controllers = std::max<int64_t>(1, static_cast<int64_t>(study.controllers.size()));
+  int64_t records = 0, bytes = 0;
+  if (runs < 1) return "must be at least 1";
+  if (__builtin_mul_overflow(runs, controllers, &records) ||
+      __builtin_mul_overflow(records, record_bytes, &bytes))
+    return "runs x controllers x cells overflows a 64-bit count: lower runs";
+  const double memory = MemoryBudgetBytes();
+  if (static_cast<double>(bytes) > memory) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "%lld runs x %lld controller(s) keep about %.3g GB of results (%lld bytes a "
+                  "run), more than this machine's %.3g GB of memory: lower runs",
+                  static_cast<long long>(runs), static_cast<long long>(controllers),
+                  static_cast<double>(bytes) / 1.0e9, static_cast<long long>(record_bytes),
+                  memory / 1.0e9);
+    return text;
+  }
+  return "";
+}
+
 bool IsPerRobotKey(const std::string& key) {
   return key == "robots.mass" || key == "robots.damping";
 }
@@ -569,12 +601,11 @@ Study LoadStudyString(const std::string& yaml_text, const std::string& source_na
 }
 
 Study LoadStudyFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, 0, 0, "", "cannot open the study file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string text;
+  if (const std::string problem = ReadInputFile(path, "study file", text); !problem.empty())
+    throw SceneError(path, 0, 0, "", problem);
   const fs::path dir = fs::path(path).parent_path();
-  return LoadStudyString(text.str(), path, dir.empty() ? "." : dir.string());
+  return LoadStudyString(text, path, dir.empty() ? "." : dir.string());
 }
 
 }  // namespace rt

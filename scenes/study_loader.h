@@ -62,6 +62,10 @@ struct Study {
   std::string fingerprint;
 };
 
+/// "" when `runs` runs of `study` fit (runs x controllers x cells in int64 and the kept results
+/// in this machine's physical memory), else the rule, naming the estimate: for `--runs` too.
+std::string StudySizeProblem(const Study& study, int64_t runs);
+
 /// Scene keys that hold one value per robot.
 bool IsPerRobotKey(const std::string& key);
 

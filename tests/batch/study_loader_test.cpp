@@ -278,5 +278,37 @@ TEST(StudyLoader, ShippedStudiesLoad) {
   EXPECT_LE(m.runs, 100);
 }
 
+// --- hardening (issue 8, loader half) -------------------------------------------------------
+
+TEST(StudyHardening, NamesArePlainFileNames) {
+  ExpectErrorAt(LoadError(Head() + "name: ../../escaped\n"), 3, 7, "name", "plain file name");
+  ExpectErrorAt(LoadError(Head() + "name: \"a\\nb\"\n"), 3, 7, "name", "control characters");
+  ExpectErrorAt(LoadError(Head() + "name: ..\n"), 3, 7, "name", "not '..'");
+  EXPECT_EQ(Load(Head() + "name: mass-sweep_2\n").name, "mass-sweep_2");
+}
+
+TEST(StudyHardening, RunCountsAreBoundedByMemoryAndOverflow) {
+  // allowed by the integer range, refused by the estimate of the results it keeps
+  const SceneError e = LoadError("base: " + kScenes + "/smoke.yaml\nruns: 1000000000\n");
+  ExpectErrorAt(e, 2, 7, "runs", "GB of results");
+  EXPECT_NE(e.rule.find("lower runs"), std::string::npos) << e.rule;
+  // the same check for a run count from the command line, overflow included
+  const Study study = Load(Head());
+  EXPECT_EQ(StudySizeProblem(study, 4), "");
+  EXPECT_NE(StudySizeProblem(study, std::numeric_limits<int64_t>::max()).find("overflows"),
+            std::string::npos);
+  EXPECT_NE(StudySizeProblem(study, 0), "");
+}
+
+TEST(StudyHardening, AnEmptyBaseSceneIsNamed) {
+  // base: /dev/null plus a set: the error names the base file
+  const SceneError e = LoadError("base: /dev/null\nruns: 2\nset: {duration: 2}\n");
+  EXPECT_EQ(e.file, "/dev/null") << e.what();
+  EXPECT_EQ(std::string(e.what()).rfind("/dev/null", 0), 0u) << e.what();
+  const SceneError bare = LoadError("base: /dev/null\nruns: 2\n");
+  EXPECT_EQ(bare.file, "/dev/null") << bare.what();
+  EXPECT_NE(bare.rule.find("empty"), std::string::npos) << bare.what();
+}
+
 }  // namespace
 }  // namespace rt

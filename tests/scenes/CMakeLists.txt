@@ -1,1 +1,2 @@
 regiontrack_add_test(scene_loader_test SOURCES scene_loader_test.cpp LIBS regiontrack_scenes)
+regiontrack_add_test(yaml_tree_test SOURCES yaml_tree_test.cpp LIBS regiontrack_scenes)

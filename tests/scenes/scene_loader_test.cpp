@@ -13,7 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "core/controller.h"
+#include "core/region.h"
 #include "core/time_function.h"
+#include "core/validation_error.h"
 
 namespace rt {
 namespace {
@@ -44,6 +47,17 @@ SceneError LoadError(const std::string& yaml, const std::vector<std::string>& ov
     return e;
   }
   ADD_FAILURE() << "expected a SceneError for:\n" << yaml;
+  return SceneError("", 0, 0, "", "");
+}
+
+/// Loads a scene file expecting a SceneError, and returns it.
+SceneError LoadFileError(const std::string& path, const std::vector<std::string>& overrides = {}) {
+  try {
+    LoadSceneFile(path, overrides);
+  } catch (const SceneError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected a SceneError for " << path;
   return SceneError("", 0, 0, "", "");
 }
 
@@ -973,6 +987,136 @@ TEST(SceneErrors, OverrideSyntaxAndPath) {
                 "is a list", "--set region.rows.first=1");
   ExpectErrorAt(LoadError(Minimal2d(), {"duration.x=1"}), 0, 0, "duration.x", "single value",
                 "--set duration.x=1");
+}
+
+// --- hardening (issue 8, loader half; issue 9, structured core errors) -----------------------
+
+TEST(SceneHardening, NamesArePlainFileNames) {
+  ExpectErrorAt(LoadError(Minimal2d(), {"name=../../../escaped"}), 0, 0, "name", "plain file name",
+                "--set name=../../../escaped");
+  const std::string tail = std::string("dim: 2\nduration: 1.0\n") + kTwoRobots2d + kEllipse;
+  ExpectErrorAt(LoadError("name: ../../../escaped\n" + tail), 1, 7, "name", "no '/'");
+  ExpectErrorAt(LoadError("name: a\\b\n" + tail), 1, 7, "name", "no '/' or '\\'");
+  ExpectErrorAt(LoadError("name: ..\n" + tail), 1, 7, "name", "not '..'");
+  ExpectErrorAt(LoadError("name: \"\"\n" + tail), 1, 7, "name", "must not be empty");
+  ExpectErrorAt(LoadError("name: \"a\\0b\"\n" + tail), 1, 7, "name", "control characters");
+  ExpectErrorAt(LoadError("name: \"a\\tb\"\n" + tail), 1, 7, "name", "control characters");
+  ExpectErrorAt(LoadError("name: " + std::string(300, 'x') + "\n" + tail), 1, 7, "name",
+                "at most 255 bytes");
+  EXPECT_EQ(Load("name: paper2d-v2.final_\xc3\xa9\n" + tail).name, "paper2d-v2.final_\xc3\xa9");
+}
+
+TEST(SceneHardening, NonFiniteDerivedValuesAreRefused) {
+  // each number finite, the row's value at a robot infinite
+  const SceneError centre = LoadError(
+      Minimal2d(),
+      {"region.rows.0.semi_axes=[0.5, 0.5]", "region.rows.0.center=[0, 1.7976931348623157e308]"});
+  EXPECT_EQ(centre.key_path, "region.rows.0") << centre.what();
+  EXPECT_NE(centre.rule.find("not finite"), std::string::npos) << centre.what();
+  // the issue's case: paper3d with a centre at the largest double
+  const SceneError paper3d =
+      LoadFileError(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper3d.yaml",
+                    {"region.rows.0.center=[0, 1.7976931348623157e308, 0]"});
+  EXPECT_EQ(paper3d.key_path.rfind("region.rows.0", 0), 0u) << paper3d.what();
+  // a ramp that leaves the doubles during the run
+  ExpectErrorAt(
+      LoadError(Minimal2d() + "  motion: {origin: [{ramp: {rate: 1.0e308}}, 0]}\n", {"duration=2"}),
+      8, 21, "region.motion.origin.0", "not finite at t = 1.8125 s");
+  // a gain so large that the control input overflows
+  const SceneError gain = LoadError(
+      Minimal2d(), {"controller.k_s=1.0e308", "robots.layout.velocities=[[1.0e300, 0], [0, 0]]"});
+  EXPECT_EQ(gain.key_path, "controller") << gain.what();
+}
+
+TEST(SceneHardening, DurationIsAWholeNumberOfSteps) {
+  ExpectErrorAt(LoadError(Minimal2d(), {"duration=1.0e-9"}), 0, 0, "duration",
+                "shorter than one step of dt = 0.001 s", "--set duration=1.0e-9");
+  ExpectErrorAt(LoadError(Minimal2d(), {"dt=1", "duration=0.5"}), 0, 0, "duration",
+                "shortest valid duration is 1 s", "--set duration=0.5");
+  const SceneError e = LoadError(Minimal2d(), {"dt=0.3"});
+  ExpectErrorAt(e, 3, 11, "duration", "not a whole number of steps of dt = 0.3 s");
+  EXPECT_NE(e.rule.find("nearest valid durations are 0.9 s and 1.2 s"), std::string::npos)
+      << e.rule;
+  // the suggestions are valid, and so are durations that are whole steps up to rounding
+  EXPECT_EQ(Load(Minimal2d(), {"dt=0.3", "duration=0.9"}).steps(), 3);
+  EXPECT_EQ(Load(Minimal2d(), {"duration=0.05"}).steps(), 50);
+  EXPECT_EQ(Load(Minimal2d(), {"dt=0.001", "duration=0.001"}).steps(), 1);
+}
+
+TEST(SceneHardening, MemoryIsEstimatedBeforeRobotsAreMade) {
+  // 1e7 robots: refused from the counts, before a single robot is placed
+  const SceneError grid = LoadError(std::string(kHead2d) +
+                                    "robots:\n  layout: {type: grid, counts: [10000, 1000], "
+                                    "spacing: 1}\n" +
+                                    kEllipse);
+  ExpectErrorAt(grid, 5, 32, "robots.layout.counts", "GB");
+  EXPECT_NE(grid.rule.find("10000000 robots"), std::string::npos) << grid.rule;
+  const SceneError random = LoadError(
+      std::string(kHead2d) +
+      "robots:\n  layout: {type: random, count: 10000000, box_min: [0, 0], box_max: [1, 1]}\n" +
+      kEllipse);
+  ExpectErrorAt(random, 5, 33, "robots.layout.count", "lower the robot count");
+  // 2e5 robots all within R = 1e6 of each other: ~2e10 neighbour pairs, refused at R
+  const SceneError pairs = LoadError(
+      std::string(kHead2d) + "robots:\n  layout: {type: grid, counts: [500, 400], spacing: 1}\n" +
+      "region:\n  rows: [{shape: ellipse, semi_axes: [400, 400]}]\ncontroller: {R: 1.0e6}\n");
+  ExpectErrorAt(pairs, 8, 17, "controller.R", "pairs of robots within sensing range");
+  EXPECT_NE(pairs.rule.find("lower controller.R"), std::string::npos) << pairs.rule;
+}
+
+TEST(SceneHardening, ErrorsOfADocumentNameItsFile) {
+  // an empty scene plus an override: the file, not an empty name
+  const SceneError empty = LoadError("", {"dt=0.001"});
+  EXPECT_EQ(empty.file, "test.yaml") << empty.what();
+  EXPECT_EQ(empty.key_path, "dim");
+  EXPECT_EQ(std::string(empty.what()).rfind("test.yaml: dim: ", 0), 0u) << empty.what();
+  EXPECT_EQ(LoadError("# only a comment\n", {"name=x"}).file, "test.yaml");
+  // a document that is not a map: the document's fault, not the override's
+  ExpectErrorAt(LoadError("5\n", {"dt=0.001"}), 1, 1, "", "a scene is a map of keys");
+  ExpectErrorAt(LoadError("[1, 2]\n", {"dim=2"}), 1, 1, "", "a scene is a map of keys");
+}
+
+TEST(SceneHardening, CoreErrorsAreMappedByTheirFieldsNotTheirText) {
+  // the same fields with any message map to the same key
+  for (const std::string message : {"k_g must be positive", "reworded entirely", ""}) {
+    EXPECT_EQ(
+        SceneKeyOf(ValidationError(ValidationSubject::kController, "k_g", message, 3), {}, {}),
+        "controller.k_g");
+    EXPECT_EQ(SceneKeyOf(ValidationError(ValidationSubject::kRegion, "semi_axes", message, 2),
+                         {0, 1, 1}, {"semi_axes", "outer", "inner"}),
+              "region.rows.1.inner");
+    EXPECT_EQ(SceneKeyOf(ValidationError(ValidationSubject::kRegion, "centre", message, 0), {0},
+                         {"semi_axes"}),
+              "region.rows.0.center");
+    EXPECT_EQ(
+        SceneKeyOf(ValidationError(ValidationSubject::kDisturbance, "frequencies_hz", message), {},
+                   {}),
+        "disturbance.frequencies_hz");
+    EXPECT_EQ(
+        SceneKeyOf(ValidationError(ValidationSubject::kController, "gravity", message), {}, {}),
+        "physics.gravity");
+    EXPECT_EQ(
+        SceneKeyOf(ValidationError(ValidationSubject::kMotion, "rotation_axis", message), {}, {}),
+        "region.motion.axis");
+  }
+  // core says which parameter and robot, as data
+  ControllerModel model;
+  model.region.rows.push_back(MakeEllipsoid(Vec3::Zero(), Vec3::Ones()));
+  model.gains.assign(3, RobotGains{});
+  model.gains[2].k_beta = -1.0;
+  try {
+    ValidateControllerModel(model);
+    ADD_FAILURE() << "expected a ValidationError";
+  } catch (const ValidationError& e) {
+    EXPECT_EQ(e.subject, ValidationSubject::kController);
+    EXPECT_EQ(e.parameter, "k_beta");
+    EXPECT_EQ(e.index, 2);
+  }
+  // and through a scene: an annulus's inner semi-axes at its own key
+  ExpectErrorAt(LoadError(std::string(kHead2d) + kTwoRobots2d +
+                          "region:\n  rows: [{shape: ellipse, semi_axes: [2, 1]}]\n" +
+                          "disturbance: {type: sinusoid, bound: 1, frequencies_hz: []}\n"),
+                8, 57, "disturbance.frequencies_hz", "at least one frequency");
 }
 
 }  // namespace
