@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -987,24 +988,40 @@ void SceneCompiler::CheckRobotCount(int64_t count, const Ref& at) const {
 
 void SceneCompiler::CheckPairMemory(const std::vector<Vec3>& T) const {
   // Neighbour pairs within R at the start, bounded below without visiting pairs: two points in
-  // one grid cell of side R / sqrt(dim) are within R of each other. O(N) hashing.
+  // one grid cell of side R / sqrt(dim) are within R of each other. O(N) hashing per grid; the
+  // grid is also shifted by half a cell along every axis combination (a cluster split by a cell
+  // boundary in one grid is whole in another), and the largest count is the bound.
   const double R = gains_.R;
   const double cell = R / std::sqrt(static_cast<double>(dim_));
   double extent = 0.0;
   for (const Vec3& p : T) extent = std::max(extent, p.cwiseAbs().maxCoeff());
   double pairs = 0.0;
   if (extent / cell < 1.0e15) {
-    std::unordered_map<uint64_t, int64_t> counts;
+    using Cell = std::array<int64_t, 3>;  // exact keys: a merged cell would overcount
+    struct CellHash {
+      size_t operator()(const Cell& c) const {
+        return static_cast<size_t>(static_cast<uint64_t>(c[0]) * 0x9e3779b97f4a7c15ULL ^
+                                   static_cast<uint64_t>(c[1]) * 0xc2b2ae3d27d4eb4fULL ^
+                                   static_cast<uint64_t>(c[2]) * 0x165667b19e3779f9ULL);
+      }
+    };
+    std::unordered_map<Cell, int64_t, CellHash> counts;
     counts.reserve(T.size());
-    for (const Vec3& p : T) {
-      uint64_t key = 0;
-      for (int k = 0; k < dim_; ++k)
-        key = key * 0x9e3779b97f4a7c15ULL +
-              static_cast<uint64_t>(static_cast<int64_t>(std::floor(p[k] / cell)));
-      ++counts[key];
+    for (int shift = 0; shift < (1 << dim_); ++shift) {
+      counts.clear();
+      for (const Vec3& p : T) {
+        Cell key = {0, 0, 0};
+        for (int k = 0; k < dim_; ++k) {
+          const double offset = (shift >> k) & 1 ? 0.5 : 0.0;
+          key[k] = static_cast<int64_t>(std::floor(p[k] / cell + offset));
+        }
+        ++counts[key];
+      }
+      double in_cells = 0.0;
+      for (const auto& [key, c] : counts)
+        in_cells += 0.5 * static_cast<double>(c) * static_cast<double>(c - 1);
+      pairs = std::max(pairs, in_cells);
     }
-    for (const auto& [key, c] : counts)
-      pairs += 0.5 * static_cast<double>(c) * static_cast<double>(c - 1);
   }
   const double estimate =
       kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) + kBytesPerPair * pairs;
