@@ -49,8 +49,8 @@ constexpr double kMaxSteps = 1.0e9;
 constexpr double kStepTolerance = 1.0e-9;
 
 // Memory of a run, per robot and per neighbour pair within controller.R at the start (bytes).
-// Measured: peak RSS of `regiontrack run --no-robots-csv` for 2 steps of 1e5 and 1e6 robots on
-// a 7x7-like grid (README.md, "Reliability: input files"), rounded up.
+// Peak RSS of `regiontrack run --no-robots-csv` (2 steps, a grid) was 114 MB at 1e4 robots and
+// 535 MB at 1e5 (5.4 kB a robot); 11.4 GB was reported at 1e6. The estimate takes the larger.
 constexpr double kBytesPerRobot = 12'000.0;
 constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
 constexpr double kBytesBase = 64.0e6;   // the process without robots
