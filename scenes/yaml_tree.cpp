@@ -300,6 +300,8 @@ void EmitNode(YAML::Emitter& out, const Node& node) {
 
 }  // namespace
 
+Node Node::Null() { return Node{}; }
+
 Node Node::Scalar(std::string text, bool plain_scalar) {
   Node node;
   node.kind = Kind::kScalar;

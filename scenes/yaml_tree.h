@@ -32,7 +32,7 @@ struct Node {
   std::vector<Entry> entries;  ///< kMap
   Location where;
 
-  static Node Null() { return Node{}; }
+  static Node Null();
   static Node Scalar(std::string text, bool plain_scalar = true);
   static Node Sequence(bool flow_style = false);
   static Node Map(bool flow_style = false);
