@@ -108,7 +108,8 @@ struct ControllerModel {
   SaturationMode saturation = SaturationMode::kNone;
 };
 
-/// Throws std::invalid_argument naming the parameter (and robot) of the first broken rule.
+/// Throws ValidationError (core/validation_error.h) naming the parameter (and robot) of the
+/// first broken rule.
 void ValidateControllerModel(const ControllerModel& model);
 
 /// Per-step and adaptive state of the controller (one entry per robot).

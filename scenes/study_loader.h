@@ -80,6 +80,9 @@ struct Study {
   std::string fingerprint;
 };
 
+/// "" when `runs` runs of `study` fit (runs x controllers x cells in int64 and the kept results
+/// in this machine's physical memory), else the rule, naming the estimate: for `--runs` too.
+std::string StudySizeProblem(const Study& study, int64_t runs);
 /// The number of cells of the sweep (1 without one).
 int64_t CellCount(const Study& study);
 /// The value text of every axis in cell `cell` ("null": the key absent).
