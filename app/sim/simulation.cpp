@@ -233,14 +233,15 @@ bool Simulation::Step(std::span<const Vec3> tau) {
                                   std::to_string(i));
   metrics_fresh_ = false;
   if (stop_reason_) return false;
+  // copied first: tau may refer to controller().tau, which PrepareControl may rewrite
+  if (tau.data() != tau_applied_.data()) std::copy(tau.begin(), tau.end(), tau_applied_.begin());
+  if (scene_.dim == 2)
+    for (Vec3& t : tau_applied_) t.z() = 0.0;
   // the built-in law's terms and estimates advance with the state whatever input is applied
   if (!PrepareControl()) {
     stop_reason_ = control_failure_;
     return false;
   }
-  if (tau.data() != tau_applied_.data()) std::copy(tau.begin(), tau.end(), tau_applied_.begin());
-  if (scene_.dim == 2)
-    for (Vec3& t : tau_applied_) t.z() = 0.0;
   return Advance();
 }
 
