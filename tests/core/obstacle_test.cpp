@@ -1,0 +1,290 @@
+// Tests for core/obstacle:
+//  - the distance of every shape against closed-form values at chosen points (face, edge,
+//    vertex, inside), in 2D and 3D;
+//  - the gradient and Hessian of every shape against central differences at random points around
+//    it, and the gradient is a unit vector;
+//  - a moving, rotating obstacle: the partial time derivatives of the distance and its gradient
+//    against central time differences at a fixed point;
+//  - a mesh through an injected DistanceQuery is placed by the obstacle's motion;
+//  - world bounds contain the shape; convexity and orientation of polygons; validation.
+#include "core/obstacle.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "tests/core/test_util.h"
+
+namespace rt {
+namespace {
+
+using testing::RandomVec;
+using testing::RelErr;
+
+Obstacle Sphere(int dim, const Vec3& c, double radius) {
+  Obstacle o;
+  o.shape = ObstacleShape::kSphere;
+  o.dim = dim;
+  o.center = c;
+  o.radius = radius;
+  return o;
+}
+
+Obstacle Box(int dim, const Vec3& c, const Vec3& h, const Mat3& orientation) {
+  Obstacle o;
+  o.shape = ObstacleShape::kBox;
+  o.dim = dim;
+  o.center = c;
+  o.half_extents = h;
+  o.orientation = orientation;
+  return o;
+}
+
+Obstacle Capsule(int dim, const Vec3& a, const Vec3& b, double radius) {
+  Obstacle o;
+  o.shape = ObstacleShape::kCapsule;
+  o.dim = dim;
+  o.from = a;
+  o.to = b;
+  o.radius = radius;
+  return o;
+}
+
+Obstacle Polygon(const std::vector<Vec2>& vertices) {
+  Obstacle o;
+  o.shape = ObstacleShape::kPolygon;
+  o.dim = 2;
+  o.vertices = vertices;
+  return o;
+}
+
+/// A unit-radius sphere at the origin of its coordinates, as a mesh query would report it.
+class SphereQuery : public DistanceQuery {
+ public:
+  DistanceSample Query(const Vec3& y) const override {
+    DistanceSample s;
+    const double n = y.norm();
+    s.distance = n - 1.0;
+    s.gradient = y / n;
+    s.hessian = (Mat3::Identity() - s.gradient * s.gradient.transpose()) / n;
+    return s;
+  }
+  void Bounds(Vec3& lo, Vec3& hi) const override {
+    lo = -Vec3::Ones();
+    hi = Vec3::Ones();
+  }
+};
+
+std::vector<Obstacle> AllShapes(int dim) {
+  std::vector<Obstacle> shapes;
+  const Mat3 rot = dim == 2 ? AxisAngleRotation(Vec3::UnitZ(), 0.3)
+                            : AxisAngleRotation(Vec3(0.2, -0.4, 1.0).normalized(), 0.7);
+  const Vec3 z = dim == 2 ? Vec3(Vec3::Zero()) : Vec3(Vec3::UnitZ());
+  shapes.push_back(Sphere(dim, Vec3(0.3, -0.2, 0.0) + 0.1 * z, 0.6));
+  shapes.push_back(
+      Box(dim, Vec3(-0.2, 0.4, 0.0) + 0.2 * z, Vec3(0.5, 1.2, dim == 2 ? 0.0 : 0.4), rot));
+  shapes.push_back(
+      Capsule(dim, Vec3(-1.0, 0.2, 0.0) - 0.3 * z, Vec3(1.5, 0.8, 0.0) + 0.5 * z, 0.3));
+  if (dim == 2) shapes.push_back(Polygon({{-1.0, -0.5}, {1.2, -0.7}, {1.5, 0.6}, {-0.2, 1.4}}));
+  if (dim == 3) {
+    Obstacle mesh;
+    mesh.shape = ObstacleShape::kMesh;
+    mesh.dim = 3;
+    mesh.mesh = std::make_shared<SphereQuery>();
+    shapes.push_back(mesh);
+  }
+  return shapes;
+}
+
+// ---- closed-form values ----
+
+TEST(Obstacle, SphereDistanceIsCenterDistanceMinusRadius) {
+  const Obstacle s = Sphere(3, Vec3(1.0, 2.0, 3.0), 0.5);
+  const ObstacleDistance d = DistanceToObstacle(s, ObstaclePose{}, Vec3(1.0, 2.0, 5.0));
+  EXPECT_DOUBLE_EQ(d.distance, 1.5);
+  EXPECT_EQ(d.gradient, Vec3(0.0, 0.0, 1.0));
+  EXPECT_EQ(d.distance_rate, 0.0);
+}
+
+TEST(Obstacle, BoxDistanceToFaceEdgeVertexAndInside) {
+  const Obstacle box = Box(3, Vec3::Zero(), Vec3(1.0, 2.0, 3.0), Mat3::Identity());
+  EXPECT_DOUBLE_EQ(ShapeDistance(box, Vec3(1.5, 0.0, 0.0)).distance, 0.5);    // face
+  EXPECT_DOUBLE_EQ(ShapeDistance(box, Vec3(4.0, 6.0, 0.0)).distance, 5.0);    // edge
+  EXPECT_DOUBLE_EQ(ShapeDistance(box, Vec3(-2.0, -4.0, 5.0)).distance, 3.0);  // vertex
+  EXPECT_DOUBLE_EQ(ShapeDistance(box, Vec3(0.2, 1.5, 0.0)).distance, -0.5);   // inside
+  EXPECT_EQ(ShapeDistance(box, Vec3(0.2, 1.5, 0.0)).gradient, Vec3(0.0, 1.0, 0.0));
+  // a rotated 2D box: the point on its rotated x axis
+  const double angle = 0.4;
+  const Obstacle box2 =
+      Box(2, Vec3(1.0, 1.0, 0.0), Vec3(1.0, 0.5, 0.0), AxisAngleRotation(Vec3::UnitZ(), angle));
+  const Vec3 p = Vec3(1.0, 1.0, 0.0) + 3.0 * Vec3(std::cos(angle), std::sin(angle), 0.0);
+  EXPECT_NEAR(ShapeDistance(box2, p).distance, 2.0, 1e-12);
+}
+
+TEST(Obstacle, CapsuleAndPolygonDistances) {
+  const Obstacle capsule = Capsule(2, Vec3(0.0, 0.0, 0.0), Vec3(4.0, 0.0, 0.0), 0.5);
+  EXPECT_DOUBLE_EQ(ShapeDistance(capsule, Vec3(2.0, 3.0, 0.0)).distance, 2.5);  // side
+  EXPECT_DOUBLE_EQ(ShapeDistance(capsule, Vec3(7.0, 4.0, 0.0)).distance, 4.5);  // cap
+  const Obstacle square = Polygon({{0.0, 0.0}, {2.0, 0.0}, {2.0, 2.0}, {0.0, 2.0}});
+  EXPECT_DOUBLE_EQ(ShapeDistance(square, Vec3(1.0, 3.0, 0.0)).distance, 1.0);
+  EXPECT_DOUBLE_EQ(ShapeDistance(square, Vec3(5.0, 6.0, 0.0)).distance, 5.0);
+  EXPECT_DOUBLE_EQ(ShapeDistance(square, Vec3(1.0, 1.5, 0.0)).distance, -0.5);
+}
+
+// ---- derivatives ----
+
+TEST(Obstacle, GradientAndHessianMatchCentralDifferencesForEveryShape) {
+  const double h = 1e-5;
+  for (int dim : {2, 3}) {
+    SplitMix64 rng(11 + dim);
+    for (const Obstacle& o : AllShapes(dim)) {
+      int tested = 0;
+      for (int trial = 0; trial < 400 && tested < 60; ++trial) {
+        const Vec3 y = RandomVec(rng, -3.0, 3.0, dim);
+        const DistanceSample s = ShapeDistance(o, y);
+        if (std::abs(s.distance) < 0.05) continue;  // stay off the surface itself
+        ++tested;
+        auto f = [&](const Vec3& p) { return ShapeDistance(o, p).distance; };
+        auto grad = [&](const Vec3& p) { return ShapeDistance(o, p).gradient; };
+        const Vec3 g_fd = testing::FdGradient(f, y, dim, h);
+        const Mat3 h_fd = testing::FdJacobian(grad, y, dim, h);
+        EXPECT_LT(RelErr(s.gradient, g_fd), 1e-6)
+            << ObstacleShapeName(o.shape) << " dim " << dim << " at " << y.transpose();
+        EXPECT_LT(RelErr(s.hessian, h_fd), 1e-5)
+            << ObstacleShapeName(o.shape) << " dim " << dim << " at " << y.transpose() << "\n"
+            << s.hessian << "\nvs FD\n"
+            << h_fd;
+        EXPECT_NEAR(s.gradient.norm(), 1.0, 1e-12);
+        if (dim == 2) {
+          EXPECT_EQ(s.gradient.z(), 0.0);
+          EXPECT_EQ(s.hessian.row(2).norm() + s.hessian.col(2).norm(), 0.0);
+        }
+      }
+      EXPECT_GT(tested, 30) << ObstacleShapeName(o.shape);
+    }
+  }
+}
+
+TEST(Obstacle, MovingObstacleTimeDerivativesMatchCentralDifferences) {
+  const double h = 1e-5;
+  for (int dim : {2, 3}) {
+    SplitMix64 rng(40 + dim);
+    for (Obstacle o : AllShapes(dim)) {
+      o.motion.origin[0] = TimeFunction::Ramp(0.3, 0.4) + TimeFunction::Sinusoid(0, 0.5, 0.2, 0);
+      o.motion.origin[1] = TimeFunction::Sinusoid(-0.2, 0.7, 0.1, 0.4);
+      if (dim == 3) {
+        o.motion.origin[2] = TimeFunction::Ramp(0.1, -0.2);
+        o.motion.rotation_axis = Vec3(-0.3, 0.8, 0.5).normalized();
+      }
+      o.motion.rotation_angle = TimeFunction::Ramp(0.2, 0.6);
+      ASSERT_FALSE(o.motion.IsStatic());
+      int tested = 0;
+      for (int trial = 0; trial < 200 && tested < 30; ++trial) {
+        const Vec3 x = RandomVec(rng, -3.5, 3.5, dim);
+        const double t = rng.Uniform(0.0, 4.0);
+        const ObstacleDistance d = DistanceToObstacle(o, EvaluateObstaclePose(o, t), x);
+        if (std::abs(d.distance) < 0.05) continue;
+        ++tested;
+        auto dist = [&](double tt) {
+          return DistanceToObstacle(o, EvaluateObstaclePose(o, tt), x).distance;
+        };
+        auto grad = [&](double tt) {
+          return DistanceToObstacle(o, EvaluateObstaclePose(o, tt), x).gradient;
+        };
+        EXPECT_LT(RelErr(d.distance_rate, testing::CentralDiff(dist, t, h)), 1e-6)
+            << ObstacleShapeName(o.shape) << " dim " << dim;
+        EXPECT_LT(RelErr(d.gradient_rate, testing::CentralDiffVec(grad, t, h)), 1e-5)
+            << ObstacleShapeName(o.shape) << " dim " << dim;
+        // world gradient and Hessian of the placed obstacle too
+        auto f = [&](const Vec3& p) {
+          return DistanceToObstacle(o, EvaluateObstaclePose(o, t), p).distance;
+        };
+        auto g = [&](const Vec3& p) {
+          return DistanceToObstacle(o, EvaluateObstaclePose(o, t), p).gradient;
+        };
+        EXPECT_LT(RelErr(d.gradient, testing::FdGradient(f, x, dim, h)), 1e-6);
+        EXPECT_LT(RelErr(d.hessian, testing::FdJacobian(g, x, dim, h)), 1e-5);
+      }
+      EXPECT_GT(tested, 15);
+    }
+  }
+}
+
+TEST(Obstacle, MeshQueryIsPlacedByTheMotion) {
+  Obstacle mesh;
+  mesh.shape = ObstacleShape::kMesh;
+  mesh.dim = 3;
+  mesh.mesh = std::make_shared<SphereQuery>();
+  mesh.motion.origin[0] = TimeFunction::Ramp(0.0, 2.0);
+  // at t = 1.5 the unit sphere is centred at x = 3
+  const ObstacleDistance d =
+      DistanceToObstacle(mesh, EvaluateObstaclePose(mesh, 1.5), Vec3(3.0, 0.0, 4.0));
+  EXPECT_DOUBLE_EQ(d.distance, 3.0);
+  // it approaches along x: d' = -2 (x - o) . e_x / |x - o| = 0 straight above, -1.2 off axis
+  const ObstacleDistance d2 =
+      DistanceToObstacle(mesh, EvaluateObstaclePose(mesh, 1.5), Vec3(6.0, 0.0, 4.0));
+  EXPECT_NEAR(d2.distance_rate, -2.0 * 3.0 / 5.0, 1e-12);
+}
+
+// ---- bounds, polygons, validation ----
+
+TEST(Obstacle, BoundsContainTheShape) {
+  for (int dim : {2, 3}) {
+    SplitMix64 rng(70 + dim);
+    for (Obstacle o : AllShapes(dim)) {
+      o.motion.origin[0] = TimeFunction::Constant(0.7);
+      o.motion.rotation_angle = TimeFunction::Constant(1.1);
+      const ObstaclePose pose = EvaluateObstaclePose(o, 0.0);
+      Vec3 lo, hi;
+      ObstacleBounds(o, pose, lo, hi);
+      for (int trial = 0; trial < 2000; ++trial) {
+        const Vec3 x = RandomVec(rng, -5.0, 5.0, dim);
+        if (DistanceToObstacle(o, pose, x).distance > 0.0) continue;
+        for (int k = 0; k < dim; ++k) {
+          EXPECT_GE(x[k], lo[k] - 1e-12) << ObstacleShapeName(o.shape);
+          EXPECT_LE(x[k], hi[k] + 1e-12) << ObstacleShapeName(o.shape);
+        }
+      }
+    }
+  }
+}
+
+TEST(Obstacle, PolygonMustBeConvexAndCounterClockwise) {
+  EXPECT_TRUE(IsConvexCounterClockwise({{8, 1}, {9, 1}, {8.5, 2.5}}));
+  EXPECT_FALSE(IsConvexCounterClockwise({{8, 1}, {8.5, 2.5}, {9, 1}}));                // CW
+  EXPECT_FALSE(IsConvexCounterClockwise({{0, 0}, {2, 0}, {1, 0.5}, {2, 2}, {0, 2}}));  // notch
+  EXPECT_FALSE(IsConvexCounterClockwise({{0, 0}, {1, 0}}));
+  EXPECT_FALSE(IsConvexCounterClockwise({{0, 0}, {1, 0}, {2, 0}}));  // collinear
+  // a pentagram's vertices taken in star order turn left every time but wind twice
+  std::vector<Vec2> star;
+  for (int k = 0; k < 5; ++k) {
+    const double a = 2.0 * std::numbers::pi * (2 * k) / 5.0;
+    star.emplace_back(std::cos(a), std::sin(a));
+  }
+  EXPECT_FALSE(IsConvexCounterClockwise(star));
+}
+
+TEST(Obstacle, ValidateObstacle) {
+  EXPECT_NO_THROW(ValidateObstacle(Sphere(2, Vec3::Zero(), 1.0)));
+  EXPECT_THROW(ValidateObstacle(Sphere(2, Vec3::Zero(), 0.0)), std::invalid_argument);
+  EXPECT_THROW(ValidateObstacle(Capsule(2, Vec3::Zero(), Vec3::Zero(), 0.2)),
+               std::invalid_argument);
+  EXPECT_THROW(ValidateObstacle(Box(2, Vec3::Zero(), Vec3(1.0, -1.0, 0.0), Mat3::Identity())),
+               std::invalid_argument);
+  Obstacle poly = Polygon({{0, 0}, {0, 1}, {1, 0}});
+  EXPECT_THROW(ValidateObstacle(poly), std::invalid_argument);
+  Obstacle mesh;
+  mesh.shape = ObstacleShape::kMesh;
+  mesh.dim = 3;
+  EXPECT_THROW(ValidateObstacle(mesh), std::invalid_argument);
+  mesh.mesh = std::make_shared<SphereQuery>();
+  EXPECT_NO_THROW(ValidateObstacle(mesh));
+  mesh.motion.rotation_axis = Vec3(1.0, 1.0, 0.0);
+  EXPECT_THROW(ValidateObstacle(mesh), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace rt
