@@ -52,6 +52,8 @@ void ValidateControllerModel(const ControllerModel& model) {
       throw std::invalid_argument("beta_hat0 must be >= 0 and finite" + robot);
     if (!g.theta_hat0.allFinite()) throw std::invalid_argument("theta_hat0 must be finite" + robot);
   }
+  if (!model.obstacles.empty())
+    ValidateObstacleField(model.obstacles, model.dim, static_cast<int>(model.gains.size()));
 }
 
 ControllerData MakeControllerData(const ControllerModel& model) {
@@ -74,8 +76,27 @@ ControllerData MakeControllerData(const ControllerModel& model) {
   data.nearest_q.assign(n, 0.0);
   data.nearest_j.assign(n, -1);
   data.too_close.assign(n, 0);
+  if (!model.obstacles.empty()) data.obstacles.Resize(static_cast<int>(n));
   return data;
 }
+
+namespace {
+
+/// Obstacle barrier of robot i added to its tracking index and rate (docs/obstacles.md):
+/// dzeta += Abar^T grad_x U, dzeta_dot += Abardot^T grad_x U + Abar^T d/dt grad_x U.
+void AddObstacleTerms(const ControllerModel& model, const RegionFrame& fr, int i, const Vec3& x,
+                      const Vec3& v, ControllerData& data, Vec3& dzeta, Vec3& dzeta_dot) {
+  const ObstacleRobotTerms o =
+      EvaluateObstacleTerms(model.obstacles, data.obstacles.broadphase, i, x, v);
+  data.obstacles.potential[i] = o.potential;
+  data.obstacles.clearance[i] = o.min_clearance;
+  data.obstacles.nearest[i] = o.nearest;
+  data.obstacles.too_close[i] = o.too_close ? 1 : 0;
+  dzeta += fr.A_bar.transpose() * o.force;
+  dzeta_dot += fr.A_bar_dot.transpose() * o.force + fr.A_bar.transpose() * o.force_rate;
+}
+
+}  // namespace
 
 void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<const Vec3> x,
                           std::span<const Vec3> v, ControllerData& data,
@@ -113,6 +134,10 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
   double max_R = 0.0;
   for (const RobotGains& g : model.gains) max_R = std::max(max_R, g.R);
   data.grid.Find(data.T, max_R, dim, data.neighbors, parallel);
+
+  // obstacles placed at t, in a broadphase grid (docs/obstacles.md)
+  const bool has_obstacles = !model.obstacles.empty();
+  if (has_obstacles) data.obstacles.broadphase.Build(model.obstacles, t, dim);
 
   parallel(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
@@ -159,8 +184,9 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
       data.too_close[i] = too_close;
 
       // tracking index, reference velocity and acceleration, sliding variable
-      const Vec3 dzeta = g.alpha * region.force + drho;
-      const Vec3 dzeta_dot = g.alpha * (region.hessian * data.T_dot[i]) + drho_dot;
+      Vec3 dzeta = g.alpha * region.force + drho;
+      Vec3 dzeta_dot = g.alpha * (region.hessian * data.T_dot[i]) + drho_dot;
+      if (has_obstacles) AddObstacleTerms(model, fr, i, x[i], v[i], data, dzeta, dzeta_dot);
       const Vec3 rel_v = v[i] - fr.origin_dot;
       data.dzeta[i] = dzeta;
       data.dzeta_dot[i] = dzeta_dot;
@@ -185,6 +211,7 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
     }
   }
   data.min_sep_T = std::sqrt(min_q);
+  if (has_obstacles) data.obstacles.Reduce();
 }
 
 Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,
@@ -240,6 +267,7 @@ double LyapunovFunction(const ControllerModel& model, const ControllerData& data
     V += 0.5 * mass[i] * data.s[i].squaredNorm() + data.region_potential[i] +
          0.5 * data.collision_potential[i] + theta_error.squaredNorm() / (2.0 * g.k_theta) +
          beta_error * beta_error / (2.0 * g.k_beta) + data.delta[i] / g.k_delta;
+    if (!model.obstacles.empty()) V += data.obstacles.potential[i];
   }
   return V;
 }

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "core/neighbors.h"
+#include "core/obstacle_field.h"
 #include "core/parallel.h"
 #include "core/potentials.h"
 #include "core/region.h"
@@ -79,6 +80,9 @@ struct ControllerModel {
   RegionMotion motion;
   std::vector<RobotGains> gains;  ///< one per robot
   double gravity = 0.0;           ///< m/s^2 along -z (3D only); enters the regressor
+  /// Obstacles avoided through a world-space barrier in dzeta (docs/obstacles.md); when empty
+  /// the law is exactly the paper's.
+  ObstacleField obstacles;
 };
 
 /// Throws std::invalid_argument naming the parameter (and robot) of the first broken rule.
@@ -112,6 +116,9 @@ struct ControllerData {
   std::vector<double> nearest_q;   ///< smallest q = |T_i - T_j|^2 over neighbours j > i
   std::vector<int> nearest_j;      ///< that neighbour, -1 if none
   std::vector<uint8_t> too_close;  ///< 1 if some neighbour is at T-distance <= r
+
+  // obstacle terms (sized only when the model has obstacles): potential, clearance, safety
+  ObstacleData obstacles;
 };
 
 /// Data sized for the model's robots with the initial estimates.
@@ -136,7 +143,8 @@ Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const Contro
 
 /// The Lyapunov function of controller-math.md for known true parameters (mass, damping,
 /// disturbance bound per robot): sum_i 1/2 M s^2 + alpha P_G + 1/2 U_R + |theta_err|^2/(2 k_theta)
-/// + (beta_hat - beta)^2 / (2 k_beta) + delta / k_delta. Uses the stage-1 terms.
+/// + (beta_hat - beta)^2 / (2 k_beta) + delta / k_delta (+ the obstacle potential sum_o U_io
+/// when the model has obstacles). Uses the stage-1 terms.
 double LyapunovFunction(const ControllerModel& model, const ControllerData& data,
                         std::span<const double> mass, std::span<const double> damping,
                         std::span<const double> beta);

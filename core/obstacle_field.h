@@ -1,0 +1,111 @@
+#pragma once
+/// The obstacles a controller avoids: a world-space barrier potential per robot and obstacle,
+/// its gradient and exact time derivative, and a broadphase so that each robot only meets the
+/// obstacles near it (docs/obstacles.md).
+///
+/// Symbols (per robot i and obstacle o; rho_i is the robot's radius):
+///   c_io = d_o(x_i, t) - rho_i                 clearance, m
+///   U(c) = k_o ((c^2 - R_o^2) / (c^2 - r_o^2))^2 on r_o < c < R_o, 0 beyond R_o
+///                                              (the pair potential's family, in c)
+///   grad_x U_io = U'(c) grad_x d_o            world force, N-like (gain units)
+///   d/dt grad_x U_io = U''(c) cdot grad_x d_o + U'(c) (Hess_x d_o xdot_i + partial_t grad_x d_o)
+///   cdot = grad_x d_o . xdot_i + partial_t d_o
+/// In the controller the world gradient enters the tracking index through T = A (x - x_o):
+///   dzeta_i += Abar^T sum_o grad_x U_io       (d/dT = A^-T d/dx)
+///   dzeta_dot_i += Abardot^T sum_o grad_x U_io + Abar^T sum_o d/dt grad_x U_io
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "core/obstacle.h"
+#include "core/types.h"
+
+namespace rt {
+
+/// Gains of the obstacle barrier (world clearances, m).
+struct ObstacleGains {
+  double k = 0.5;   ///< barrier gain k_o > 0
+  double R = 0.6;   ///< sensing clearance R_o > r_o, m
+  double r = 0.25;  ///< safe clearance r_o > 0, m
+};
+
+/// U(c), U'(c) and U''(c) of the barrier at clearance c (m).
+struct BarrierSample {
+  double potential = 0.0;
+  double slope = 0.0;      ///< dU/dc
+  double curvature = 0.0;  ///< d^2U/dc^2
+};
+
+/// The barrier at clearance c: zero for c >= R; +infinity potential for c <= r.
+BarrierSample ObstacleBarrier(const ObstacleGains& gains, double clearance);
+
+/// The obstacles of a scene as the controller sees them.
+struct ObstacleField {
+  std::vector<Obstacle> obstacles;
+  ObstacleGains gains;
+  std::vector<double> robot_radius;  ///< rho_i per robot, m (the clearance is d - rho_i)
+  bool empty() const { return obstacles.empty(); }
+};
+
+/// Throws std::invalid_argument naming the rule broken (gains, an obstacle (by index), dim,
+/// one radius per robot).
+void ValidateObstacleField(const ObstacleField& field, int dim, int n_robots);
+
+/// Uniform grid over the obstacles' world bounds inflated by the reach R_o + max rho_i: a robot
+/// only meets the obstacles registered in its own cell. Rebuilt when an obstacle moves.
+class ObstacleBroadphase {
+ public:
+  /// Places the obstacles at time t (s) and fills the grid (once for static obstacles).
+  void Build(const ObstacleField& field, double t, int dim);
+  /// Obstacles whose inflated bounds may contain x (ascending index).
+  std::span<const int> Candidates(const Vec3& x) const;
+  /// True when x is inside obstacle k's inflated bounds.
+  bool Near(int k, const Vec3& x) const;
+  const ObstaclePose& Pose(int k) const { return poses_[k]; }
+  const std::vector<ObstaclePose>& Poses() const { return poses_; }
+  double cell_size() const { return cell_; }
+
+ private:
+  uint64_t Key(const Vec3& x) const;
+  int dim_ = 2;
+  bool built_static_ = false;
+  double cell_ = 1.0;
+  std::vector<ObstaclePose> poses_;
+  std::vector<Vec3> lo_, hi_;                      // inflated world bounds
+  std::vector<std::pair<uint64_t, int>> entries_;  // (cell key, obstacle), sorted
+  std::vector<uint64_t> keys_;                     // cell key of each run in cells_
+  std::vector<int> offsets_, cells_;               // obstacles per key, compressed rows
+};
+
+/// One robot's obstacle terms: potential, world gradient and its total time derivative.
+struct ObstacleRobotTerms {
+  double potential = 0.0;          ///< sum_o U_io
+  Vec3 force = Vec3::Zero();       ///< sum_o grad_x U_io
+  Vec3 force_rate = Vec3::Zero();  ///< d/dt of force along (x_i, xdot_i) and the motions
+  double min_clearance = 0.0;      ///< smallest c_io among candidates (+inf if none)
+  int nearest = -1;                ///< that obstacle
+  bool too_close = false;          ///< some c_io <= r_o (that term is skipped)
+};
+
+/// Terms of robot i at position x (m) and velocity v (m/s), obstacles placed by `broadphase`.
+ObstacleRobotTerms EvaluateObstacleTerms(const ObstacleField& field,
+                                         const ObstacleBroadphase& broadphase, int i, const Vec3& x,
+                                         const Vec3& v);
+
+/// Per-step obstacle state of the controller.
+struct ObstacleData {
+  ObstacleBroadphase broadphase;
+  std::vector<double> potential;   ///< sum_o U_io per robot
+  std::vector<double> clearance;   ///< smallest sensed clearance per robot, m (+inf if none)
+  std::vector<int> nearest;        ///< its obstacle, -1 if none
+  std::vector<uint8_t> too_close;  ///< 1 if robot i is within r_o of some obstacle
+  double min_clearance = 0.0;      ///< smallest sensed clearance over robots, m (+inf)
+  int min_robot = -1, min_obstacle = -1;
+  bool violated = false;  ///< some robot within r_o of an obstacle: stop the run
+  void Resize(int n);
+  /// Serial reduction of the per-robot entries, in index order.
+  void Reduce();
+};
+
+}  // namespace rt
