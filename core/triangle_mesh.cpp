@@ -1,0 +1,141 @@
+#include "core/triangle_mesh.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <utility>
+
+namespace rt {
+namespace {
+
+enum class Feature { kVertex, kEdge, kFace };
+
+struct Closest {
+  Vec3 point;
+  Feature feature = Feature::kFace;
+  Vec3 edge = Vec3::Zero();  ///< unit edge direction when feature == kEdge
+};
+
+/// Nearest point of triangle abc to p by Voronoi regions (Ericson, Real-Time Collision
+/// Detection, 5.1.5).
+Closest ClosestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return {a, Feature::kVertex};
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return {b, Feature::kVertex};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0)
+    return {a + (d1 / (d1 - d3)) * ab, Feature::kEdge, ab.normalized()};
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return {c, Feature::kVertex};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0)
+    return {a + (d2 / (d2 - d6)) * ac, Feature::kEdge, ac.normalized()};
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+    return {b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b), Feature::kEdge,
+            (c - b).normalized()};
+  const double denom = 1.0 / (va + vb + vc);
+  return {a + ab * (vb * denom) + ac * (vc * denom), Feature::kFace};
+}
+
+}  // namespace
+
+std::string CheckClosed(const TriangleMesh& mesh) {
+  const int nv = static_cast<int>(mesh.vertices.size());
+  if (mesh.faces.empty()) return "has no faces";
+  std::map<std::pair<int, int>, int> edges;
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& face = mesh.faces[f];
+    for (int k = 0; k < 3; ++k)
+      if (face[k] < 0 || face[k] >= nv)
+        return "face " + std::to_string(f + 1) + " refers to vertex " +
+               std::to_string(face[k] + 1) + " of " + std::to_string(nv);
+    const Vec3 n = (mesh.vertices[face[1]] - mesh.vertices[face[0]])
+                       .cross(mesh.vertices[face[2]] - mesh.vertices[face[0]]);
+    if (!(n.norm() > 0.0)) return "face " + std::to_string(f + 1) + " is degenerate (zero area)";
+    for (int k = 0; k < 3; ++k) {
+      const int u = face[k], v = face[(k + 1) % 3];
+      ++edges[{std::min(u, v), std::max(u, v)}];
+    }
+  }
+  for (const auto& [edge, count] : edges)
+    if (count != 2)
+      return "is not closed: edge (" + std::to_string(edge.first + 1) + ", " +
+             std::to_string(edge.second + 1) + ") belongs to " + std::to_string(count) +
+             (count == 1 ? " face" : " faces") + " (every edge must be shared by two faces)";
+  return "";
+}
+
+TriangleMeshDistance::TriangleMeshDistance(TriangleMesh mesh) : mesh_(std::move(mesh)) {
+  lo_ = Vec3::Constant(std::numeric_limits<double>::infinity());
+  hi_ = -lo_;
+  for (const Vec3& v : mesh_.vertices) {
+    lo_ = lo_.cwiseMin(v);
+    hi_ = hi_.cwiseMax(v);
+  }
+}
+
+void TriangleMeshDistance::Bounds(Vec3& lo, Vec3& hi) const {
+  lo = lo_;
+  hi = hi_;
+}
+
+double TriangleMeshDistance::WindingNumber(const Vec3& y) const {
+  // solid angle of each triangle seen from y (Van Oosterom and Strackee 1983)
+  double total = 0.0;
+  for (const auto& f : mesh_.faces) {
+    const Vec3 a = mesh_.vertices[f[0]] - y, b = mesh_.vertices[f[1]] - y,
+               c = mesh_.vertices[f[2]] - y;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double numerator = a.dot(b.cross(c));
+    const double denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    total += 2.0 * std::atan2(numerator, denominator);
+  }
+  return total / (4.0 * std::numbers::pi);
+}
+
+DistanceSample TriangleMeshDistance::Query(const Vec3& y) const {
+  double best = std::numeric_limits<double>::infinity();
+  Closest nearest;
+  for (const auto& f : mesh_.faces) {
+    const Closest c =
+        ClosestOnTriangle(y, mesh_.vertices[f[0]], mesh_.vertices[f[1]], mesh_.vertices[f[2]]);
+    const double d = (y - c.point).squaredNorm();
+    if (d < best) {
+      best = d;
+      nearest = c;
+    }
+  }
+  DistanceSample s;
+  const Vec3 u = y - nearest.point;
+  const double d = u.norm();
+  s.distance = d;
+  s.gradient = u / d;
+  const Mat3 gg = s.gradient * s.gradient.transpose();
+  switch (nearest.feature) {
+    case Feature::kVertex:
+      s.hessian = (Mat3::Identity() - gg) / d;
+      break;
+    case Feature::kEdge:
+      s.hessian = (Mat3::Identity() - nearest.edge * nearest.edge.transpose() - gg) / d;
+      break;
+    case Feature::kFace:
+      s.hessian.setZero();
+      break;
+  }
+  // inside a closed mesh the signed distance is -d
+  if (WindingNumber(y) > 0.5) {
+    s.distance = -s.distance;
+    s.gradient = -s.gradient;
+    s.hessian = -s.hessian;
+  }
+  return s;
+}
+
+}  // namespace rt
