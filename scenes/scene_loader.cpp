@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -13,10 +16,13 @@
 #include <utility>
 
 #include "core/neighbors.h"
+#include "core/obstacle_field.h"
 #include "core/random.h"
 #include "core/region.h"
 #include "core/region_motion.h"
 #include "core/time_function.h"
+#include "core/triangle_mesh.h"
+#include "scenes/obj_mesh.h"
 #include "scenes/yaml_reader.h"
 #include "scenes/yaml_tree.h"
 
@@ -216,6 +222,11 @@ class SceneCompiler {
   ParsedTf ReadTerm(const Ref& ref) const;
   void ReadController(const Ref& ref);
   void ReadDisturbance(const Ref& ref);
+  // obstacles (docs/obstacles.md): the list, the controller.obstacle gains, start clearances
+  void ReadObstacleGains(const Ref& ref);
+  void ReadObstacles(const std::optional<Ref>& ref);
+  Obstacle ReadObstacle(const Ref& ref, Node& canonical) const;
+  void ValidateObstacles() const;
   void Validate();
   Node Resolve() const;
 
@@ -240,6 +251,8 @@ class SceneCompiler {
   std::vector<Node> row_nodes_;
   std::vector<int> row_owner_;  // core row -> scene row (an annulus is two core rows)
   Node origin_node_, rotation_node_, axis_node_, scale_node_, shear_node_;
+  std::vector<Node> obstacle_nodes_;
+  std::vector<std::string> obstacle_paths_;
 };
 
 Location SceneCompiler::Locate(const std::string& path) const {
@@ -278,7 +291,7 @@ Scene SceneCompiler::Compile() {
   if (!root_.IsMap()) root_.Fail("a scene is a map of keys, got " + yaml::Describe(*root_.node));
   const MapReader top(
       root_, {"name", "dim", "duration", "dt", "seed", "inside_tolerance", "robots", "region",
-              "controller", "disturbance", "physics", "monitor", "output", "render"});
+              "controller", "disturbance", "physics", "monitor", "output", "render", "obstacles"});
   scene_.source = source_;
 
   // dimension first: every vector's length depends on it
@@ -306,6 +319,7 @@ Scene SceneCompiler::Compile() {
   ReadRegion(top.Require("region"));
   ReadController(Section(top, "controller"));
   ReadDisturbance(Section(top, "disturbance"));
+  ReadObstacles(top.Get("obstacles"));
   Validate();
 
   std::vector<std::string> comments = {
@@ -781,7 +795,7 @@ SceneCompiler::ParsedTf SceneCompiler::ReadTerm(const Ref& ref) const {
 
 void SceneCompiler::ReadController(const Ref& ref) {
   const MapReader m(ref, {"type", "k_g", "alpha", "k_p", "R", "r", "k_s", "k_beta", "k_delta",
-                          "k_theta", "theta_hat0", "beta_hat0", "delta0"});
+                          "k_theta", "theta_hat0", "beta_hat0", "delta0", "obstacle"});
   ControllerModel& model = scene_.controller;
   model.dim = dim_;
   if (const std::optional<Ref> type = m.Get("type"))
@@ -805,6 +819,7 @@ void SceneCompiler::ReadController(const Ref& ref) {
   }
   g.beta_hat0 = m.Number("beta_hat0", g.beta_hat0);
   g.delta0 = m.Number("delta0", g.delta0);
+  if (const std::optional<Ref> obstacle = m.Get("obstacle")) ReadObstacleGains(*obstacle);
   model.gains.assign(positions_.size(), g);
   model.gravity = scene_.physics.gravity;
 }
@@ -839,6 +854,198 @@ void SceneCompiler::ReadDisturbance(const Ref& ref) {
     d.components = static_cast<int>(yaml::ReadInteger(*c, INT_MIN, INT_MAX));
   d.frequency_min_hz = m.Number("frequency_min_hz", d.frequency_min_hz);
   d.frequency_max_hz = m.Number("frequency_max_hz", d.frequency_max_hz);
+}
+
+// ---- obstacles ----
+
+void SceneCompiler::ReadObstacleGains(const Ref& ref) {
+  const MapReader m(ref, {"k", "R", "r"});
+  ObstacleGains& g = scene_.controller.obstacles.gains;
+  g.k = m.Positive("k", g.k);
+  g.R = m.Positive("R", g.R);
+  g.r = m.Positive("r", g.r);
+  if (!(g.r < g.R))
+    FailAt(ChildPath(ref.path, "r"), "must be smaller than R = " + Num(g.R) + ", got " + Num(g.r));
+}
+
+void SceneCompiler::ReadObstacles(const std::optional<Ref>& ref) {
+  ObstacleField& field = scene_.controller.obstacles;
+  if (!ref) return;
+  const std::vector<Ref> items = yaml::ReadList(*ref);
+  for (const Ref& item : items) {
+    Node canonical = Node::Map(true);
+    field.obstacles.push_back(ReadObstacle(item, canonical));
+    obstacle_nodes_.push_back(std::move(canonical));
+    obstacle_paths_.push_back(item.path);
+  }
+  field.robot_radius.clear();
+  for (const RobotSpec& robot : scene_.robots) field.robot_radius.push_back(robot.radius);
+}
+
+Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
+  if (!ref.IsMap()) ref.Fail("expected a map with a shape, got " + yaml::Describe(*ref.node));
+  const Node* shape_node = ref.node->Find("shape");
+  if (!shape_node)
+    yaml::Fail(ref.node->where, ChildPath(ref.path, "shape"), "required key is missing");
+  const Ref shape_ref{shape_node, ChildPath(ref.path, "shape")};
+  const std::string shape =
+      yaml::ReadChoice(shape_ref, {"sphere", "box", "capsule", "polygon", "mesh"});
+  static const std::map<std::string, std::vector<std::string>> kKeys = {
+      {"sphere", {"shape", "center", "radius", "motion"}},
+      {"box", {"shape", "center", "half_extents", "rotation", "motion"}},
+      {"capsule", {"shape", "from", "to", "radius", "motion"}},
+      {"polygon", {"shape", "vertices", "motion"}},
+      {"mesh", {"shape", "file", "motion"}}};
+  const MapReader m(ref, kKeys.at(shape));
+  Obstacle o;
+  o.dim = dim_;
+  canonical.Add("shape", yaml::WordNode(shape));
+  auto vector = [&](const std::string& key) {
+    const Vec3 v = yaml::ReadVector(m.Require(key), dim_);
+    canonical.Add(key, yaml::VectorNode(v, dim_));
+    return v;
+  };
+  auto positive = [&](const std::string& key) {
+    const double v = yaml::ReadPositive(m.Require(key));
+    canonical.Add(key, yaml::NumberNode(v));
+    return v;
+  };
+  if (shape == "sphere") {
+    o.shape = ObstacleShape::kSphere;
+    o.center = vector("center");
+    o.radius = positive("radius");
+  } else if (shape == "box") {
+    o.shape = ObstacleShape::kBox;
+    o.center = vector("center");
+    const Ref h_ref = m.Require("half_extents");
+    o.half_extents = yaml::ReadVector(h_ref, dim_);
+    for (int k = 0; k < dim_; ++k)
+      if (!(o.half_extents[k] > 0.0))
+        h_ref.Fail("must be > 0 on every axis (" + AxisName(k) + ": " + Num(o.half_extents[k]) +
+                   ")");
+    canonical.Add("half_extents", yaml::VectorNode(o.half_extents, dim_));
+    const std::optional<Ref> rotation = m.Get("rotation");
+    if (dim_ == 2) {
+      const double angle = rotation ? yaml::ReadNumber(*rotation) : 0.0;
+      o.orientation = AxisAngleRotation(Vec3::UnitZ(), angle);
+      canonical.Add("rotation", yaml::NumberNode(angle));
+    } else {
+      Vec3 axis = Vec3::UnitZ();
+      double angle = 0.0;
+      if (rotation) {
+        if (!rotation->IsMap())
+          rotation->Fail("in 3D, expected {axis: [x, y, z], angle: rad}, got " +
+                         yaml::Describe(*rotation->node));
+        const MapReader r(*rotation, {"axis", "angle"});
+        const Ref axis_ref = r.Require("axis");
+        axis = yaml::ReadVector(axis_ref, 3);
+        if (!(axis.norm() > 0.0)) axis_ref.Fail("must be a non-zero vector");
+        angle = yaml::ReadNumber(r.Require("angle"));
+      }
+      o.orientation = AxisAngleRotation(axis / axis.norm(), angle);
+      Node r = Node::Map(true);
+      r.Add("axis", yaml::VectorNode(axis, 3));
+      r.Add("angle", yaml::NumberNode(angle));
+      canonical.Add("rotation", std::move(r));
+    }
+  } else if (shape == "capsule") {
+    o.shape = ObstacleShape::kCapsule;
+    o.from = vector("from");
+    o.to = vector("to");
+    if (!((o.to - o.from).norm() > 0.0)) m.Require("to").Fail("must differ from 'from'");
+    o.radius = positive("radius");
+  } else if (shape == "polygon") {
+    o.shape = ObstacleShape::kPolygon;
+    const Ref v_ref = m.Require("vertices");
+    if (dim_ != 2) shape_ref.Fail("a polygon is 2D only (use a box, capsule or mesh in 3D)");
+    Node list = Node::Sequence(true);
+    for (const Ref& item : yaml::ReadList(v_ref)) {
+      const Vec3 v = yaml::ReadVector(item, 2);
+      o.vertices.emplace_back(v.x(), v.y());
+      list.items.push_back(yaml::VectorNode(v, 2));
+    }
+    if (!IsConvexCounterClockwise(o.vertices))
+      v_ref.Fail("must be at least 3 vertices of a convex polygon in counter-clockwise order");
+    canonical.Add("vertices", std::move(list));
+  } else {
+    o.shape = ObstacleShape::kMesh;
+    const Ref file_ref = m.Require("file");
+    if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
+    const std::string file = yaml::ReadString(file_ref);
+    std::filesystem::path path(file);
+    if (path.is_relative()) {
+      const std::filesystem::path scene_dir = std::filesystem::path(source_).parent_path();
+      path = scene_dir / path;
+    }
+    o.mesh_file = path.string();
+    TriangleMesh mesh;
+    try {
+      mesh = ReadObjFile(o.mesh_file);
+    } catch (const ObjError& e) {
+      file_ref.Fail(std::string(e.what()) +
+                    (e.line > 0 ? " (" + o.mesh_file + ":" + std::to_string(e.line) + ")" : ""));
+    }
+    const std::string closed = CheckClosed(mesh);
+    if (!closed.empty()) file_ref.Fail("mesh '" + o.mesh_file + "' " + closed);
+    o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
+    canonical.Add("file", yaml::StringNode(file));
+  }
+
+  // optional rigid motion: origin per axis, rotation angle, axis in 3D
+  if (const std::optional<Ref> motion_ref = m.Get("motion")) {
+    const MapReader mm(*motion_ref, {"origin", "rotation", "axis"});
+    Node motion = Node::Map(true);
+    const std::vector<ParsedTf> origin =
+        ReadAxes(mm.Get("origin"), dim_, 0.0, false, "one time function per axis");
+    Node origin_list = Node::Sequence(true);
+    for (int k = 0; k < dim_; ++k) {
+      o.motion.origin[k] = origin[k].fn;
+      origin_list.items.push_back(origin[k].canonical);
+    }
+    motion.Add("origin", std::move(origin_list));
+    if (const std::optional<Ref> rotation = mm.Get("rotation")) {
+      ParsedTf tf = ReadTimeFunction(*rotation);
+      o.motion.rotation_angle = tf.fn;
+      motion.Add("rotation", std::move(tf.canonical));
+    } else {
+      motion.Add("rotation", yaml::NumberNode(0.0));
+    }
+    const std::optional<Ref> axis_ref = mm.Get("axis");
+    if (dim_ == 2) {
+      if (axis_ref) axis_ref->Fail("is for 3D scenes only (a 2D obstacle rotates about z)");
+    } else {
+      const Vec3 axis = axis_ref ? yaml::ReadVector(*axis_ref, 3) : Vec3::UnitZ();
+      if (!(axis.norm() > 0.0)) axis_ref->Fail("must be a non-zero vector");
+      o.motion.rotation_axis = axis / axis.norm();
+      motion.Add("axis", yaml::VectorNode(axis, 3));
+    }
+    canonical.Add("motion", std::move(motion));
+  }
+  return o;
+}
+
+void SceneCompiler::ValidateObstacles() const {
+  const ObstacleField& field = scene_.controller.obstacles;
+  if (field.empty()) return;
+  try {
+    ValidateObstacleField(field, dim_, scene_.n_robots());
+  } catch (const std::invalid_argument& e) {
+    FailAt("obstacles", e.what());
+  }
+  // no robot starts within obstacle.r of an obstacle (at load time, every pair once)
+  for (size_t k = 0; k < field.obstacles.size(); ++k) {
+    const Obstacle& o = field.obstacles[k];
+    const ObstaclePose pose = EvaluateObstaclePose(o, 0.0);
+    for (int i = 0; i < scene_.n_robots(); ++i) {
+      const double clearance =
+          DistanceToObstacle(o, pose, positions_[i]).distance - scene_.robots[i].radius;
+      if (clearance <= field.gains.r)
+        FailAt(robot_paths_[i], "robot " + std::to_string(i) + " starts at clearance " +
+                                    Num(clearance) + " m from obstacle " + std::to_string(k) +
+                                    " (" + ObstacleShapeName(o.shape) + ", " + obstacle_paths_[k] +
+                                    ") <= controller.obstacle.r = " + Num(field.gains.r) + " m");
+    }
+  }
 }
 
 void SceneCompiler::Validate() {
@@ -915,6 +1122,8 @@ void SceneCompiler::Validate() {
       if (FirstWord(message) == word) path = ChildPath("disturbance", key);
     FailAt(path, message);
   }
+
+  ValidateObstacles();
 
   // initial robot states
   const int n = scene_.n_robots();
@@ -1016,7 +1225,20 @@ Node SceneCompiler::Resolve() const {
   controller.Add("theta_hat0", yaml::NumberListNode({g.theta_hat0[0], g.theta_hat0[1]}));
   controller.Add("beta_hat0", yaml::NumberNode(g.beta_hat0));
   controller.Add("delta0", yaml::NumberNode(g.delta0));
+  if (!scene_.controller.obstacles.empty()) {
+    const ObstacleGains& og = scene_.controller.obstacles.gains;
+    Node obstacle = Node::Map(true);
+    obstacle.Add("k", yaml::NumberNode(og.k));
+    obstacle.Add("R", yaml::NumberNode(og.R));
+    obstacle.Add("r", yaml::NumberNode(og.r));
+    controller.Add("obstacle", std::move(obstacle));
+  }
   root.Add("controller", std::move(controller));
+  if (!obstacle_nodes_.empty()) {
+    Node obstacles = Node::Sequence();
+    obstacles.items = obstacle_nodes_;
+    root.Add("obstacles", std::move(obstacles));
+  }
 
   const DisturbanceSpec& d = scene_.disturbance;
   Node disturbance = Node::Map();

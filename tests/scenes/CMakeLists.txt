@@ -1,1 +1,2 @@
 regiontrack_add_test(scene_loader_test SOURCES scene_loader_test.cpp LIBS regiontrack_scenes)
+regiontrack_add_test(scene_obstacles_test SOURCES scene_obstacles_test.cpp LIBS regiontrack_scenes)
