@@ -208,7 +208,7 @@ TEST(SceneObstacleErrors, MeshMustExistParseAndBeClosed) {
   const std::string open = WriteCube("regiontrack_scene_obstacles_open.obj", false);
   ExpectErrorAt(
       LoadError(std::string(kMinimal3d) + "obstacles:\n  - {shape: mesh, file: " + open + "}\n"), 9,
-      27, "obstacles.0.file", "is not closed");
+      25, "obstacles.0.file", "is not closed");
   ExpectErrorAt(LoadError(std::string(kMinimal2d) + "obstacles:\n  - {shape: mesh, file: " +
                           WriteCube("regiontrack_scene_obstacles_cube3.obj", true) + "}\n"),
                 9, 13, "obstacles.0.shape", "3D only");
