@@ -88,6 +88,10 @@ std::string SummaryJson(const RunSummary& s) {
   j["final_max_s"] = s.final_max_s;
   j["final_max_dzeta"] = s.final_max_dzeta;
   j["max_adaptation_step_ratio"] = s.max_adaptation_step_ratio;
+  if (s.has_obstacles) {
+    j["min_clearance_obstacles"] = Number(s.min_clearance_obstacles);
+    j["obstacle_safe_clearance_r"] = s.obstacle_safe_clearance;
+  }
   j["completed"] = s.completed;
   j["success"] = s.success;
   j["failure_reason"] = s.failure_reason ? nlohmann::json(*s.failure_reason) : nullptr;
@@ -103,8 +107,10 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
   Open(timeseries_, "timeseries.csv");
   std::fputs(
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
-      "min_clearance_world,max_s,max_dzeta\n",
+      "min_clearance_world,max_s,max_dzeta",
       timeseries_.handle);
+  obstacles_ = !scene.controller.obstacles.empty();
+  std::fputs(obstacles_ ? ",min_clearance_obstacles\n" : "\n", timeseries_.handle);
   if (scene.dim == 2) {
     // the region's boundary at seven instants, for plots (tools/plot_run.py)
     Open(outline_, "region.csv");
@@ -161,9 +167,12 @@ void RunRecorder::OnStep(const Simulation& sim) {
   }
   if (k % scene_.output.record_every != 0) return;
   // shortest round-trip formatting: deterministic and exact
-  fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{}\n", m.time, m.max_tau,
-             m.mean_tau, m.max_violation, m.max_row, m.n_inside, m.n_inside_strict, m.min_sep_T,
+  fmt::print(timeseries_.handle, "{},{},{},{},{},{},{},{},{},{},{}", m.time, m.max_tau, m.mean_tau,
+             m.max_violation, m.max_row, m.n_inside, m.n_inside_strict, m.min_sep_T,
              m.min_clearance_world, m.max_s, m.max_dzeta);
+  if (obstacles_)
+    fmt::print(timeseries_.handle, ",{}", m.min_clearance_obstacles);  // inf: none within reach
+  std::fputs("\n", timeseries_.handle);
   if (!write_robots_) return;
   const ControllerData& c = sim.controller();
   const auto& x = sim.positions();
@@ -233,6 +242,9 @@ std::string Verdict(const RunSummary& s, const std::string& out_dir) {
       "(FCL); collision steps: {}\n",
       s.min_sep_T, s.safe_distance_r, s.min_clearance_exact ? "" : ">= ", s.min_clearance_world,
       s.collision_steps);
+  if (s.has_obstacles)
+    text += fmt::format("  min obstacle clearance {:.4g} m (controller, analytic; r = {:.4g} m)\n",
+                        s.min_clearance_obstacles, s.obstacle_safe_clearance);
   text += fmt::format("  final max |s| = {:.3g} m/s, max |dzeta| = {:.3g}\n", s.final_max_s,
                       s.final_max_dzeta);
   text += fmt::format("  {} steps in {:.3f} s wall ({:.1f}x real time)\n", s.steps, s.wall_seconds,

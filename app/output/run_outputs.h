@@ -41,6 +41,7 @@ class RunRecorder : public RunObserver {
   std::filesystem::path dir_;
   const Scene& scene_;
   bool write_robots_;
+  bool obstacles_ = false;  // the scene has obstacles: timeseries gets min_clearance_obstacles
   File timeseries_, robots_, outline_;
   long outline_every_ = 1;
   std::string buffer_;

@@ -159,6 +159,14 @@ bool Simulation::ControlAndPhysics() {
                    ") at t = " + Format(t) + " s";
     return false;
   }
+  if (ctrl_.obstacles.violated) {
+    const int k = ctrl_.obstacles.min_obstacle;
+    stop_reason_ = "robot " + std::to_string(ctrl_.obstacles.min_robot) + " came within " +
+                   Format(model.obstacles.gains.r) + " m of obstacle " + std::to_string(k) + " (" +
+                   ObstacleShapeName(model.obstacles.obstacles[k].shape) + "): clearance " +
+                   Format(ctrl_.obstacles.min_clearance) + " m at t = " + Format(t) + " s";
+    return false;
+  }
   IntegrateAdaptiveLaws(model, scene_.dt, ctrl_, parallel_);
   ComputeControlInput(model, ctrl_, parallel_);
 
@@ -241,6 +249,8 @@ void Simulation::UpdateMetrics() {
     m.adaptation_step_ratio = std::max(m.adaptation_step_ratio, adaptation_ratio_[i]);
   }
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
+  if (!scene_.controller.obstacles.empty())
+    m.min_clearance_obstacles = ctrl_.obstacles.min_clearance;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
 }
 
@@ -261,6 +271,8 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   summary.min_sep_T_controller = std::numeric_limits<double>::infinity();
   summary.min_clearance_world = std::numeric_limits<double>::infinity();
 
+  summary.has_obstacles = !scene.controller.obstacles.empty();
+  summary.obstacle_safe_clearance = scene.controller.obstacles.gains.r;
   Simulation sim(scene, options);
   const long total = scene.steps();
   std::optional<double> last_not_inside, last_not_inside_strict;
@@ -269,6 +281,10 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   last.max_row = 0.0;
   while (sim.step_index() < total) {
     const bool ok = sim.Step();
+    // the controller's obstacle clearance of the step, also of a step that stopped on it
+    if (summary.has_obstacles && sim.controller().obstacles.clearance.size() > 0)
+      summary.min_clearance_obstacles =
+          std::min(summary.min_clearance_obstacles, sim.controller().obstacles.min_clearance);
     if (sim.step_metrics_fresh()) {
       const StepMetrics& m = sim.metrics();
       last = m;

@@ -38,6 +38,9 @@ struct StepMetrics {
   double max_s = 0.0;            ///< max_i |s_i|, m/s
   double max_dzeta = 0.0;        ///< max_i |dzeta_i|
   double adaptation_step_ratio = 0.0;  ///< max_i k_theta |Y_i|^2 dt^2 / M_i (stable below ~4)
+  /// smallest robot-obstacle clearance the controller sensed (analytic distance minus robot
+  /// radius), m; +inf when no robot is within reach of an obstacle (docs/obstacles.md)
+  double min_clearance_obstacles = std::numeric_limits<double>::infinity();
 };
 
 /// What a finished (or stopped) run reports: the keys of summary.json.
@@ -64,7 +67,10 @@ struct RunSummary {
   long collision_steps = 0;
   double final_max_s = 0.0, final_max_dzeta = 0.0;
   double max_adaptation_step_ratio = 0.0;
-  bool completed = false;  ///< ran for the whole duration
+  bool has_obstacles = false;  ///< the scene has obstacles (the two keys below are written)
+  double min_clearance_obstacles = std::numeric_limits<double>::infinity();  ///< over the run, m
+  double obstacle_safe_clearance = 0.0;  ///< controller.obstacle.r, m
+  bool completed = false;                ///< ran for the whole duration
   bool success = false;
   std::optional<std::string> failure_reason;
   std::vector<std::string> warnings;

@@ -1,0 +1,116 @@
+// The obstacle scenes' claims, measured through the whole closed loop (Bullet, FCL, the
+// controller's analytic obstacle distance), for both controllers with the same gains:
+//  - corridor2d: the region narrows and stretches through the gap between two walls and
+//    recovers; every robot stays inside the whole run, no robot comes within obstacle.r of a
+//    wall, all end beyond the walls. Without the narrowing the walls push robots out of the
+//    region (the barrier still keeps them clear): the narrowing is what the scene shows;
+//  - forest2d: the region sweeps over a field of circles; tracked at the end, no robot within
+//    obstacle.r of a tree, the trees were sensed;
+//  - an obstacle too fast for the barrier stops the run naming robot and obstacle;
+//  - obstacles keep a run bit-identical across thread counts.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cstdint>
+#include <string>
+
+#include "app/sim/simulation.h"
+#include "scenes/scene_loader.h"
+
+namespace rt {
+namespace {
+
+Scene LoadShipped(const std::string& name, const std::vector<std::string>& overrides) {
+  return LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/" + name + ".yaml",
+                       overrides);
+}
+
+void ExpectClearOfObstacles(const Scene& scene, const RunSummary& s) {
+  ASSERT_TRUE(s.has_obstacles);
+  EXPECT_GT(s.min_clearance_obstacles, scene.controller.obstacles.gains.r);
+  // the obstacles were within sensing range: the barrier acted
+  EXPECT_LT(s.min_clearance_obstacles, scene.controller.obstacles.gains.R);
+  EXPECT_EQ(s.collision_steps, 0);
+  EXPECT_GT(s.min_sep_T, s.safe_distance_r);
+}
+
+class ObstacleScenes : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ObstacleScenes, CorridorRegionNarrowsThroughTheGapAndRecovers) {
+  const Scene scene = LoadShipped("corridor2d", {"controller.type=" + GetParam()});
+  Simulation sim(scene);
+  double min_x_at_end = 0.0;
+  RunSummary s = RunScene(scene);
+  SCOPED_TRACE(s.failure_reason.value_or(""));
+  EXPECT_TRUE(s.success);
+  ASSERT_TRUE(s.time_all_inside.has_value());
+  EXPECT_EQ(*s.time_all_inside, 0.0);  // inside (within tolerance) at every step
+  ExpectClearOfObstacles(scene, s);
+  // beyond the walls at the end (the wall faces are at x = +-0.5)
+  while (sim.step_index() < scene.steps() && sim.Step()) {
+  }
+  min_x_at_end = sim.positions()[0].x();
+  for (const Vec3& p : sim.positions()) min_x_at_end = std::min(min_x_at_end, p.x());
+  EXPECT_GT(min_x_at_end, 5.0);
+  std::printf("corridor2d %s: min obstacle clearance %.4f m, peak |tau| %.3f N\n",
+              GetParam().c_str(), s.min_clearance_obstacles, s.peak_tau_norm);
+}
+
+TEST_P(ObstacleScenes, ForestIsSweptWithoutTouchingATree) {
+  const Scene scene = LoadShipped("forest2d", {"controller.type=" + GetParam()});
+  const RunSummary s = RunScene(scene);
+  SCOPED_TRACE(s.failure_reason.value_or(""));
+  EXPECT_TRUE(s.success);
+  ASSERT_TRUE(s.time_all_inside.has_value());
+  EXPECT_LT(*s.time_all_inside, s.duration - 5.0);
+  EXPECT_EQ(s.final_n_inside, s.n_robots);
+  ExpectClearOfObstacles(scene, s);
+  std::printf(
+      "forest2d %s: min obstacle clearance %.4f m, all inside from %.3f s, peak |tau| "
+      "%.3f N\n",
+      GetParam().c_str(), s.min_clearance_obstacles, *s.time_all_inside, s.peak_tau_norm);
+}
+
+INSTANTIATE_TEST_SUITE_P(Controllers, ObstacleScenes,
+                         ::testing::Values("proposed", "conventional"));
+
+TEST(ObstacleScenesContrast, WithoutNarrowingTheWallsPushRobotsOutOfTheRegion) {
+  const Scene scene = LoadShipped("corridor2d", {"region.motion.scale=1.0"});
+  const RunSummary s = RunScene(scene);
+  // still clear of the walls (the barrier) but out of the region while passing the gap
+  EXPECT_GT(s.min_clearance_obstacles, scene.controller.obstacles.gains.r);
+  ASSERT_TRUE(s.time_all_inside.has_value());
+  EXPECT_GT(*s.time_all_inside, 15.0);
+}
+
+TEST(ObstacleScenesStop, AnObstacleTooFastForTheBarrierStopsTheRun) {
+  const Scene scene = LoadSceneString(
+      "name: ram\ndim: 2\nduration: 2.0\n"
+      "robots:\n  layout: {type: list, positions: [[0, 0], [0, 3]]}\n"
+      "region:\n  rows: [{shape: ellipse, semi_axes: [5, 5]}]\n"
+      "obstacles:\n"
+      "  - {shape: sphere, center: [0, 0], radius: 0.3,\n"
+      "     motion: {origin: [{ramp: {initial: -5, rate: 400}}, 0]}}\n",
+      "ram.yaml");
+  const RunSummary s = RunScene(scene);
+  EXPECT_FALSE(s.completed);
+  ASSERT_TRUE(s.failure_reason.has_value());
+  EXPECT_NE(s.failure_reason->find("robot 0 came within 0.25 m of obstacle 0 (sphere)"),
+            std::string::npos)
+      << *s.failure_reason;
+  EXPECT_LE(s.min_clearance_obstacles, 0.25);
+}
+
+TEST(ObstacleScenesDeterminism, BitIdenticalAcrossThreadCounts) {
+  const Scene scene = LoadShipped("forest2d", {"duration=12"});
+  const RunSummary one = RunScene(scene, {}, SimulationOptions{1, 2000});
+  const RunSummary two = RunScene(scene, {}, SimulationOptions{2, 1});
+  EXPECT_EQ(std::bit_cast<uint64_t>(one.min_clearance_obstacles),
+            std::bit_cast<uint64_t>(two.min_clearance_obstacles));
+  EXPECT_EQ(std::bit_cast<uint64_t>(one.peak_tau_norm), std::bit_cast<uint64_t>(two.peak_tau_norm));
+  EXPECT_EQ(std::bit_cast<uint64_t>(one.final_max_s), std::bit_cast<uint64_t>(two.final_max_s));
+  EXPECT_LT(one.min_clearance_obstacles, scene.controller.obstacles.gains.R);
+}
+
+}  // namespace
+}  // namespace rt
