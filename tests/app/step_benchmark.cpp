@@ -68,6 +68,66 @@ void BM_ControllerOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerOnly)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
+// ---- obstacles (docs/obstacles.md) ----
+
+/// The grid scene with `count` (a square number) circles of radius 0.1 m at the centres of grid
+/// cells spread evenly over the swarm, each within sensing clearance of four robots.
+Scene GridSceneWithObstacles(int n, int count) {
+  const int side = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  const int rows = (n + side - 1) / side;
+  const int per_side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(count))));
+  const double spacing = 0.45;
+  std::string obstacles = count > 0 ? "obstacles:\n" : "";
+  for (int a = 0; a < per_side; ++a)
+    for (int b = 0; b < per_side; ++b) {
+      const int i = (2 * a + 1) * side / (2 * per_side), j = (2 * b + 1) * rows / (2 * per_side);
+      const double x = (i + 0.5 - 0.5 * (side - 1)) * spacing;
+      const double y = (j + 0.5 - 0.5 * (rows - 1)) * spacing;
+      obstacles += "  - {shape: sphere, center: [" + std::to_string(x) + ", " + std::to_string(y) +
+                   "], radius: 0.1}\n";
+    }
+  Scene base = GridScene(n);
+  std::string yaml = base.resolved_yaml + obstacles;
+  // a clearance band that fits between the grid's robots (r 0.05 m, R 0.3 m) and a gain small
+  // enough for the robots so close to the obstacles not to be flung (this measures cost)
+  return LoadSceneString(yaml, "grid_obstacles.yaml",
+                         {"controller.obstacle={k: 0.0001, R: 0.3, r: 0.05}"});
+}
+
+void BM_WholeStepObstacles(benchmark::State& state) {
+  const Scene scene =
+      GridSceneWithObstacles(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  Simulation sim(scene);
+  for (auto _ : state) {
+    if (!sim.Step()) state.SkipWithError(sim.stop_reason()->c_str());
+  }
+  state.counters["robots"] = scene.n_robots();
+  state.counters["obstacles"] = static_cast<double>(scene.controller.obstacles.obstacles.size());
+  state.counters["robot_steps_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * scene.n_robots(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WholeStepObstacles)->Args({10000, 100})->Unit(benchmark::kMillisecond);
+
+void BM_TrackingTermsObstacles(benchmark::State& state) {
+  const Scene scene =
+      GridSceneWithObstacles(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  ControllerModel model = scene.controller;
+  if (state.range(1) == 0) model.obstacles = ObstacleField();
+  const int n = scene.n_robots();
+  std::vector<Vec3> x(n), v(n, Vec3::Zero());
+  for (int i = 0; i < n; ++i) x[i] = scene.robots[i].position;
+  ControllerData data = MakeControllerData(model);
+  for (auto _ : state) {
+    ComputeTrackingTerms(model, 0.5, x, v, data);
+    benchmark::DoNotOptimize(data.xddot_r.data());
+  }
+  state.counters["robots"] = n;
+}
+BENCHMARK(BM_TrackingTermsObstacles)
+    ->Args({10000, 0})
+    ->Args({10000, 100})
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace rt
 
