@@ -6,6 +6,8 @@
 //    region (the barrier still keeps them clear): the narrowing is what the scene shows;
 //  - forest2d: the region sweeps over a field of circles; tracked at the end, no robot within
 //    obstacle.r of a tree, the trees were sensed;
+//  - gate3d: a tumbling rock (OBJ mesh) crosses the region's path; robots give way, no robot
+//    within obstacle.r of it, all back inside after it has passed;
 //  - an obstacle too fast for the barrier stops the run naming robot and obstacle;
 //  - obstacles keep a run bit-identical across thread counts.
 #include <gtest/gtest.h>
@@ -67,6 +69,24 @@ TEST_P(ObstacleScenes, ForestIsSweptWithoutTouchingATree) {
   ExpectClearOfObstacles(scene, s);
   std::printf(
       "forest2d %s: min obstacle clearance %.4f m, all inside from %.3f s, peak |tau| "
+      "%.3f N\n",
+      GetParam().c_str(), s.min_clearance_obstacles, *s.time_all_inside, s.peak_tau_norm);
+}
+
+TEST_P(ObstacleScenes, GateRockCrossesThePathAndTheRegionRecloses) {
+  const Scene scene = LoadShipped("gate3d", {"controller.type=" + GetParam()});
+  ASSERT_EQ(scene.controller.obstacles.obstacles.size(), 1u);
+  ASSERT_EQ(scene.controller.obstacles.obstacles[0].shape, ObstacleShape::kMesh);
+  const RunSummary s = RunScene(scene);
+  SCOPED_TRACE(s.failure_reason.value_or(""));
+  EXPECT_TRUE(s.success);
+  ASSERT_TRUE(s.time_all_inside.has_value());
+  // the rock crosses the region around t = 16 s and pushes robots out; they are back after it
+  EXPECT_GT(*s.time_all_inside, 14.0);
+  EXPECT_LT(*s.time_all_inside, 25.0);
+  ExpectClearOfObstacles(scene, s);
+  std::printf(
+      "gate3d %s: min obstacle clearance %.4f m, all inside from %.3f s, peak |tau| "
       "%.3f N\n",
       GetParam().c_str(), s.min_clearance_obstacles, *s.time_all_inside, s.peak_tau_norm);
 }
