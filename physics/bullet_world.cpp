@@ -2,6 +2,8 @@
 
 // The one file of regiontrack that includes Bullet.
 #include <BulletCollision/CollisionDispatch/btSimulationIslandManager.h>
+#include <BulletCollision/CollisionShapes/btTriangleMesh.h>
+#include <Eigen/Geometry>
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -12,6 +14,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "core/triangle_mesh.h"
 
 #ifndef BT_USE_DOUBLE_PRECISION
 #error "physics/bullet_world.cpp must be built against double-precision Bullet (bullet-float64)"
@@ -31,6 +35,15 @@ constexpr double kRestitution = 0.0;
 // (mask 0), so the broadphase never creates a pair.
 constexpr int kNoContactGroup = 1 << 6;
 constexpr int kNoContactMask = 0;
+
+// Collision filter of robots and obstacles when robots do not collide with each other: robots
+// collide with obstacles only.
+constexpr int kRobotGroup = 1 << 7;
+constexpr int kObstacleGroup = 1 << 8;
+// Half height (m) of the bodies that stand for 2D boxes and polygons.
+constexpr double kHalfHeight2d = 1.0;
+// Collision margin of the polygon prisms (Bullet's convex hulls are inflated by their margin).
+constexpr double kHullMargin = 1e-3;
 
 // A programming error (wrong span size) aborts loudly.
 void Demand(bool ok, const char* what) {
@@ -87,6 +100,12 @@ struct BulletWorld::Impl {
   std::unique_ptr<btDiscreteDynamicsWorld> world;
   std::vector<std::unique_ptr<btSphereShape>> shapes;
   std::vector<std::unique_ptr<btRigidBody>> bodies;
+  // obstacles: shapes (with the triangle data of meshes), bodies, and their model
+  std::vector<std::unique_ptr<btTriangleMesh>> triangles;
+  std::vector<std::unique_ptr<btCollisionShape>> obstacle_shapes;
+  std::vector<std::unique_ptr<btRigidBody>> obstacle_bodies;
+  std::vector<Obstacle> obstacles;
+  std::vector<btTransform> obstacle_local;  // shape frame -> obstacle frame p
 
   // Fast teardown. Bullet's removeRigidBody searches its body array linearly, and removing a
   // proxy scans every overlapping pair, so removing N bodies one by one is O(N^2) (0.5 s for
@@ -105,8 +124,70 @@ struct BulletWorld::Impl {
   }
 };
 
-BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const PhysicsRobot> robots)
+namespace {
+
+btTransform MakeBtTransform(const Mat3& rotation, const Vec3& translation) {
+  btMatrix3x3 basis(rotation(0, 0), rotation(0, 1), rotation(0, 2), rotation(1, 0), rotation(1, 1),
+                    rotation(1, 2), rotation(2, 0), rotation(2, 1), rotation(2, 2));
+  return btTransform(basis, ToBt(translation));
+}
+
+// The Bullet shape of one obstacle and the transform of the shape in the obstacle's frame.
+std::unique_ptr<btCollisionShape> MakeObstacleShape(const Obstacle& o,
+                                                    std::unique_ptr<btTriangleMesh>& triangles,
+                                                    btTransform& local) {
+  local.setIdentity();
+  switch (o.shape) {
+    case ObstacleShape::kSphere:
+      local.setOrigin(ToBt(o.center));
+      return std::make_unique<btSphereShape>(o.radius);
+    case ObstacleShape::kBox: {
+      Vec3 half = o.half_extents;
+      if (o.dim == 2) half.z() = kHalfHeight2d;
+      local = MakeBtTransform(o.orientation, o.center);
+      return std::make_unique<btBoxShape>(ToBt(half));
+    }
+    case ObstacleShape::kCapsule: {
+      const Vec3 axis = o.to - o.from;
+      const Mat3 rotation =
+          Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), axis.normalized()).toRotationMatrix();
+      local = MakeBtTransform(rotation, 0.5 * (o.from + o.to));
+      return std::make_unique<btCapsuleShapeZ>(o.radius, axis.norm());
+    }
+    case ObstacleShape::kPolygon: {
+      auto hull = std::make_unique<btConvexHullShape>();
+      for (double z : {-kHalfHeight2d, kHalfHeight2d})
+        for (const Vec2& p : o.vertices) hull->addPoint(btVector3(p.x(), p.y(), z), false);
+      hull->recalcLocalAabb();
+      hull->setMargin(kHullMargin);
+      return hull;
+    }
+    case ObstacleShape::kMesh: {
+      const auto* mesh = dynamic_cast<const TriangleMeshDistance*>(o.mesh.get());
+      if (!mesh)
+        throw std::invalid_argument(
+            "BulletWorld: a mesh obstacle's query must be a TriangleMeshDistance");
+      triangles = std::make_unique<btTriangleMesh>(true, false);
+      const auto& v = mesh->mesh().vertices;
+      for (const auto& f : mesh->mesh().faces)
+        triangles->addTriangle(ToBt(v[f[0]]), ToBt(v[f[1]]), ToBt(v[f[2]]));
+      return std::make_unique<btBvhTriangleMeshShape>(triangles.get(), true);
+    }
+  }
+  return nullptr;
+}
+
+btTransform ObstacleTransformAt(const Obstacle& o, const btTransform& local, double t) {
+  const ObstaclePose pose = EvaluateObstaclePose(o, t);
+  return MakeBtTransform(pose.rotation, pose.origin) * local;
+}
+
+}  // namespace
+
+BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const PhysicsRobot> robots,
+                         std::span<const Obstacle> obstacles)
     : impl_(std::make_unique<Impl>()) {
+  for (const Obstacle& o : obstacles) ValidateObstacle(o);
   Validate(options, robots);
   Impl& m = *impl_;
   m.options = options;
@@ -159,12 +240,58 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
     body->setFlags(0);
     if (options.contacts) {
       m.world->addRigidBody(body.get());
-    } else {
+    } else if (obstacles.empty()) {
       m.world->addRigidBody(body.get(), kNoContactGroup, kNoContactMask);
+    } else {
+      m.world->addRigidBody(body.get(), kRobotGroup, kObstacleGroup);
     }
     m.shapes.push_back(std::move(shape));
     m.bodies.push_back(std::move(body));
   }
+
+  // obstacles after the robots, in list order: static (mass 0) or kinematic bodies
+  m.obstacles.assign(obstacles.begin(), obstacles.end());
+  for (const Obstacle& o : m.obstacles) {
+    std::unique_ptr<btTriangleMesh> triangles;
+    btTransform local;
+    std::unique_ptr<btCollisionShape> shape = MakeObstacleShape(o, triangles, local);
+    btRigidBody::btRigidBodyConstructionInfo body_info(0.0, nullptr, shape.get());
+    body_info.m_startWorldTransform = ObstacleTransformAt(o, local, 0.0);
+    body_info.m_friction = kFriction;
+    body_info.m_restitution = kRestitution;
+    auto body = std::make_unique<btRigidBody>(body_info);
+    if (!o.motion.IsStatic()) {
+      body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      body->setActivationState(DISABLE_DEACTIVATION);
+    }
+    if (options.contacts) {
+      m.world->addRigidBody(body.get());
+    } else {
+      m.world->addRigidBody(body.get(), kObstacleGroup, kRobotGroup);
+    }
+    m.triangles.push_back(std::move(triangles));
+    m.obstacle_shapes.push_back(std::move(shape));
+    m.obstacle_bodies.push_back(std::move(body));
+    m.obstacle_local.push_back(local);
+  }
+}
+
+void BulletWorld::PlaceObstacles(double t) {
+  Impl& m = *impl_;
+  for (size_t k = 0; k < m.obstacles.size(); ++k) {
+    if (m.obstacles[k].motion.IsStatic()) continue;
+    // Bullet derives a kinematic body's velocity from the change of its world transform
+    // (btRigidBody::saveKinematicState at the start of stepSimulation)
+    m.obstacle_bodies[k]->setWorldTransform(
+        ObstacleTransformAt(m.obstacles[k], m.obstacle_local[k], t));
+  }
+}
+
+Vec3 BulletWorld::ObstacleOrigin(int k) const {
+  const Impl& m = *impl_;
+  const btTransform frame =
+      m.obstacle_bodies.at(k)->getWorldTransform() * m.obstacle_local.at(k).inverse();
+  return FromBt(frame.getOrigin());
 }
 
 BulletWorld::~BulletWorld() = default;

@@ -18,11 +18,20 @@
 /// physically and the separation monitor sees it. Bullet is deterministic for an identical
 /// sequence of calls, so two worlds built and driven alike give bit-identical states.
 ///
+/// Obstacles (core/obstacle.h) are bodies of infinite mass: static when they do not move,
+/// kinematic when they do (PlaceObstacles sets their transform, and Bullet derives their
+/// velocity from the change, before every Step), so a robot that reaches one is stopped or
+/// pushed by contact. A sphere is a btSphereShape, a box a btBoxShape, a capsule a
+/// btCapsuleShapeZ, a 2D polygon a btConvexHullShape prism (2D boxes and prisms are 2 m tall),
+/// a mesh a btBvhTriangleMeshShape. Robots collide with obstacles even when they pass through
+/// each other (contacts = false).
+///
 /// This header exposes plain Eigen types only; physics/bullet_world.cpp is the one file that
 /// includes Bullet.
 #include <memory>
 #include <span>
 
+#include "core/obstacle.h"
 #include "core/types.h"
 
 namespace rt {
@@ -49,7 +58,8 @@ class BulletWorld {
   /// Builds the world; robots are inserted in index order. Throws std::invalid_argument on bad
   /// options or robots (dim not 2/3, dt <= 0, radius or mass <= 0, non-finite values, non-zero z
   /// in 2D, gravity in 2D or < 0).
-  BulletWorld(const BulletWorldOptions& options, std::span<const PhysicsRobot> robots);
+  BulletWorld(const BulletWorldOptions& options, std::span<const PhysicsRobot> robots,
+              std::span<const Obstacle> obstacles = {});
   ~BulletWorld();
   BulletWorld(const BulletWorld&) = delete;
   BulletWorld& operator=(const BulletWorld&) = delete;
@@ -66,6 +76,11 @@ class BulletWorld {
   void ApplyForces(std::span<const Vec3> forces);
   /// Exactly one step of dt: stepSimulation(dt, 0), no sub-steps, no interpolation.
   void Step();
+  /// Places the moving obstacles at their pose at time t (s); call before every Step with the
+  /// time of the step's start. Static obstacles never move.
+  void PlaceObstacles(double t);
+  /// World position of obstacle k's frame origin (m), as Bullet holds it (for tests).
+  Vec3 ObstacleOrigin(int k) const;
 
   /// Number of robots.
   int size() const;

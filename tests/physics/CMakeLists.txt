@@ -1,5 +1,5 @@
 # tests/physics/: tests of physics/ (one per source file) and its benchmark.
-foreach(t bullet_world separation_monitor obstacle_monitor)
+foreach(t bullet_world separation_monitor obstacle_monitor obstacle_bodies)
   regiontrack_add_test(${t}_test SOURCES ${t}_test.cpp LIBS regiontrack_physics)
 endforeach()
 
