@@ -91,6 +91,8 @@ std::string SummaryJson(const RunSummary& s) {
   if (s.has_obstacles) {
     j["min_clearance_obstacles"] = Number(s.min_clearance_obstacles);
     j["obstacle_safe_clearance_r"] = s.obstacle_safe_clearance;
+    j["min_clearance_obstacles_fcl"] = Number(s.min_clearance_obstacles_fcl);
+    j["obstacle_collision_steps"] = s.obstacle_collision_steps;
   }
   j["completed"] = s.completed;
   j["success"] = s.success;
@@ -110,7 +112,8 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
       "min_clearance_world,max_s,max_dzeta",
       timeseries_.handle);
   obstacles_ = !scene.controller.obstacles.empty();
-  std::fputs(obstacles_ ? ",min_clearance_obstacles\n" : "\n", timeseries_.handle);
+  std::fputs(obstacles_ ? ",min_clearance_obstacles,min_clearance_obstacles_fcl\n" : "\n",
+             timeseries_.handle);
   if (scene.dim == 2) {
     // the region's boundary at seven instants, for plots (tools/plot_run.py)
     Open(outline_, "region.csv");
@@ -171,7 +174,8 @@ void RunRecorder::OnStep(const Simulation& sim) {
              m.max_violation, m.max_row, m.n_inside, m.n_inside_strict, m.min_sep_T,
              m.min_clearance_world, m.max_s, m.max_dzeta);
   if (obstacles_)
-    fmt::print(timeseries_.handle, ",{}", m.min_clearance_obstacles);  // inf: none within reach
+    fmt::print(timeseries_.handle, ",{},{}", m.min_clearance_obstacles,
+               m.min_clearance_obstacles_fcl);  // inf: none within reach
   std::fputs("\n", timeseries_.handle);
   if (!write_robots_) return;
   const ControllerData& c = sim.controller();
@@ -245,6 +249,9 @@ std::string Verdict(const RunSummary& s, const std::string& out_dir) {
   if (s.has_obstacles)
     text += fmt::format("  min obstacle clearance {:.4g} m (controller, analytic; r = {:.4g} m)\n",
                         s.min_clearance_obstacles, s.obstacle_safe_clearance);
+  if (s.has_obstacles)
+    text += fmt::format("  min obstacle clearance {:.4g} m (FCL narrowphase); contact steps: {}\n",
+                        s.min_clearance_obstacles_fcl, s.obstacle_collision_steps);
   text += fmt::format("  final max |s| = {:.3g} m/s, max |dzeta| = {:.3g}\n", s.final_max_s,
                       s.final_max_dzeta);
   text += fmt::format("  {} steps in {:.3f} s wall ({:.1f}x real time)\n", s.steps, s.wall_seconds,

@@ -62,7 +62,8 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
   options.dt = scene.dt;
   options.gravity = scene.physics.gravity;
   options.contacts = scene.physics.contacts;
-  world_ = std::make_unique<BulletWorld>(options, bodies);
+  // the obstacles are Bullet bodies too (static or kinematic), so contact with them is physical
+  world_ = std::make_unique<BulletWorld>(options, bodies, scene.controller.obstacles.obstacles);
 
   // the world monitor measures every pair closer than one robot diameter exactly (so any
   // contact is found; farther pairs count as "at least the margin"); the T-space monitor every
@@ -71,6 +72,13 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& sim_options)
       std::make_unique<SeparationMonitor>(radii, std::max(2.0 * MaxRadius(scene), 1e-3));
   t_monitor_ =
       std::make_unique<SeparationMonitor>(std::vector<double>(n, 0.0), MaxSensingRadius(scene));
+  // the obstacle monitor measures every robot-obstacle pair within the barrier's sensing
+  // clearance R exactly (R > r, so a clearance at or below r cannot be missed)
+  if (!scene.controller.obstacles.empty()) {
+    const ObstacleGains& gains = scene.controller.obstacles.gains;
+    obstacle_monitor_ = std::make_unique<ObstacleMonitor>(scene.controller.obstacles.obstacles,
+                                                          radii, std::max(gains.R, gains.r));
+  }
   disturbance_ = MakeDisturbances(scene.disturbance, n, scene.dim, DeriveSeed(scene.seed, 0xd157));
   ctrl_ = MakeControllerData(scene.controller);
   x_.resize(n);
@@ -99,6 +107,21 @@ Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x,
   out.min_clearance_world = world.min_clearance;
   out.clearance_exact = world.exact;
   out.penetrating_pairs = world.penetrating_pairs;
+  if (obstacle_monitor_) {
+    // FCL's narrowphase on the real shapes, independent of the controller's analytic distance
+    const ObstacleClearanceReport obstacles = obstacle_monitor_->Check(x, t);
+    if (obstacles.exact) out.min_clearance_obstacles_fcl = obstacles.min_clearance;
+    out.obstacle_contact_pairs = obstacles.contact_pairs;
+    const double r = scene_.controller.obstacles.gains.r;
+    if (obstacles.exact && obstacles.min_clearance <= r) {
+      const int k = obstacles.obstacle;
+      reason = "robot " + std::to_string(obstacles.robot) + " came within " + Format(r) +
+               " m of obstacle " + std::to_string(k) + " (" +
+               ObstacleShapeName(scene_.controller.obstacles.obstacles[k].shape) + "): clearance " +
+               Format(obstacles.min_clearance) + " m (FCL) at t = " + Format(t) + " s";
+      return out;
+    }
+  }
   RegionFrame frame;
   try {
     frame = EvaluateMotion(scene_.controller.motion, t);
@@ -136,6 +159,8 @@ bool Simulation::Step() {
   metrics_.min_clearance_world = separation_.min_clearance_world;
   metrics_.clearance_exact = separation_.clearance_exact;
   metrics_.penetrating_pairs = separation_.penetrating_pairs;
+  metrics_.min_clearance_obstacles_fcl = separation_.min_clearance_obstacles_fcl;
+  metrics_.obstacle_contact_pairs = separation_.obstacle_contact_pairs;
   metrics_fresh_ = true;
   return !stop_reason_;
 }
@@ -207,7 +232,8 @@ bool Simulation::ControlAndPhysics() {
       check();
   }
 
-  // step Bullet and read the new state
+  // step Bullet (the moving obstacles placed at t) and read the new state
+  world_->PlaceObstacles(t);
   world_->ApplyForces(force_);
   world_->Step();
   ++step_;
@@ -302,6 +328,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
         summary.min_clearance_exact = m.clearance_exact;
       }
       summary.collision_steps += m.penetrating_pairs > 0;
+      summary.min_clearance_obstacles_fcl =
+          std::min(summary.min_clearance_obstacles_fcl, m.min_clearance_obstacles_fcl);
+      summary.obstacle_collision_steps += m.obstacle_contact_pairs > 0;
       summary.max_adaptation_step_ratio =
           std::max(summary.max_adaptation_step_ratio, m.adaptation_step_ratio);
       if (!warned_adaptation && m.adaptation_step_ratio > 2.0) {
@@ -329,6 +358,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
     summary.min_clearance_world = final_sep.min_clearance_world;
     summary.min_clearance_exact = final_sep.clearance_exact;
   }
+  summary.min_clearance_obstacles_fcl =
+      std::min(summary.min_clearance_obstacles_fcl, final_sep.min_clearance_obstacles_fcl);
+  summary.obstacle_collision_steps += final_sep.obstacle_contact_pairs > 0;
   summary.final_max_violation = last.max_violation;
   summary.final_max_row = last.max_row;
   summary.final_n_inside = last.n_inside;
@@ -351,6 +383,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   } else if (summary.collision_steps > 0) {
     summary.failure_reason =
         "robots physically collided in " + std::to_string(summary.collision_steps) + " steps (FCL)";
+  } else if (summary.obstacle_collision_steps > 0) {
+    summary.failure_reason = "robots touched obstacles in " +
+                             std::to_string(summary.obstacle_collision_steps) + " steps (FCL)";
   } else if (!(summary.min_sep_T > summary.safe_distance_r)) {
     summary.failure_reason = "minimum T-space separation " + Format(summary.min_sep_T) +
                              " not above the safe distance r";

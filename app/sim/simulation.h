@@ -17,6 +17,7 @@
 #include "core/controller.h"
 #include "core/disturbance.h"
 #include "physics/bullet_world.h"
+#include "physics/obstacle_monitor.h"
 #include "physics/separation_monitor.h"
 #include "scenes/scene.h"
 
@@ -41,6 +42,10 @@ struct StepMetrics {
   /// smallest robot-obstacle clearance the controller sensed (analytic distance minus robot
   /// radius), m; +inf when no robot is within reach of an obstacle (docs/obstacles.md)
   double min_clearance_obstacles = std::numeric_limits<double>::infinity();
+  /// the same, measured independently by FCL's narrowphase on the real shapes (ObstacleMonitor),
+  /// m; +inf when no robot is within the monitor's margin
+  double min_clearance_obstacles_fcl = std::numeric_limits<double>::infinity();
+  int obstacle_contact_pairs = 0;  ///< robot-obstacle pairs in contact (FCL clearance <= 0)
 };
 
 /// What a finished (or stopped) run reports: the keys of summary.json.
@@ -70,7 +75,9 @@ struct RunSummary {
   bool has_obstacles = false;  ///< the scene has obstacles (the two keys below are written)
   double min_clearance_obstacles = std::numeric_limits<double>::infinity();  ///< over the run, m
   double obstacle_safe_clearance = 0.0;  ///< controller.obstacle.r, m
-  bool completed = false;                ///< ran for the whole duration
+  double min_clearance_obstacles_fcl = std::numeric_limits<double>::infinity();  ///< FCL, m
+  long obstacle_collision_steps = 0;  ///< checked steps with a robot-obstacle contact (FCL)
+  bool completed = false;             ///< ran for the whole duration
   bool success = false;
   std::optional<std::string> failure_reason;
   std::vector<std::string> warnings;
@@ -111,6 +118,8 @@ class Simulation {
     double min_clearance_world = std::numeric_limits<double>::infinity();
     bool clearance_exact = false;
     int penetrating_pairs = 0;
+    double min_clearance_obstacles_fcl = std::numeric_limits<double>::infinity();
+    int obstacle_contact_pairs = 0;
   };
   const Separation& separation() const { return separation_; }
   /// Measures the separation of the current state (after the last step): the final state of
@@ -131,6 +140,7 @@ class Simulation {
   ParallelFor parallel_ = SerialFor;
   std::unique_ptr<BulletWorld> world_;
   std::unique_ptr<SeparationMonitor> world_monitor_, t_monitor_;
+  std::unique_ptr<ObstacleMonitor> obstacle_monitor_;  // null without obstacles
   std::vector<RobotDisturbance> disturbance_;
   ControllerData ctrl_;
   std::vector<Vec3> x_, v_, x_step_, v_step_, tau_d_, force_, T_after_;
