@@ -131,7 +131,8 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   options.dt = scene.dt;
   options.gravity = scene.physics.gravity;
   options.contacts = scene.physics.contacts;
-  world_ = std::make_unique<BulletWorld>(options, bodies);
+  // the obstacles are Bullet bodies too (static or kinematic), so contact with them is physical
+  world_ = std::make_unique<BulletWorld>(options, bodies, scene.controller.obstacles.obstacles);
 
   // the world monitor measures every pair closer than one robot diameter exactly (so any
   // contact is found; farther pairs count as "at least the margin"); the T-space monitor every
@@ -140,6 +141,13 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
       std::make_unique<SeparationMonitor>(radii, std::max(2.0 * MaxRadius(scene), 1e-3));
   t_monitor_ =
       std::make_unique<SeparationMonitor>(std::vector<double>(n, 0.0), MaxSensingRadius(scene));
+  // the obstacle monitor measures every robot-obstacle pair within the barrier's sensing
+  // clearance R exactly (R > r, so a clearance at or below r cannot be missed)
+  if (!scene.controller.obstacles.empty()) {
+    const ObstacleGains& gains = scene.controller.obstacles.gains;
+    obstacle_monitor_ = std::make_unique<ObstacleMonitor>(scene.controller.obstacles.obstacles,
+                                                          radii, std::max(gains.R, gains.r));
+  }
   disturbance_ = MakeDisturbances(scene.disturbance, n, scene.dim, DeriveSeed(scene.seed, 0xd157));
   ctrl_ = MakeControllerData(scene.controller);
   x_.resize(n);
@@ -174,6 +182,21 @@ Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x,
   out.min_clearance_world = world.min_clearance;
   out.clearance_exact = world.exact;
   out.penetrating_pairs = world.penetrating_pairs;
+  if (obstacle_monitor_) {
+    // FCL's narrowphase on the real shapes, independent of the controller's analytic distance
+    const ObstacleClearanceReport obstacles = obstacle_monitor_->Check(x, t);
+    if (obstacles.exact) out.min_clearance_obstacles_fcl = obstacles.min_clearance;
+    out.obstacle_contact_pairs = obstacles.contact_pairs;
+    const double r = scene_.controller.obstacles.gains.r;
+    if (obstacles.exact && obstacles.min_clearance <= r) {
+      const int k = obstacles.obstacle;
+      reason = "robot " + std::to_string(obstacles.robot) + " came within " + Format(r) +
+               " m of obstacle " + std::to_string(k) + " (" +
+               ObstacleShapeName(scene_.controller.obstacles.obstacles[k].shape) + "): clearance " +
+               Format(obstacles.min_clearance) + " m (FCL) at t = " + Format(t) + " s";
+      return out;
+    }
+  }
   RegionFrame frame;
   try {
     frame = EvaluateMotion(scene_.controller.motion, t);
@@ -217,6 +240,15 @@ bool Simulation::PrepareControl() {
                        " and " + std::to_string(ctrl_.min_sep_pair[1]) +
                        " within the safe distance in T space (" + Format(ctrl_.min_sep_T) +
                        ") at t = " + Format(t) + " s";
+    return false;
+  }
+  if (ctrl_.obstacles.violated) {
+    const int k = ctrl_.obstacles.min_obstacle;
+    control_failure_ = "robot " + std::to_string(ctrl_.obstacles.min_robot) + " came within " +
+                       Format(model.obstacles.gains.r) + " m of obstacle " + std::to_string(k) +
+                       " (" + ObstacleShapeName(model.obstacles.obstacles[k].shape) +
+                       "): clearance " + Format(ctrl_.obstacles.min_clearance) +
+                       " m at t = " + Format(t) + " s";
     return false;
   }
   clock.Lap(Stage::kController);
@@ -299,6 +331,8 @@ bool Simulation::Advance() {
   metrics_.clearance_exact = separation_.clearance_exact;
   metrics_.penetrating_pairs = separation_.penetrating_pairs;
   metrics_.separation_checked = checked;
+  metrics_.min_clearance_obstacles_fcl = separation_.min_clearance_obstacles_fcl;
+  metrics_.obstacle_contact_pairs = separation_.obstacle_contact_pairs;
   metrics_fresh_ = true;
   return !stop_reason_;
 }
@@ -340,9 +374,10 @@ void Simulation::RunMonitors() {
 }
 
 bool Simulation::StepPhysics() {
-  // step Bullet and read the new state
+  // step Bullet (the moving obstacles placed at the step's start time) and read the new state
   StageClock clock(stage_seconds_);
   const int n = scene_.n_robots();
+  world_->PlaceObstacles(time_);
   world_->ApplyForces(force_);
   world_->Step();
   ++step_;
@@ -406,6 +441,8 @@ void Simulation::UpdateMetrics() {
   std::copy(tau_applied_.begin(), tau_applied_.end(), tau_previous_.begin());
   has_previous_input_ = true;
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
+  if (!scene_.controller.obstacles.empty())
+    m.min_clearance_obstacles = ctrl_.obstacles.min_clearance;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
   clock.Lap(Stage::kMetrics);
 }
@@ -427,6 +464,8 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   summary.min_sep_T_controller = std::numeric_limits<double>::infinity();
   summary.min_clearance_world = std::numeric_limits<double>::infinity();
 
+  summary.has_obstacles = !scene.controller.obstacles.empty();
+  summary.obstacle_safe_clearance = scene.controller.obstacles.gains.r;
   Simulation sim(scene, options);
   const long total = scene.steps();
   std::optional<double> last_not_inside, last_not_inside_strict;
@@ -440,6 +479,10 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   long saturated_robot_steps = 0, robot_steps = 0, longest_run = 0;
   while (sim.step_index() < total) {
     const bool ok = sim.Step();
+    // the controller's obstacle clearance of the step, also of a step that stopped on it
+    if (summary.has_obstacles && sim.controller().obstacles.clearance.size() > 0)
+      summary.min_clearance_obstacles =
+          std::min(summary.min_clearance_obstacles, sim.controller().obstacles.min_clearance);
     if (sim.step_metrics_fresh()) {
       const StepMetrics& m = sim.metrics();
       last = m;
@@ -469,6 +512,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
       // once per checked step: with monitor.check_every = k the monitors' figures are held
       // over the k - 1 unchecked steps and would otherwise count k times
       summary.collision_steps += m.separation_checked && m.penetrating_pairs > 0;
+      summary.min_clearance_obstacles_fcl =
+          std::min(summary.min_clearance_obstacles_fcl, m.min_clearance_obstacles_fcl);
+      summary.obstacle_collision_steps += m.separation_checked && m.obstacle_contact_pairs > 0;
       summary.max_adaptation_step_ratio =
           std::max(summary.max_adaptation_step_ratio, m.adaptation_step_ratio);
       if (!warned_adaptation && m.adaptation_step_ratio > 2.0) {
@@ -504,6 +550,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
     summary.min_clearance_world = final_sep.min_clearance_world;
     summary.min_clearance_exact = final_sep.clearance_exact;
   }
+  summary.min_clearance_obstacles_fcl =
+      std::min(summary.min_clearance_obstacles_fcl, final_sep.min_clearance_obstacles_fcl);
+  summary.obstacle_collision_steps += final_sep.obstacle_contact_pairs > 0;
   summary.final_max_violation = last.max_violation;
   summary.final_max_row = last.max_row;
   summary.final_n_inside = last.n_inside;
@@ -526,6 +575,9 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
   } else if (summary.collision_steps > 0) {
     summary.failure_reason =
         "robots physically collided in " + std::to_string(summary.collision_steps) + " steps (FCL)";
+  } else if (summary.obstacle_collision_steps > 0) {
+    summary.failure_reason = "robots touched obstacles in " +
+                             std::to_string(summary.obstacle_collision_steps) + " steps (FCL)";
   } else if (!(summary.min_sep_T > summary.safe_distance_r)) {
     summary.failure_reason = "minimum T-space separation " + Format(summary.min_sep_T) +
                              " not above the safe distance r";
