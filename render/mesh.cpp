@@ -21,7 +21,7 @@ constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
 
 }  // namespace
 
-TriangleMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
+RenderMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
                                int cells_along_longest) {
   if (region.dim != 3) throw std::invalid_argument("TriangulateRegion: region must be 3D");
   if (t_box.Empty()) throw std::invalid_argument("TriangulateRegion: empty box");
@@ -57,7 +57,7 @@ TriangleMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
 
   // vertices are shared between triangles: one per (grid edge, row that shades it), so a
   // crease between two rows (or the box cut) keeps a sharp normal on each side
-  TriangleMesh mesh;
+  RenderMesh mesh;
   std::unordered_map<uint64_t, uint32_t> shared;
   const uint64_t row_slots = region.rows.size() + 1;  // + the box cut
   struct Cut {

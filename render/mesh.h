@@ -13,7 +13,7 @@ namespace rt {
 
 /// Triangles with per-vertex normals. Indexed when `indices` is non-empty, else every three
 /// consecutive vertices form a triangle. Counter-clockwise seen from outside (the normal side).
-struct TriangleMesh {
+struct RenderMesh {
   std::vector<Eigen::Vector3f> positions;
   std::vector<Eigen::Vector3f> normals;
   std::vector<uint32_t> indices;
@@ -28,7 +28,7 @@ struct TriangleMesh {
 /// half-space, an outside row) still gets a closed surface. Indexed; a vertex's normal is the
 /// gradient in T space (a covector: world normal = A^T n) of the row shading its triangles, so
 /// creases between rows stay sharp; the box cut uses face normals.
-TriangleMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
+RenderMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
                                int cells_along_longest = 64);
 
 }  // namespace rt

@@ -484,7 +484,7 @@ struct GpuMesh {
   bool indexed = false;
 };
 
-void Upload(const Gl& gl, const TriangleMesh& mesh, GpuMesh& out) {
+void Upload(const Gl& gl, const RenderMesh& mesh, GpuMesh& out) {
   if (out.vao == 0) {
     gl.GenVertexArrays(1, &out.vao);
     gl.GenBuffers(1, &out.vbo);

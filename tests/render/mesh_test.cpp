@@ -14,7 +14,7 @@
 namespace rt {
 namespace {
 
-double Area(const TriangleMesh& mesh) {
+double Area(const RenderMesh& mesh) {
   double area = 0.0;
   for (size_t t = 0; t < mesh.indices.size(); t += 3) {
     const Eigen::Vector3f& a = mesh.positions[mesh.indices[t]];
@@ -26,7 +26,7 @@ double Area(const TriangleMesh& mesh) {
 }
 
 /// True when every edge is used by exactly two triangles, once in each direction.
-bool ClosedAndConsistent(const TriangleMesh& mesh) {
+bool ClosedAndConsistent(const RenderMesh& mesh) {
   std::map<std::pair<uint32_t, uint32_t>, int> directed;
   for (size_t t = 0; t < mesh.indices.size(); t += 3)
     for (int e = 0; e < 3; ++e) ++directed[{mesh.indices[t + e], mesh.indices[t + (e + 1) % 3]}];
@@ -40,7 +40,7 @@ bool ClosedAndConsistent(const TriangleMesh& mesh) {
 
 /// Closed with consistent winding when vertices are compared by position (vertices split
 /// along a crease share a position): every edge is walked as often forwards as backwards.
-bool ClosedByPosition(const TriangleMesh& mesh) {
+bool ClosedByPosition(const RenderMesh& mesh) {
   using Key = std::array<float, 3>;
   std::map<std::pair<Key, Key>, int> balance;
   for (size_t t = 0; t < mesh.indices.size(); t += 3)
@@ -60,7 +60,7 @@ bool ClosedByPosition(const TriangleMesh& mesh) {
 }
 
 /// Every triangle's face normal points along its vertices' normals (outward), slivers aside.
-bool FacesOutward(const TriangleMesh& mesh) {
+bool FacesOutward(const RenderMesh& mesh) {
   for (size_t t = 0; t < mesh.indices.size(); t += 3) {
     const Eigen::Vector3f& a = mesh.positions[mesh.indices[t]];
     const Eigen::Vector3f& b = mesh.positions[mesh.indices[t + 1]];
@@ -76,7 +76,7 @@ bool FacesOutward(const TriangleMesh& mesh) {
 
 TEST(TriangulateRegion, SphereIsClosedRoundAndOutward) {
   Region sphere{3, {MakeEllipsoid(Vec3(1, 0, 0), Vec3(1, 1, 1))}};
-  const TriangleMesh mesh = TriangulateRegion(sphere, RegionTBox(sphere), 40);
+  const RenderMesh mesh = TriangulateRegion(sphere, RegionTBox(sphere), 40);
   ASSERT_GT(mesh.TriangleCount(), 1000u);
   const double h = 2.0 / 40;
   for (const auto& p : mesh.positions)
@@ -95,7 +95,7 @@ TEST(TriangulateRegion, HalfSpaceCutsWithASharpFlatFace) {
   Region cut{3,
              {MakeEllipsoid(Vec3::Zero(), Vec3(1, 1, 1)),
               MakeHalfSpace(Vec3::Zero(), Vec3::UnitZ(), 0.5)}};
-  const TriangleMesh mesh = TriangulateRegion(cut, RegionTBox(cut), 40);
+  const RenderMesh mesh = TriangulateRegion(cut, RegionTBox(cut), 40);
   int flat = 0;
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     EXPECT_LE(mesh.positions[i].z(), 0.5 + 1e-5);
@@ -118,7 +118,7 @@ TEST(TriangulateRegion, UnboundedRegionIsClosedByTheBox) {
   WorldBox box;
   box.Extend(Vec3(-1, -1, -1));
   box.Extend(Vec3(1, 1, 1));
-  const TriangleMesh mesh = TriangulateRegion(half, box, 20);
+  const RenderMesh mesh = TriangulateRegion(half, box, 20);
   ASSERT_GT(mesh.TriangleCount(), 0u);
   for (const auto& p : mesh.positions) {
     EXPECT_LE(p.x(), 1e-5);
