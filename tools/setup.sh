@@ -6,10 +6,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git clang-format
   libeigen3-dev libbullet-dev libfcl-dev libyaml-cpp-dev libosmesa6-dev libpng-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
-  libfmt-dev libnanoflann-dev libopenmpi-dev openmpi-bin ffmpeg python3 python3-matplotlib
+  libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libfmt-dev
+  libgmock-dev  # not used by our tests, but the GTest CMake package of Debian names its files
+  libopenmpi-dev openmpi-bin ffmpeg python3 python3-matplotlib
   python3-numpy python3-dev pybind11-dev python3-pybind11 python3-pytest
   libssl-dev  # SHA-256 of run-directory manifests (app/common/output_writer.cpp)
 )
