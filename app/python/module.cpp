@@ -91,6 +91,7 @@ class PySimulation {
     sim_ = std::make_unique<Simulation>(*scene_, options);
     if (out) {
       recorder_ = std::make_unique<RunRecorder>(*out, *scene_, robots_csv);
+      run_id_ = recorder_->run_id();
       out_dir_ = *out;
     }
   }
@@ -159,7 +160,9 @@ class PySimulation {
     return out;
   }
 
-  std::string SummaryJsonText() const { return SummaryJson(CurrentSummary()); }
+  std::string SummaryJsonText() const {
+    return SummaryJson(CurrentSummary(), run_id_);  // run_id_: empty without a run directory
+  }
 
   RunSummary CurrentSummary() const {
     if (finished_) return final_summary_;
@@ -210,6 +213,7 @@ class PySimulation {
   std::unique_ptr<Simulation> sim_;
   RunTally tally_;
   std::unique_ptr<RunRecorder> recorder_;
+  std::string run_id_;  // the run directory's run id (summary.json), empty without one
   std::string out_dir_;
   double wall_ = 0.0, recording_ = 0.0;
   bool finished_ = false;
@@ -221,15 +225,13 @@ class PySimulation {
 std::string RunSceneJson(const ScenePtr& scene, const std::optional<std::string>& out,
                          bool robots_csv) {
   py::gil_scoped_release release;
-  RunSummary summary;
   if (out) {
     RunRecorder recorder(*out, *scene, robots_csv);
-    summary = RunScene(*scene, {&recorder});
+    const RunSummary summary = RunScene(*scene, {&recorder});
     recorder.Finish(summary);
-  } else {
-    summary = RunScene(*scene);
+    return SummaryJson(summary, recorder.run_id());  // exactly the written summary.json
   }
-  return SummaryJson(summary);
+  return SummaryJson(RunScene(*scene));
 }
 
 /// `regiontrack batch` into `out`: what it prints on stderr, and its exit status.

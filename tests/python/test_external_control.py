@@ -11,7 +11,7 @@ from conftest import scene_path
 
 pytestmark = pytest.mark.skipif(not rt.has_external_control,
                                 reason="this build's Simulation has no external-control API")
-WALL_CLOCK = {"wall_seconds", "realtime_factor", "stage_seconds"}  # not reproducible
+WALL_CLOCK = {"wall_seconds", "realtime_factor", "stage_seconds", "run_id"}  # not reproducible (run_id: one per run)
 
 
 def without_wall_clock(summary):

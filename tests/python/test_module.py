@@ -14,7 +14,7 @@ from conftest import ROOT, scene_path
 TIMESERIES_COLUMNS = ["t", "max_tau", "mean_tau", "max_violation", "max_row", "n_inside",
                       "n_inside_strict", "min_sep_T", "min_clearance_world", "max_s", "max_dzeta",
                       "max_tau_applied", "n_saturated"]
-WALL_CLOCK = {"wall_seconds", "realtime_factor", "stage_seconds"}  # not reproducible
+WALL_CLOCK = {"wall_seconds", "realtime_factor", "stage_seconds", "run_id"}  # not reproducible (run_id: one per run)
 
 
 def without_wall_clock(summary):
