@@ -37,6 +37,9 @@ target_include_directories(regiontrack_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(regiontrack_options INTERFACE REGIONTRACK_VERSION="${PROJECT_VERSION}"
                                                          REGIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# before the subdirectories: their install rules use CMAKE_INSTALL_LIBDIR and friends
+include(GNUInstallDirs)
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
