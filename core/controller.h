@@ -23,13 +23,16 @@
 ///
 /// Discrete adaptive law, stable by design. The input is held over each step of length dt. With
 /// the explicit order (tau_k from theta_hat_k, then update), the sampled loop of s and the
-/// parameter error has determinant 1 - k_s dt / M + k_theta |Y|^2 dt^2 / M, so it grows as
-/// soon as k_theta |Y|^2 dt > k_s: exactly what happens when the quadratic potential makes
-/// Y large far from the region. Using theta_hat_{k+1} = theta_hat_k - dt k_theta Y_k^T s_k in
-/// tau_k (semi-implicit, symplectic Euler) cancels that term: the determinant becomes
-/// 1 - k_s dt / M < 1 for every Y, and the remaining condition is the much weaker
-///   k_theta |Y|^2 dt^2 / M < 4 - 2 k_s dt / M,
-/// which the simulator monitors (it knows the true M) and reports as `adaptation_step_ratio`.
+/// parameter error has determinant 1 - (k_s + eta) dt / M + k_theta |Y|^2 dt^2 / M (the true
+/// damping eta adds to the sliding gain), so it grows as soon as k_theta |Y|^2 dt > k_s + eta:
+/// exactly what happens when the quadratic potential makes Y large far from the region. Using
+/// theta_hat_{k+1} = theta_hat_k - dt k_theta Y_k^T s_k in tau_k (semi-implicit, symplectic
+/// Euler) cancels that term: the determinant becomes 1 - (k_s + eta) dt / M < 1 for every Y,
+/// and the remaining condition is the much weaker
+///   k_theta |Y|^2 dt^2 / M < 4 - 2 (k_s + eta) dt / M,
+/// which the simulator monitors (it knows the true M) and reports as `adaptation_step_ratio`
+/// (with the Frobenius norm of Y, which bounds its largest singular value: conservative).
+/// docs/controller.md derives both orders.
 /// delta is integrated exactly (delta_{k+1} = delta_k exp(-k_delta dt)).
 ///
 /// Actuator limits (docs/saturation.md). The plant receives sat(tau) = tau min(1, F / |tau|)
