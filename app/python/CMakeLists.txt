@@ -30,7 +30,7 @@ endforeach()
 
 set(REGIONTRACK_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "importable build directory")
 # NO_EXTRAS: no LTO (the libraries are not LTO objects; a plain link is much faster)
-pybind11_add_module(_regiontrack NO_EXTRAS module.cpp run_tally.cpp)
+pybind11_add_module(_regiontrack NO_EXTRAS module.cpp)
 if(TARGET regiontrack_render)
   target_sources(_regiontrack PRIVATE frame_snapshot.cpp)
   target_link_libraries(_regiontrack PRIVATE fmt::fmt)

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "app/output/run_outputs.h"
-#include "app/python/run_tally.h"
+#include "app/sim/run_tally.h"
 #include "app/sim/scene_checks.h"
 #include "app/sim/simulation.h"
 #include "app/study/batch.h"
@@ -75,8 +75,8 @@ bool ExternalStep(Sim& sim, const std::vector<Vec3>& tau) {
 
 constexpr bool kHasExternalControl = HasExternalControl<Simulation>;
 
-/// A Simulation driven from Python step by step, keeping the figures RunScene keeps (RunTally)
-/// and optionally writing a run directory as `regiontrack run` does.
+/// A Simulation driven from Python step by step, keeping the figures RunScene keeps (the same
+/// RunTally, app/sim/run_tally.h) and optionally writing a run directory as `regiontrack run` does.
 class PySimulation {
  public:
   PySimulation(ScenePtr scene, bool external_control, const std::optional<std::string>& out,
@@ -108,8 +108,8 @@ class PySimulation {
       ok = sim_->Step();
     if (sim_->step_metrics_fresh()) last_tau_ = sim_->applied_input();
     wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    tally_.OnStep(*sim_);
     if (sim_->step_metrics_fresh()) {
-      tally_.Observe(*sim_);
       if (recorder_) {
         const auto recording = std::chrono::steady_clock::now();
         recorder_->OnStep(*sim_);
@@ -166,9 +166,7 @@ class PySimulation {
 
   RunSummary CurrentSummary() const {
     if (finished_) return final_summary_;
-    RunSummary s = tally_.Partial(*sim_, wall_);
-    s.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_;
-    return s;
+    return tally_.Partial(*sim_, wall_, recording_);
   }
 
   py::dict Metrics() const {
@@ -202,8 +200,7 @@ class PySimulation {
   void Finish() {
     finished_ = true;
     if (recorder_) recorder_->OnEnd(*sim_);  // as RunScene: observers hear of the end first
-    final_summary_ = tally_.Final(*sim_, wall_);
-    final_summary_.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_;
+    final_summary_ = tally_.Finish(*sim_, wall_, recording_);
     if (recorder_) recorder_->Finish(final_summary_);
     recorder_.reset();
   }

@@ -1,5 +1,7 @@
 #include "app/sim/simulation.h"
 
+#include "app/sim/run_tally.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -447,143 +449,37 @@ void Simulation::UpdateMetrics() {
   clock.Lap(Stage::kMetrics);
 }
 
-RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
-                    const SimulationOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  RunSummary summary;
-  summary.scene = scene.name;
-  summary.controller = ControllerName(scene.controller.kind);
-  summary.dim = scene.dim;
-  summary.n_robots = scene.n_robots();
-  summary.duration = scene.duration;
-  summary.dt = scene.dt;
-  summary.seed = scene.seed;
-  summary.inside_tolerance = scene.inside_tolerance;
-  summary.safe_distance_r = MinSafeDistance(scene);
-  summary.min_sep_T = std::numeric_limits<double>::infinity();
-  summary.min_sep_T_controller = std::numeric_limits<double>::infinity();
-  summary.min_clearance_world = std::numeric_limits<double>::infinity();
+namespace {
 
-  summary.has_obstacles = !scene.controller.obstacles.empty();
-  summary.obstacle_safe_clearance = scene.controller.obstacles.gains.r;
-  Simulation sim(scene, options);
-  const long total = scene.steps();
-  std::optional<double> last_not_inside, last_not_inside_strict;
-  bool warned_adaptation = false;
+/// Steps `sim` to its end or to a stop, the tally and the observers after every step whose
+/// metrics are fresh; returns the observers' wall seconds.
+double StepToEnd(Simulation& sim, RunTally& tally, const std::vector<RunObserver*>& observers) {
+  const long total = sim.scene().steps();
   double recording_seconds = 0.0;
-  StepMetrics last;
-  last.max_row = 0.0;
-  for (const RobotGains& g : scene.controller.gains)
-    summary.actuator_limited = summary.actuator_limited || std::isfinite(g.max_force);
-  std::vector<long> saturated_run(scene.n_robots(), 0);  // current episode per robot, steps
-  long saturated_robot_steps = 0, robot_steps = 0, longest_run = 0;
   while (sim.step_index() < total) {
     const bool ok = sim.Step();
-    // the controller's obstacle clearance of the step, also of a step that stopped on it
-    if (summary.has_obstacles && sim.controller().obstacles.clearance.size() > 0)
-      summary.min_clearance_obstacles =
-          std::min(summary.min_clearance_obstacles, sim.controller().obstacles.min_clearance);
+    tally.OnStep(sim);
     if (sim.step_metrics_fresh()) {
-      const StepMetrics& m = sim.metrics();
-      last = m;
-      summary.peak_tau_applied = std::max(summary.peak_tau_applied, m.max_tau_applied);
-      summary.peak_tau_jump = std::max(summary.peak_tau_jump, m.max_tau_jump);
-      summary.tau_jump_steps += m.max_tau_jump > kTauJumpThreshold;
-      saturated_robot_steps += m.n_saturated;
-      robot_steps += summary.n_robots;
-      if (summary.actuator_limited)
-        for (int i = 0; i < summary.n_robots; ++i) {
-          saturated_run[i] = sim.saturated()[i] ? saturated_run[i] + 1 : 0;
-          longest_run = std::max(longest_run, saturated_run[i]);
-        }
-      if (m.max_tau > summary.peak_tau_norm) {
-        summary.peak_tau_norm = m.max_tau;
-        summary.peak_tau_time = m.time;
-      }
-      if (m.n_inside < summary.n_robots) last_not_inside = m.time;
-      if (m.n_inside_strict < summary.n_robots) last_not_inside_strict = m.time;
-      summary.min_sep_T = std::min(summary.min_sep_T, m.min_sep_T);
-      summary.min_sep_T_controller =
-          std::min(summary.min_sep_T_controller, sim.controller().min_sep_T);
-      if (m.min_clearance_world < summary.min_clearance_world) {
-        summary.min_clearance_world = m.min_clearance_world;
-        summary.min_clearance_exact = m.clearance_exact;
-      }
-      // once per checked step: with monitor.check_every = k the monitors' figures are held
-      // over the k - 1 unchecked steps and would otherwise count k times
-      summary.collision_steps += m.separation_checked && m.penetrating_pairs > 0;
-      summary.min_clearance_obstacles_fcl =
-          std::min(summary.min_clearance_obstacles_fcl, m.min_clearance_obstacles_fcl);
-      summary.obstacle_collision_steps += m.separation_checked && m.obstacle_contact_pairs > 0;
-      summary.max_adaptation_step_ratio =
-          std::max(summary.max_adaptation_step_ratio, m.adaptation_step_ratio);
-      if (!warned_adaptation && m.adaptation_step_ratio > 2.0) {
-        warned_adaptation = true;
-        summary.warnings.push_back("adaptation step ratio k_theta |Y|^2 dt^2 / M reached " +
-                                   Format(m.adaptation_step_ratio) + " at t = " + Format(m.time) +
-                                   " s (the discrete adaptive law is stable below about 4)");
-      }
       const Clock::time_point recording = Clock::now();
       for (RunObserver* o : observers) o->OnStep(sim);
       recording_seconds += std::chrono::duration<double>(Clock::now() - recording).count();
     }
     if (!ok) break;
   }
-  const auto end = std::chrono::steady_clock::now();
+  return recording_seconds;
+}
 
+}  // namespace
+
+RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
+                    const SimulationOptions& options) {
+  const Clock::time_point start = Clock::now();
+  RunTally tally(scene);
+  Simulation sim(scene, options);
+  const double recording_seconds = StepToEnd(sim, tally, observers);
+  const double wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   for (RunObserver* o : observers) o->OnEnd(sim);
-  summary.saturated_fraction =
-      robot_steps > 0 ? static_cast<double>(saturated_robot_steps) / robot_steps : 0.0;
-  summary.longest_saturation_s = static_cast<double>(longest_run) * scene.dt;
-  summary.steps = sim.step_index();
-  summary.stage_seconds = sim.stage_seconds();
-  summary.stage_seconds[static_cast<int>(Stage::kRecording)] = recording_seconds;
-  summary.wall_seconds = std::chrono::duration<double>(end - start).count();
-  summary.realtime_factor = summary.wall_seconds > 0.0 ? sim.time() / summary.wall_seconds : 0.0;
-  summary.completed = !sim.stop_reason() && sim.step_index() >= total;
-  // the separation of the final state, which no step checked
-  if (summary.completed) sim.CheckFinalSeparation();
-  if (sim.stop_reason()) summary.completed = false;
-  const Simulation::Separation& final_sep = sim.separation();
-  summary.min_sep_T = std::min(summary.min_sep_T, final_sep.min_sep_T);
-  if (final_sep.min_clearance_world < summary.min_clearance_world) {
-    summary.min_clearance_world = final_sep.min_clearance_world;
-    summary.min_clearance_exact = final_sep.clearance_exact;
-  }
-  summary.min_clearance_obstacles_fcl =
-      std::min(summary.min_clearance_obstacles_fcl, final_sep.min_clearance_obstacles_fcl);
-  summary.obstacle_collision_steps += final_sep.obstacle_contact_pairs > 0;
-  summary.final_max_violation = last.max_violation;
-  summary.final_max_row = last.max_row;
-  summary.final_n_inside = last.n_inside;
-  summary.final_n_inside_strict = last.n_inside_strict;
-  summary.final_max_s = last.max_s;
-  summary.final_max_dzeta = last.max_dzeta;
-  if (summary.completed && last.n_inside == summary.n_robots)
-    summary.time_all_inside = last_not_inside ? *last_not_inside + scene.dt : 0.0;
-  if (summary.completed && last.n_inside_strict == summary.n_robots)
-    summary.time_all_inside_strict =
-        last_not_inside_strict ? *last_not_inside_strict + scene.dt : 0.0;
-
-  // verdict
-  if (sim.stop_reason()) {
-    summary.failure_reason = "stopped: " + *sim.stop_reason();
-  } else if (!summary.time_all_inside) {
-    summary.failure_reason = std::to_string(summary.n_robots - last.n_inside) + " of " +
-                             std::to_string(summary.n_robots) +
-                             " robots outside the region (beyond the inside tolerance) at the end";
-  } else if (summary.collision_steps > 0) {
-    summary.failure_reason =
-        "robots physically collided in " + std::to_string(summary.collision_steps) + " steps (FCL)";
-  } else if (summary.obstacle_collision_steps > 0) {
-    summary.failure_reason = "robots touched obstacles in " +
-                             std::to_string(summary.obstacle_collision_steps) + " steps (FCL)";
-  } else if (!(summary.min_sep_T > summary.safe_distance_r)) {
-    summary.failure_reason = "minimum T-space separation " + Format(summary.min_sep_T) +
-                             " not above the safe distance r";
-  }
-  summary.success = !summary.failure_reason;
-  return summary;
+  return tally.Finish(sim, wall_seconds, recording_seconds);
 }
 
 }  // namespace rt

@@ -1,6 +1,7 @@
 # Scene-level tests: real scenes through the whole closed loop, and the command line.
 regiontrack_add_test(shipped_scenes_test SOURCES shipped_scenes_test.cpp LIBS regiontrack_sim)
 regiontrack_add_test(simulation_test SOURCES simulation_test.cpp LIBS regiontrack_sim)
+regiontrack_add_test(run_tally_test SOURCES run_tally_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(obstacle_scenes_test SOURCES obstacle_scenes_test.cpp LIBS regiontrack_sim)
 regiontrack_add_test(obstacle_monitor_scenes_test SOURCES obstacle_monitor_scenes_test.cpp
                      LIBS regiontrack_sim)

@@ -125,10 +125,22 @@ def test_metrics_columns_match_timeseries_csv(tmp_path):
     assert header == TIMESERIES_COLUMNS
 
 
+# one tree 0.5 m from the nearest robot: within the barrier's and the FCL monitor's reach at once
+TREE_NEAR_THE_START = "obstacles=[{shape: sphere, center: [-9.9, 0.4], radius: 0.3}]"
+# robots that touch (a weak, short-range collision potential) with the monitors checking every
+# third step: collision_steps counts checked steps, not steps
+TOUCHING_CHECK_EVERY_3 = ["duration=2", "monitor.check_every=3", "controller.k_p=0.001",
+                          "controller.r=0.05", "controller.R=0.06"]
+
+
 @pytest.mark.parametrize("name,overrides", [
     ("smoke.yaml", []),
     ("paper2d.yaml", ["duration=3"]),
     ("paper3d.yaml", ["duration=1"]),
+    ("forest2d.yaml", ["duration=2", TREE_NEAR_THE_START]),
+    ("gate3d.yaml", ["duration=1"]),
+    ("paper2d.yaml", ["duration=2", "monitor.check_every=4"]),
+    ("paper2d.yaml", TOUCHING_CHECK_EVERY_3),
 ])
 def test_stepped_summary_equals_run(name, overrides, tmp_path):
     scene = rt.load_scene(scene_path(name), overrides=overrides)
@@ -137,6 +149,13 @@ def test_stepped_summary_equals_run(name, overrides, tmp_path):
         pass
     stepped = sim.summary()
     ran = rt.run(scene, out=str(tmp_path / "ran"))
+    # the cases exercise what they are named for: obstacle figures and verdict, counted collisions
+    if name in ("forest2d.yaml", "gate3d.yaml"):
+        assert "min_clearance_obstacles_fcl" in ran and "obstacle_collision_steps" in ran
+    if TREE_NEAR_THE_START in overrides:
+        assert ran["min_clearance_obstacles_fcl"] < 0.6
+    if overrides is TOUCHING_CHECK_EVERY_3:
+        assert 0 < ran["collision_steps"] < scene.steps / 3 + 1
     assert list(stepped.keys()) == list(ran.keys())
     assert without_wall_clock(stepped) == without_wall_clock(ran)
     # the same run directory as RunScene's, bit for bit
