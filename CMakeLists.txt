@@ -81,7 +81,7 @@ set_target_properties(regiontrack_options PROPERTIES EXPORT_NAME options)
 set(REGIONTRACK_INSTALL_LIBS regiontrack_core regiontrack_physics regiontrack_scenes
                              regiontrack_common regiontrack_sim regiontrack_output regiontrack_study)
 if(TARGET regiontrack_render)
-  list(APPEND REGIONTRACK_INSTALL_LIBS regiontrack_render)
+  list(APPEND REGIONTRACK_INSTALL_LIBS regiontrack_render_frames regiontrack_render)
 endif()
 foreach(lib ${REGIONTRACK_INSTALL_LIBS})
   string(REPLACE "regiontrack_" "" short ${lib})
@@ -106,9 +106,7 @@ set(REGIONTRACK_CONFIG_HAVE_MPI 0)
 if(TARGET regiontrack_render)
   set(REGIONTRACK_CONFIG_HAVE_RENDER 1)
 endif()
-if(REGIONTRACK_HAVE_MPI)
-  set(REGIONTRACK_CONFIG_HAVE_MPI 1)
-endif()
+# (MPI: only the module regiontrack_mpi.so links it, never the installed static libraries)
 configure_package_config_file(cmake/regiontrackConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/regiontrackConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack

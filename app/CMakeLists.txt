@@ -5,6 +5,25 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 
+# Optional parts loaded with dlopen only when used (app/common/module_loader.h): MODULE libraries
+# next to the executable in the build tree (build/app/) and in P/lib/regiontrack installed.
+set(REGIONTRACK_MODULE_OUTPUT_DIR ${PROJECT_BINARY_DIR}/app)
+set(REGIONTRACK_MODULE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/regiontrack CACHE INTERNAL "modules")
+file(RELATIVE_PATH REGIONTRACK_MODULE_DIR_FROM_BIN ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}
+     ${CMAKE_INSTALL_PREFIX}/${REGIONTRACK_MODULE_INSTALL_DIR})
+# regiontrack_add_module(NAME SOURCES... LIBS...): NAME.so exporting only its extern "C" factory
+function(regiontrack_add_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_library(${name} MODULE ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} regiontrack_options)
+  set_target_properties(${name} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
+                                           VISIBILITY_INLINES_HIDDEN ON
+                                           LIBRARY_OUTPUT_DIRECTORY ${REGIONTRACK_MODULE_OUTPUT_DIR})
+  # the static libraries' symbols stay inside the module
+  target_link_options(${name} PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+  install(TARGETS ${name} LIBRARY DESTINATION ${REGIONTRACK_MODULE_INSTALL_DIR})
+endfunction()
+
 add_subdirectory(common)  # regiontrack_common: the mechanisms every command shares
 add_subdirectory(sim)     # regiontrack_sim: the closed loop (simulation, run, checks)
 add_subdirectory(output)  # regiontrack_output: a run directory, frames and video

@@ -9,3 +9,9 @@ target_include_directories(regiontrack PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gener
 target_link_libraries(regiontrack PRIVATE regiontrack_study regiontrack_output CLI11::CLI11 fmt::fmt)
 # build/app/regiontrack, the path the README, the tools and the users' scripts name
 set_target_properties(regiontrack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/app)
+# the modules it loads on use (app/common/module_loader.h), built with it
+foreach(module regiontrack_osmesa regiontrack_mpi)
+  if(TARGET ${module})
+    add_dependencies(regiontrack ${module})
+  endif()
+endforeach()

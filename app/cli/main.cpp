@@ -20,10 +20,12 @@
 
 #include "app/cli/embedded_scenes.h"
 #include "app/common/exit_status.h"
+#include "app/common/module_loader.h"
 #include "app/common/output_writer.h"
 #include "app/study/batch.h"
 #ifdef REGIONTRACK_HAVE_RENDER
 #include "app/output/frame_recorder.h"
+#include "app/output/frame_renderer.h"
 #endif
 #include "app/output/run_outputs.h"
 #include "app/sim/scene_checks.h"
@@ -143,154 +145,210 @@ rt::Scene Load(const std::string& path, const std::vector<std::string>& override
   return rt::LoadSceneFile(path, overrides);
 }
 
-}  // namespace
+/// Everything the command line says, as given (validated by the commands).
+struct CommandLine {
+  // run
+  std::string scene_path, out_dir, controller, duration;
+  std::vector<std::string> overrides;
+  bool quiet = false, no_robots_csv = false, profile = false;
+  std::string frames_dir, video_path, size = "1280x720", fps = "30";
+  // validate
+  std::string validate_path;
+  std::vector<std::string> validate_overrides;
+  // check
+  std::string check_dir;
+  // batch
+  rt::BatchOptions batch;
+  std::string batch_runs, batch_jobs;
+};
 
-int main(int argc, char** argv) {
-  CLI::App app{"regiontrack: multi-robot region tracking simulator (Fu, Lv & Yu 2023)"};
+struct Subcommands {
+  CLI::App *run, *validate, *check, *batch;
+};
+
+Subcommands DeclareCommands(CLI::App& app, CommandLine& cl) {
   app.set_version_flag("--version", std::string("regiontrack ") + REGIONTRACK_VERSION);
   app.require_subcommand(1);
 
-  std::string scene_path, out_dir, controller;
-  std::vector<std::string> overrides;
-  std::string duration;
-  bool quiet = false, no_robots_csv = false, profile = false;
-
   CLI::App* run = app.add_subcommand("run", "run a scene and write a run directory");
-  run->add_option("scene", scene_path, "scene YAML (default: the built-in paper2d scene)");
-  run->add_option("--out", out_dir, "output directory (default runs/<scene>-<controller>)");
-  run->add_option("--controller", controller, "proposed | conventional")
+  run->add_option("scene", cl.scene_path, "scene YAML (default: the built-in paper2d scene)");
+  run->add_option("--out", cl.out_dir, "output directory (default runs/<scene>-<controller>)");
+  run->add_option("--controller", cl.controller, "proposed | conventional")
       ->check(CLI::IsMember({"proposed", "conventional"}));
-  run->add_option("--set", overrides, "override a scene key: key.path=value (YAML value)");
-  run->add_option("--duration", duration, "override the duration (s)");
-  run->add_flag("--quiet", quiet, "print nothing but errors");
-  run->add_flag("--no-robots-csv", no_robots_csv, "skip the per-robot CSV (large swarms)");
-  run->add_flag("--profile", profile, "print the wall time of each stage of the step");
-  std::string frames_dir, video_path, size = "1280x720", fps = "30";
-  run->add_option("--frames", frames_dir, "write off-screen frames frame_000000.png ... to DIR");
-  run->add_option("--video", video_path, "stream frames to ffmpeg: H.264 MP4 FILE");
-  run->add_option("--fps", fps, "frames per simulated second (default 30, at most 1000)");
-  run->add_option("--size", size, "frame size WIDTHxHEIGHT, 16..8192 per side (default 1280x720)");
+  run->add_option("--set", cl.overrides, "override a scene key: key.path=value (YAML value)");
+  run->add_option("--duration", cl.duration, "override the duration (s)");
+  run->add_flag("--quiet", cl.quiet, "print nothing but errors");
+  run->add_flag("--no-robots-csv", cl.no_robots_csv, "skip the per-robot CSV (large swarms)");
+  run->add_flag("--profile", cl.profile, "print the wall time of each stage of the step");
+  run->add_option("--frames", cl.frames_dir, "write off-screen frames frame_000000.png ... to DIR");
+  run->add_option("--video", cl.video_path, "stream frames to ffmpeg: H.264 MP4 FILE");
+  run->add_option("--fps", cl.fps, "frames per simulated second (default 30, at most 1000)");
+  run->add_option("--size", cl.size,
+                  "frame size WIDTHxHEIGHT, 16..8192 per side (default 1280x720)");
 
-  std::string validate_path;
-  std::vector<std::string> validate_overrides;
   CLI::App* validate = app.add_subcommand("validate", "check a scene and describe it");
-  validate->add_option("scene", validate_path, "scene YAML")->required();
-  validate->add_option("--set", validate_overrides, "override a scene key: key.path=value");
+  validate->add_option("scene", cl.validate_path, "scene YAML")->required();
+  validate->add_option("--set", cl.validate_overrides, "override a scene key: key.path=value");
 
-  std::string check_dir;
   CLI::App* check = app.add_subcommand(
       "check", "check that a run or study directory is one complete run (ok / partial / mixed)");
-  check->add_option("dir", check_dir, "run or study directory")->required();
+  check->add_option("dir", cl.check_dir, "run or study directory")->required();
 
-  rt::BatchOptions batch_options;
-  std::string batch_runs, batch_jobs;
   CLI::App* batch =
       app.add_subcommand("batch", "run a Monte-Carlo study (threads; MPI under mpirun)");
-  batch->add_option("study", batch_options.study_path, "study YAML")->required();
-  batch->add_option("--runs", batch_runs, "override the study's number of runs (1..1e9)");
-  batch->add_option("--jobs", batch_jobs,
+  batch->add_option("study", cl.batch.study_path, "study YAML")->required();
+  batch->add_option("--runs", cl.batch_runs, "override the study's number of runs (1..1e9)");
+  batch->add_option("--jobs", cl.batch_jobs,
                     "threads per process (default: every core; at most 4 x the cores)");
-  batch->add_option("--out", batch_options.out_dir, "output directory (default runs/study-<name>)");
-  batch->add_flag("--resume", batch_options.resume, "continue the study in --out from its journal");
-  batch->add_flag("--quiet", batch_options.quiet, "print nothing but errors");
-  batch->add_flag("--dry-run", batch_options.dry_run,
+  batch->add_option("--out", cl.batch.out_dir, "output directory (default runs/study-<name>)");
+  batch->add_flag("--resume", cl.batch.resume, "continue the study in --out from its journal");
+  batch->add_flag("--quiet", cl.batch.quiet, "print nothing but errors");
+  batch->add_flag("--dry-run", cl.batch.dry_run,
                   "check the study, print its cells and the number of simulations; run nothing");
+  return {run, validate, check, batch};
+}
 
+/// `regiontrack batch`: --runs and --jobs checked here, the rest in app/study.
+int BatchCommand(CommandLine& cl) {
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitBadInput;
+    if (!cl.batch_runs.empty()) cl.batch.runs = IntegerIn("--runs", cl.batch_runs, 1, kMaxRuns);
+    if (!cl.batch_jobs.empty())
+      cl.batch.jobs = static_cast<int>(
+          IntegerIn("--jobs", cl.batch_jobs, 1, int64_t{kJobsPerCore} * Cores(),
+                    fmt::format(" ({} x the {} cores of this machine)", kJobsPerCore, Cores())));
+  } catch (const OptionError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
   }
+  return rt::RunBatchCommand(cl.batch);
+}
 
-  if (*check) return CheckCommand(check_dir);
+void PrintDescription(const rt::Scene& scene) {
+  std::cout << rt::DescribeScene(scene);
+  for (const std::string& w : rt::SceneWarnings(scene)) std::cout << "  warning: " << w << "\n";
+}
 
-  if (*batch) {
-    try {
-      if (!batch_runs.empty()) batch_options.runs = IntegerIn("--runs", batch_runs, 1, kMaxRuns);
-      if (!batch_jobs.empty())
-        batch_options.jobs = static_cast<int>(
-            IntegerIn("--jobs", batch_jobs, 1, int64_t{kJobsPerCore} * Cores(),
-                      fmt::format(" ({} x the {} cores of this machine)", kJobsPerCore, Cores())));
-    } catch (const OptionError& e) {
-      std::cerr << "error: " << e.what() << "\n";
-      return kExitBadInput;
-    }
-    return rt::RunBatchCommand(batch_options);
-  }
+/// `regiontrack validate`.
+int ValidateCommand(const CommandLine& cl) {
+  PrintDescription(Load(cl.validate_path, cl.validate_overrides));
+  std::cout << "ok\n";
+  return kExitOk;
+}
 
-  try {
-    if (*validate) {
-      const rt::Scene scene = Load(validate_path, validate_overrides);
-      std::cout << rt::DescribeScene(scene);
-      for (const std::string& w : rt::SceneWarnings(scene)) std::cout << "  warning: " << w << "\n";
-      std::cout << "ok\n";
-      return kExitOk;
-    }
+/// What `run` renders, checked before the scene is loaded.
+struct FrameRequest {
+  bool rendering = false;
+  double fps = 0.0;
+  std::pair<int, int> size;
+};
 
-    if (!controller.empty()) overrides.push_back("controller.type=" + controller);
-    if (!duration.empty())
-      overrides.push_back(fmt::format(
-          "duration={}",
-          PositiveFinite("--duration", duration, std::numeric_limits<double>::infinity())));
-    const bool rendering = !frames_dir.empty() || !video_path.empty();
-    const double frame_rate = PositiveFinite("--fps", fps, kMaxFps);
-    const std::pair<int, int> frame_size = ParseSize(size);
-    if (!video_path.empty()) CheckVideoTarget(video_path);
-    const rt::Scene scene = Load(scene_path, overrides);
-    if (rendering && scene.duration * frame_rate + 1.0 > kMaxFrames)
-      throw OptionError("--fps",
-                        fmt::format("duration x fps must give at most {} frames (duration {} s)",
-                                    kMaxFrames, scene.duration),
-                        fps);
-    const std::string kind = rt::ControllerName(scene.controller.kind);
-    if (out_dir.empty()) out_dir = "runs/" + scene.name + "-" + kind;
-    if (!quiet) {
-      std::cout << rt::DescribeScene(scene);
-      for (const std::string& w : rt::SceneWarnings(scene)) std::cout << "  warning: " << w << "\n";
-      std::cout.flush();
-    }
+FrameRequest CheckFrameOptions(const CommandLine& cl) {
+  FrameRequest request;
+  request.rendering = !cl.frames_dir.empty() || !cl.video_path.empty();
+  request.fps = PositiveFinite("--fps", cl.fps, kMaxFps);
+  request.size = ParseSize(cl.size);
+  if (!cl.video_path.empty()) CheckVideoTarget(cl.video_path);
+  return request;
+}
 
-    std::vector<rt::RunObserver*> observers;
-    // locks the run directory first: a second process writing it is refused before any work
-    rt::RunRecorder recorder(out_dir, scene, !no_robots_csv);
+/// The scene overrides of `run`: --set, then --controller and --duration.
+std::vector<std::string> RunOverrides(const CommandLine& cl) {
+  std::vector<std::string> overrides = cl.overrides;
+  if (!cl.controller.empty()) overrides.push_back("controller.type=" + cl.controller);
+  if (!cl.duration.empty())
+    overrides.push_back(fmt::format(
+        "duration={}",
+        PositiveFinite("--duration", cl.duration, std::numeric_limits<double>::infinity())));
+  return overrides;
+}
+
+/// The frame count within bounds, and the renderer's module loadable before anything is
+/// written (a missing one is exit 2, nothing written). False: built without render/.
+bool CanRender(const CommandLine& cl, const FrameRequest& request, const rt::Scene& scene) {
+  if (!request.rendering) return true;
+  if (scene.duration * request.fps + 1.0 > kMaxFrames)
+    throw OptionError("--fps",
+                      fmt::format("duration x fps must give at most {} frames (duration {} s)",
+                                  kMaxFrames, scene.duration),
+                      cl.fps);
 #ifdef REGIONTRACK_HAVE_RENDER
-    std::unique_ptr<rt::FrameRecorder> frames;
-    if (rendering) {
-      rt::FrameOptions options;
-      options.frames_dir = frames_dir;
-      options.video_path = video_path;
-      options.fps = frame_rate;
-      options.width = frame_size.first;
-      options.height = frame_size.second;
-      frames = std::make_unique<rt::FrameRecorder>(scene, options);
-      observers.push_back(frames.get());
-    }
+  rt::LoadModuleSymbol(rt::kFrameRendererModule, rt::kFrameRendererFactory, false,
+                       "the OSMesa renderer");
+  return true;
 #else
-    if (rendering) {
-      std::cerr << "error: this regiontrack was built without render/ (REGIONTRACK_BUILD_RENDER)\n";
-      return kExitBadInput;
-    }
+  std::cerr << "error: this regiontrack was built without render/ (REGIONTRACK_BUILD_RENDER)\n";
+  return false;
 #endif
-    rt::RunProgress progress(scene, !quiet);
-    observers.push_back(&recorder);
-    observers.push_back(&progress);
-    const rt::RunSummary summary = rt::RunScene(scene, observers);
-    recorder.Finish(summary);
-    if (!quiet) std::cout << rt::Verdict(summary, out_dir);
-    if (profile) std::cout << rt::StageTable(summary);
+}
+
 #ifdef REGIONTRACK_HAVE_RENDER
-    if (frames) {
-      frames->Finish();
-      if (!quiet)
-        std::cout << fmt::format("  rendered {} frames ({}) at {:.1f} frames per second{}{}\n",
-                                 frames->frames(), size,
-                                 frames->frames() / std::max(frames->render_seconds(), 1e-9),
-                                 frames_dir.empty() ? "" : ", in " + frames_dir,
-                                 video_path.empty() ? "" : ", video " + video_path);
-    }
+std::unique_ptr<rt::FrameRecorder> MakeFrameRecorder(const CommandLine& cl,
+                                                     const FrameRequest& request,
+                                                     const rt::Scene& scene) {
+  rt::FrameOptions options;
+  options.frames_dir = cl.frames_dir;
+  options.video_path = cl.video_path;
+  options.fps = request.fps;
+  options.width = request.size.first;
+  options.height = request.size.second;
+  return std::make_unique<rt::FrameRecorder>(scene, options);
+}
+
+void PrintFrames(const CommandLine& cl, const rt::FrameRecorder& frames) {
+  std::cout << fmt::format("  rendered {} frames ({}) at {:.1f} frames per second{}{}\n",
+                           frames.frames(), cl.size,
+                           frames.frames() / std::max(frames.render_seconds(), 1e-9),
+                           cl.frames_dir.empty() ? "" : ", in " + cl.frames_dir,
+                           cl.video_path.empty() ? "" : ", video " + cl.video_path);
+}
 #endif
-    return summary.completed ? kExitOk : kExitStopped;
+
+/// `regiontrack run`: options, scene, observers (frames, run directory, progress), the run,
+/// the verdict. Exit 0 completed, 3 stopped.
+int RunCommand(CommandLine cl) {
+  const std::vector<std::string> overrides = RunOverrides(cl);
+  const FrameRequest request = CheckFrameOptions(cl);
+  const rt::Scene scene = Load(cl.scene_path, overrides);
+  if (!CanRender(cl, request, scene)) return kExitBadInput;
+  if (cl.out_dir.empty())
+    cl.out_dir = "runs/" + scene.name + "-" + rt::ControllerName(scene.controller.kind);
+  if (!cl.quiet) {
+    PrintDescription(scene);
+    std::cout.flush();
+  }
+
+  std::vector<rt::RunObserver*> observers;
+  // locks the run directory first: a second process writing it is refused before any work
+  rt::RunRecorder recorder(cl.out_dir, scene, !cl.no_robots_csv);
+#ifdef REGIONTRACK_HAVE_RENDER
+  std::unique_ptr<rt::FrameRecorder> frames;
+  if (request.rendering) {
+    frames = MakeFrameRecorder(cl, request, scene);
+    observers.push_back(frames.get());
+  }
+#endif
+  rt::RunProgress progress(scene, !cl.quiet);
+  observers.push_back(&recorder);
+  observers.push_back(&progress);
+  const rt::RunSummary summary = rt::RunScene(scene, observers);
+  recorder.Finish(summary);
+  if (!cl.quiet) std::cout << rt::Verdict(summary, cl.out_dir);
+  if (cl.profile) std::cout << rt::StageTable(summary);
+#ifdef REGIONTRACK_HAVE_RENDER
+  if (frames) {
+    frames->Finish();
+    if (!cl.quiet) PrintFrames(cl, *frames);
+  }
+#endif
+  return summary.completed ? kExitOk : kExitStopped;
+}
+
+/// Runs a command, mapping its exceptions to exit statuses: 2 bad input (scene, option, a
+/// locked output directory, a module that cannot be loaded), 1 anything else.
+template <typename Command>
+int WithExitStatus(Command&& command) {
+  try {
+    return command();
   } catch (const rt::SceneError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
@@ -300,8 +358,29 @@ int main(int argc, char** argv) {
   } catch (const rt::OutputLockedError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const rt::ModuleError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitError;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"regiontrack: multi-robot region tracking simulator (Fu, Lv & Yu 2023)"};
+  CommandLine cl;
+  const Subcommands commands = DeclareCommands(app, cl);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+  if (*commands.check) return CheckCommand(cl.check_dir);
+  if (*commands.batch) return BatchCommand(cl);
+  if (*commands.validate) return WithExitStatus([&] { return ValidateCommand(cl); });
+  return WithExitStatus([&] { return RunCommand(cl); });
 }

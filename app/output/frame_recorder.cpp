@@ -11,10 +11,10 @@
 #include <stdexcept>
 
 #include "app/common/output_writer.h"
+#include "app/output/frame_renderer.h"
 #include "core/region_metrics.h"
 #include "render/image.h"
 #include "render/png_writer.h"
-#include "render/rasterizer.h"
 #include "render/video_writer.h"
 
 namespace rt {
@@ -49,7 +49,7 @@ FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
     if (ec) throw std::runtime_error("cannot create the frames directory " + options_.frames_dir);
   }
   camera_ = FitCamera(scene.dim, RunBounds(scene), options_.width, options_.height);
-  renderer_ = std::make_unique<OffscreenRenderer>(options_.width, options_.height);
+  renderer_ = LoadFrameRenderer(options_.width, options_.height);
   if (!options_.video_path.empty())
     video_ = std::make_unique<VideoWriter>(options_.video_path, options_.width, options_.height,
                                            options_.fps);

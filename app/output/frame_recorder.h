@@ -17,7 +17,7 @@
 
 namespace rt {
 
-class OffscreenRenderer;
+class FrameRenderer;
 class VideoWriter;
 struct Image;
 
@@ -30,8 +30,10 @@ struct FrameOptions {
 
 class FrameRecorder : public RunObserver {
  public:
-  /// Fits the camera to the whole run, creates the OSMesa context, starts ffmpeg. Throws
-  /// std::runtime_error (no OSMesa, no ffmpeg, unwritable directory) before the run starts.
+  /// Fits the camera to the whole run, loads the OSMesa renderer's module and creates its
+  /// context, starts ffmpeg. Throws ModuleError (app/common/module_loader.h) when the module
+  /// cannot be loaded and std::runtime_error (no OSMesa, no ffmpeg, unwritable directory), all
+  /// before the run starts.
   /// Keeps a reference to `scene`, which must outlive the recorder (a temporary cannot bind).
   FrameRecorder(const Scene& scene, const FrameOptions& options);
   FrameRecorder(Scene&& scene, const FrameOptions& options) = delete;
@@ -49,7 +51,7 @@ class FrameRecorder : public RunObserver {
   const Scene& scene_;
   FrameOptions options_;
   Camera camera_;
-  std::unique_ptr<OffscreenRenderer> renderer_;
+  std::unique_ptr<FrameRenderer> renderer_;  // OSMesa, from its module (frame_renderer.h)
   std::unique_ptr<VideoWriter> video_;
   std::unique_ptr<Image> image_;
   std::vector<Vec3> previous_;  // positions at the previous step

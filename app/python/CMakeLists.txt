@@ -22,7 +22,8 @@ set(REGIONTRACK_PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE INTERNAL "the modul
 
 # the static libraries go into a shared object: position-independent code
 foreach(lib regiontrack_core regiontrack_physics regiontrack_scenes regiontrack_common
-            regiontrack_sim regiontrack_output regiontrack_study regiontrack_render)
+            regiontrack_sim regiontrack_output regiontrack_study regiontrack_render_frames
+            regiontrack_render)
   if(TARGET ${lib})
     set_property(TARGET ${lib} PROPERTY POSITION_INDEPENDENT_CODE ON)
   endif()
@@ -33,7 +34,8 @@ set(REGIONTRACK_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "importable
 pybind11_add_module(_regiontrack NO_EXTRAS module.cpp)
 if(TARGET regiontrack_render)
   target_sources(_regiontrack PRIVATE frame_snapshot.cpp)
-  target_link_libraries(_regiontrack PRIVATE fmt::fmt)
+  # the module links the rasteriser itself (the command line loads it on use)
+  target_link_libraries(_regiontrack PRIVATE regiontrack_render fmt::fmt)
 endif()
 target_link_libraries(_regiontrack PRIVATE regiontrack_study regiontrack_output regiontrack_options)
 set_target_properties(_regiontrack PROPERTIES LIBRARY_OUTPUT_DIRECTORY

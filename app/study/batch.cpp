@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "app/common/exit_status.h"
+#include "app/common/module_loader.h"
 #include "app/common/output_writer.h"
 #include "app/common/progress_line.h"
 #include "app/common/task_queue.h"
@@ -417,13 +418,11 @@ std::pair<Json, Json> SummarizeCell(const Study& study, int64_t cell, const Task
   return {per_controller, paired};
 }
 
-/// Writes runs.csv, robot_samples.csv, summary.json and timing.csv from the journal.
-Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
-  const JournalContents journal = ReadJournal(journal_path);
-  const size_t n_controllers = study.controllers.size();
+/// The first record of every (cell, run, controller) of the journal; throws when the journal
+/// lacks any of the study's simulations.
+TaskIndex IndexJournal(const Study& study, const JournalContents& journal,
+                       const fs::path& journal_path) {
   const int64_t n_cells = CellCount(study);
-  const bool swept = !study.sweep.empty();
-  // the first record of every (cell, run, controller)
   TaskIndex index;
   for (const TaskRecord& r : journal.records) {
     const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
@@ -433,25 +432,47 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
     index.emplace(std::tuple{r.cell, r.run, static_cast<size_t>(it - study.controllers.begin())},
                   &r);
   }
-  const size_t expected = static_cast<size_t>(n_cells * study.runs) * n_controllers;
+  const size_t expected = static_cast<size_t>(n_cells * study.runs) * study.controllers.size();
   if (index.size() != expected)
     throw std::runtime_error(
         fmt::format("the journal {} holds {} of the study's {} simulations; "
                     "run the study again with --resume",
                     journal_path.string(), index.size(), expected));
+  return index;
+}
 
-  // summaries, parsed once
+/// Every record's summary, parsed once (null for a run that did not finish).
+SummaryIndex ParseSummaries(const TaskIndex& index) {
   SummaryIndex summaries;
   for (const auto& [key, r] : index)
     summaries[key] = r->summary_json.empty() ? Json(nullptr) : Json::parse(r->summary_json);
+  return summaries;
+}
 
-  // runs.csv: the summary keys are those of summary.json, minus timing; a sweep's cell first
+/// Each cell's swept values as text, by cell.
+std::vector<std::vector<std::string>> AllCellValues(const Study& study) {
+  std::vector<std::vector<std::string>> cell_values;
+  for (int64_t cell = 0; cell < CellCount(study); ++cell)
+    cell_values.push_back(CellValues(study, cell));
+  return cell_values;
+}
+
+struct RunTables {
+  std::string runs_csv, timing_csv;
+};
+
+/// runs.csv (one row per simulation: a sweep's cell first, the draws, the summary keys of
+/// summary.json minus timing) and timing.csv (the wall-time figures left out of runs.csv).
+RunTables RunsAndTiming(const Study& study, const TaskIndex& index, SummaryIndex& summaries,
+                        const std::vector<std::vector<std::string>>& cell_values) {
+  const bool swept = !study.sweep.empty();
   const Json keys_of = Json::parse(SummaryJson(RunSummary{}));
   std::vector<std::string> summary_keys;
   for (const auto& item : keys_of.items())
     if (!kNotInRunsCsv.count(item.key())) summary_keys.push_back(item.key());
   const std::vector<std::string> sample_columns = SampleColumns(study);
-  std::string csv;
+  RunTables t;
+  std::string& csv = t.runs_csv;
   if (swept) {
     csv = "cell";
     for (const SweepAxis& axis : study.sweep) AppendField(csv, ",", Csv(axis.key));
@@ -461,10 +482,9 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
   for (const std::string& c : sample_columns) AppendField(csv, ",", Csv(c));
   for (const std::string& k : summary_keys) AppendField(csv, ",", k);
   csv += "\n";
-  std::string timing = swept ? "cell," : "";
+  std::string& timing = t.timing_csv;
+  timing = swept ? "cell," : "";
   timing += "run,controller,status,rank,wall_seconds,realtime_factor\n";
-  std::vector<std::vector<std::string>> cell_values;
-  for (int64_t cell = 0; cell < n_cells; ++cell) cell_values.push_back(CellValues(study, cell));
   for (const auto& [key, r] : index) {
     const Json& s = summaries[key];
     if (swept) {
@@ -491,34 +511,40 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
                           s.is_object() ? Cell(s.value("wall_seconds", Json(nullptr))) : "",
                           s.is_object() ? Cell(s.value("realtime_factor", Json(nullptr))) : "");
   }
+  return t;
+}
 
-  // robot_samples.csv: the per-robot draws of every run (the same for every controller)
-  const std::vector<std::string> robot_keys = PerRobotKeys(study);
-  std::string robots;
-  if (!robot_keys.empty()) {
-    robots = swept ? "cell,run,robot" : "run,robot";
-    for (const std::string& k : robot_keys) AppendField(robots, ",", k);
-    robots += "\n";
-    for (int64_t cell = 0; cell < n_cells; ++cell)
-      for (int64_t run = 0; run < study.runs; ++run) {
-        const TaskRecord* r = nullptr;
-        for (size_t c = 0; c < n_controllers && !r; ++c) {
-          const TaskRecord* candidate = index.at({cell, run, c});
-          if (candidate->per_robot.size() == robot_keys.size()) r = candidate;
-        }
-        if (!r) continue;  // the run's scene did not load before the per-robot draws
-        const size_t n = r->per_robot.front().size();
-        for (size_t i = 0; i < n; ++i) {
-          if (swept) robots += fmt::format("{},", cell);
-          robots += fmt::format("{},{}", run, i);
-          for (const std::vector<double>& values : r->per_robot)
-            robots += i < values.size() ? fmt::format(",{}", values[i]) : std::string(",");
-          robots += "\n";
-        }
+/// robot_samples.csv: the per-robot draws of every run (the same for every controller); empty
+/// when the study draws no per-robot parameter.
+std::string RobotSamples(const Study& study, const TaskIndex& index,
+                         const std::vector<std::string>& robot_keys) {
+  if (robot_keys.empty()) return {};
+  const bool swept = !study.sweep.empty();
+  std::string robots = swept ? "cell,run,robot" : "run,robot";
+  for (const std::string& k : robot_keys) AppendField(robots, ",", k);
+  robots += "\n";
+  for (int64_t cell = 0; cell < CellCount(study); ++cell)
+    for (int64_t run = 0; run < study.runs; ++run) {
+      const TaskRecord* r = nullptr;
+      for (size_t c = 0; c < study.controllers.size() && !r; ++c) {
+        const TaskRecord* candidate = index.at({cell, run, c});
+        if (candidate->per_robot.size() == robot_keys.size()) r = candidate;
       }
-  }
+      if (!r) continue;  // the run's scene did not load before the per-robot draws
+      const size_t n = r->per_robot.front().size();
+      for (size_t i = 0; i < n; ++i) {
+        if (swept) robots += fmt::format("{},", cell);
+        robots += fmt::format("{},{}", run, i);
+        for (const std::vector<double>& values : r->per_robot)
+          robots += i < values.size() ? fmt::format(",{}", values[i]) : std::string(",");
+        robots += "\n";
+      }
+    }
+  return robots;
+}
 
-  // summary.json
+/// summary.json's description of the study: source, runs, seeds, controllers, parameters.
+Json DescribeStudy(const Study& study) {
   Json summary;
   summary["study"] = study.name;
   summary["source"] = study.source;
@@ -540,61 +566,93 @@ Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& jo
   summary["statistics"] =
       "metrics over the runs that ran to the end (status success or failure; n counts the "
       "finite values); percentiles interpolate linearly; std is the sample standard deviation";
-  std::string headline =
-      fmt::format("study {}: {} runs x {} controller(s){}, paired draws\n", study.name, study.runs,
-                  n_controllers, swept ? fmt::format(" x {} cells", n_cells) : std::string());
+  return summary;
+}
+
+/// The statistics into `summary` (per_controller and paired, or the sweep and its cells), their
+/// table lines into `headline`.
+void AddStatistics(const Study& study, const TaskIndex& index, const SummaryIndex& summaries,
+                   const std::vector<std::vector<std::string>>& cell_values, Json& summary,
+                   std::string& headline) {
   const std::string table_head =
       fmt::format("  {:<14} {:>18}  {:>28}  {:>10}  {:>16}\n", "controller", "success",
                   "peak |tau| median [p5, p95]", "mean", "t all inside p50");
-  if (!swept) {
+  if (study.sweep.empty()) {
     headline += table_head;
     const auto [per_controller, paired] = SummarizeCell(study, 0, index, summaries, headline);
     summary["per_controller"] = per_controller;
     summary["paired"] = paired;
-  } else {
-    Json sweep = Json::array();
-    for (const SweepAxis& axis : study.sweep) {
-      Json values = Json::array();
-      for (const std::string& v : axis.values) values.push_back(CellValueJson(v));
-      sweep.push_back(Json{{"key", axis.key}, {"values", values}});
-    }
-    summary["sweep"] = sweep;
-    summary["sweep_note"] =
-        "full factorial; a null value is the key absent (the scene's default); draw k is the "
-        "same in every cell and for every controller";
-    Json cells = Json::array();
-    for (int64_t cell = 0; cell < n_cells; ++cell) {
-      headline += fmt::format(" cell {}: {}\n", cell, DescribeCell(study, cell));
-      headline += table_head;
-      const auto [per_controller, paired] = SummarizeCell(study, cell, index, summaries, headline);
-      Json values;
-      const std::vector<std::string>& texts = cell_values[static_cast<size_t>(cell)];
-      for (size_t a = 0; a < texts.size(); ++a)
-        values[study.sweep[a].key] = CellValueJson(texts[a]);
-      cells.push_back(Json{{"cell", cell},
-                           {"values", values},
-                           {"per_controller", per_controller},
-                           {"paired", paired}});
-    }
-    summary["cells"] = cells;
+    return;
   }
+  Json sweep = Json::array();
+  for (const SweepAxis& axis : study.sweep) {
+    Json values = Json::array();
+    for (const std::string& v : axis.values) values.push_back(CellValueJson(v));
+    sweep.push_back(Json{{"key", axis.key}, {"values", values}});
+  }
+  summary["sweep"] = sweep;
+  summary["sweep_note"] =
+      "full factorial; a null value is the key absent (the scene's default); draw k is the "
+      "same in every cell and for every controller";
+  Json cells = Json::array();
+  for (int64_t cell = 0; cell < CellCount(study); ++cell) {
+    headline += fmt::format(" cell {}: {}\n", cell, DescribeCell(study, cell));
+    headline += table_head;
+    const auto [per_controller, paired] = SummarizeCell(study, cell, index, summaries, headline);
+    Json values;
+    const std::vector<std::string>& texts = cell_values[static_cast<size_t>(cell)];
+    for (size_t a = 0; a < texts.size(); ++a) values[study.sweep[a].key] = CellValueJson(texts[a]);
+    cells.push_back(Json{{"cell", cell},
+                         {"values", values},
+                         {"per_controller", per_controller},
+                         {"paired", paired}});
+  }
+  summary["cells"] = cells;
+}
 
-  // every file on disk before any is renamed (a full disk fails before the first rename),
-  // then the manifest, naming the journal too, last
+/// Every file on disk before any is renamed (a full disk fails before the first rename), then
+/// the manifest, naming the journal too, last.
+void WriteStudyFiles(const fs::path& out,
+                     const std::vector<std::pair<std::string, std::string>>& texts,
+                     const fs::path& journal_path) {
   std::vector<std::unique_ptr<AtomicFile>> files;
-  auto add = [&](const char* name, const std::string& text) {
+  for (const auto& [name, text] : texts) {
     files.push_back(std::make_unique<AtomicFile>(out / name));
     files.back()->Write(text);
-  };
-  add("runs.csv", csv);
-  if (!robot_keys.empty()) add("robot_samples.csv", robots);
-  add("summary.json", summary.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
-  add("timing.csv", timing);
+  }
   for (const auto& f : files) f->Sync();
   std::vector<FileDigest> digests;
   for (const auto& f : files) digests.push_back(f->Commit());
   digests.push_back(DigestFile(journal_path));
   WriteManifest(out, NewRunId(), digests);
+}
+
+/// The study's outputs from its complete journal: runs.csv, robot_samples.csv, summary.json,
+/// timing.csv and the manifest; returns the text printed at the end.
+Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
+  const JournalContents journal = ReadJournal(journal_path);  // the index points into it
+  const TaskIndex index = IndexJournal(study, journal, journal_path);
+  SummaryIndex summaries = ParseSummaries(index);
+  const std::vector<std::vector<std::string>> cell_values = AllCellValues(study);
+  const RunTables tables = RunsAndTiming(study, index, summaries, cell_values);
+  const std::vector<std::string> robot_keys = PerRobotKeys(study);
+  const std::string robots = RobotSamples(study, index, robot_keys);
+
+  const bool swept = !study.sweep.empty();
+  std::string headline =
+      fmt::format("study {}: {} runs x {} controller(s){}, paired draws\n", study.name, study.runs,
+                  study.controllers.size(),
+                  swept ? fmt::format(" x {} cells", CellCount(study)) : std::string());
+  Json summary = DescribeStudy(study);
+  AddStatistics(study, index, summaries, cell_values, summary, headline);
+
+  std::vector<std::pair<std::string, std::string>> texts;
+  texts.emplace_back("runs.csv", tables.runs_csv);
+  if (!robot_keys.empty()) texts.emplace_back("robot_samples.csv", robots);
+  texts.emplace_back("summary.json",
+                     summary.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
+  texts.emplace_back("timing.csv", tables.timing_csv);
+  WriteStudyFiles(out, texts, journal_path);
   headline += "  outputs: " + out.string() + "/ (runs.csv, summary.json, " +
               (robot_keys.empty() ? "" : "robot_samples.csv, ") + "timing.csv, journal.jsonl)\n";
   return Outputs{headline};
@@ -910,6 +968,9 @@ int RunBatchCommand(const BatchOptions& options) {
   std::unique_ptr<Cluster> cluster;
   try {
     cluster = StartCluster();
+  } catch (const ModuleError& e) {  // regiontrack_mpi.so is missing: an installation problem
+    if (talk) std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     if (talk) std::cerr << "error: " << e.what() << "\n";
     return kExitError;

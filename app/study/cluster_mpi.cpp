@@ -1,29 +1,19 @@
-// The one file of regiontrack that makes MPI calls (see app/study/cluster.h).
+// regiontrack_mpi.so: the one file of regiontrack that makes MPI calls (see app/study/cluster.h),
+// loaded by the binary only under mpirun/srun. Exports nothing but the factory.
+#include <cstdio>
 #include <cstdlib>
-#include <stdexcept>
+#include <exception>
+#include <type_traits>
 
 #include "app/study/cluster.h"
 
-#ifdef REGIONTRACK_HAVE_MPI
 #define OMPI_SKIP_MPICXX 1
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
-#endif
 
 namespace rt {
 namespace {
 
-const char* Env(const char* name) {
-  const char* value = std::getenv(name);
-  return value && *value ? value : nullptr;
-}
-
-int EnvInt(const char* name, int fallback) {
-  const char* value = Env(name);
-  return value ? std::atoi(value) : fallback;
-}
-
-#ifdef REGIONTRACK_HAVE_MPI
 constexpr int kTagRequest = 1;  // worker -> 0: int, how many tasks
 constexpr int kTagTasks = 2;    // 0 -> worker: int64 task ids (none: exhausted)
 constexpr int kTagResult = 3;   // worker -> 0: chars, one journal line
@@ -102,49 +92,21 @@ class MpiCluster : public Cluster {
  private:
   int rank_ = 0, size_ = 1, local_size_ = 1;
 };
-#endif
 
 }  // namespace
-
-void Cluster::Abort(int code) { std::exit(code); }
-
-std::vector<int64_t> Cluster::RequestTasks(int) {
-  std::abort();  // a single process has no coordinator to ask: a programming error
-}
-
-void Cluster::SendResult(const std::string&) { std::abort(); }
-
-void Cluster::SendTasks(int, const std::vector<int64_t>&) { std::abort(); }
-
-bool LaunchedByMpirun() {
-  return Env("OMPI_COMM_WORLD_SIZE") || Env("PMIX_RANK") || Env("PMI_RANK");
-}
-
-int LauncherRank() {
-  if (!LaunchedByMpirun()) return 0;
-  return EnvInt("OMPI_COMM_WORLD_RANK", EnvInt("PMIX_RANK", EnvInt("PMI_RANK", 0)));
-}
-
-bool BuiltWithMpi() {
-#ifdef REGIONTRACK_HAVE_MPI
-  return true;
-#else
-  return false;
-#endif
-}
-
-std::unique_ptr<Cluster> StartCluster() {
-  if (!LaunchedByMpirun()) return std::make_unique<Cluster>();
-#ifdef REGIONTRACK_HAVE_MPI
-  return std::make_unique<MpiCluster>();
-#else
-  const int size = EnvInt("OMPI_COMM_WORLD_SIZE", EnvInt("PMI_SIZE", EnvInt("SLURM_NTASKS", 1)));
-  if (size > 1)
-    throw std::runtime_error(
-        "launched by mpirun as one of several ranks, but this regiontrack was built without MPI "
-        "(install libopenmpi-dev and reconfigure); run `regiontrack batch` without mpirun");
-  return std::make_unique<Cluster>();
-#endif
-}
-
 }  // namespace rt
+
+extern "C" __attribute__((visibility("default"))) rt::Cluster* regiontrack_create_mpi_cluster(
+    char* error, std::size_t error_size) {
+  try {
+    return new rt::MpiCluster();
+  } catch (const std::exception& e) {
+    std::snprintf(error, error_size, "%s", e.what());
+  } catch (...) {
+    std::snprintf(error, error_size, "%s", "MPI could not be started");
+  }
+  return nullptr;
+}
+
+static_assert(std::is_same_v<decltype(&regiontrack_create_mpi_cluster), rt::CreateMpiClusterFn>,
+              "the factory must match what StartCluster calls");

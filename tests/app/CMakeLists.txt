@@ -33,3 +33,11 @@ regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regi
 regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
 target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
 add_dependencies(reliability_test regiontrack)
+
+# the modules loaded on use (app/common/module_loader.h)
+regiontrack_add_test(module_loader_test SOURCES module_loader_test.cpp LIBS regiontrack_common)
+if(TARGET regiontrack_osmesa)
+  add_dependencies(module_loader_test regiontrack_osmesa)
+  target_compile_definitions(module_loader_test PRIVATE
+                             REGIONTRACK_MODULE_BUILD_DIR="$<TARGET_FILE_DIR:regiontrack_osmesa>")
+endif()

@@ -180,6 +180,38 @@ TEST_F(CliTest, FramesAreWrittenAtKOverFpsWithoutADisplay) {
   EXPECT_EQ(be32(20), 240u);
 }
 
+// The renderer is the module regiontrack_osmesa.so, loaded only when a run renders: without it a
+// rendering run is exit 2 naming the file, with nothing written, and a plain run is unaffected.
+TEST_F(CliTest, RenderingWithoutItsModuleIsExit2NamingTheFileAndWritesNothing) {
+  const fs::path empty = dir_ / "no_modules";
+  fs::create_directories(empty);
+  const std::string env = "REGIONTRACK_MODULE_DIR=" + empty.string();
+  const fs::path out = dir_ / "out", frames = dir_ / "frames";
+  const RunResult r = rt::test::RunBinary(
+      REGIONTRACK_BINARY,
+      "run " + Smoke() + " --quiet --frames " + frames.string() + " --out " + out.string(), env);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find((empty / "regiontrack_osmesa.so").string()), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(frames));
+  const RunResult plain = rt::test::RunBinary(
+      REGIONTRACK_BINARY, "run " + Smoke() + " --quiet --out " + out.string(), env);
+  EXPECT_EQ(plain.status, 0) << plain.output;
+}
+#endif
+
+// Start-up: the binary maps neither libOSMesa (and with it libLLVM) nor Open MPI; both are
+// modules loaded on use (app/common/module_loader.h).
+TEST_F(CliTest, TheBinaryLinksNeitherOsmesaNorMpi) {
+  const RunResult r = rt::test::RunBinary("ldd", REGIONTRACK_BINARY);
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_NE(r.output.find("libstdc++"), std::string::npos) << r.output;
+  for (const char* library : {"libOSMesa", "libLLVM", "libGL", "libmpi", "libopen-pal"})
+    EXPECT_EQ(r.output.find(library), std::string::npos) << library << " in\n" << r.output;
+}
+
+#ifdef REGIONTRACK_HAVE_RENDER
 TEST_F(CliTest, VideoStreamsToFfmpegAndBadSizeIsAnInputError) {
   const fs::path video = dir_ / "smoke.mp4";
   const RunResult r = RunCli("run " + Smoke() + " --quiet --fps 10 --size 320x240 --video " +

@@ -12,6 +12,9 @@ add_test(NAME install.consumer_builds_and_runs
                  -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${work_dir} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+                 -DMODULE_DIR=${REGIONTRACK_MODULE_INSTALL_DIR}
+                 -DHAVE_RENDER=$<TARGET_EXISTS:regiontrack_osmesa>
+                 -DHAVE_MPI=$<TARGET_EXISTS:regiontrack_mpi>
                  -DPYTHON_EXECUTABLE=$<$<BOOL:${REGIONTRACK_HAVE_PYTHON}>:${REGIONTRACK_PYTHON_EXECUTABLE}>
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 set_tests_properties(install.consumer_builds_and_runs PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

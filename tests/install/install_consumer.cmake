@@ -31,6 +31,23 @@ if(NOT last_output MATCHES "consumer: ok")
 endif()
 run_step("run the installed binary" ${prefix}/bin/regiontrack validate
          ${prefix}/share/regiontrack/scenes/smoke.yaml)
+# 3b. the modules the installed binary loads on use, found from bin/ in the prefix: a run that
+#     renders loads regiontrack_osmesa.so from MODULE_DIR
+foreach(module osmesa mpi)
+  string(TOUPPER ${module} upper)
+  if(HAVE_${upper} AND NOT EXISTS ${prefix}/${MODULE_DIR}/regiontrack_${module}.so)
+    message(FATAL_ERROR "not installed: ${MODULE_DIR}/regiontrack_${module}.so")
+  endif()
+endforeach()
+if(HAVE_RENDER)
+  run_step("the installed binary renders" ${CMAKE_COMMAND} -E env --unset=REGIONTRACK_MODULE_DIR
+           ${prefix}/bin/regiontrack run ${prefix}/share/regiontrack/scenes/smoke.yaml --quiet
+           --duration 0.2 --fps 10 --size 64x48 --frames ${WORK_DIR}/frames
+           --out ${WORK_DIR}/frames_run)
+  if(NOT EXISTS ${WORK_DIR}/frames/frame_000001.png)
+    message(FATAL_ERROR "the installed binary wrote no frames")
+  endif()
+endif()
 # 4. the installed Python module (PYTHONPATH=P/lib/python3/dist-packages), when built (its code
 #    has no ';': run_step's arguments are a CMake list)
 if(PYTHON_EXECUTABLE)

@@ -136,6 +136,25 @@ TEST_F(BatchCliTest, MpirunGivesTheSameOutputsAsOneProcess) {
       << ReadFile(dir_ / "mpi" / "timing.csv");
 }
 
+// MPI is the module regiontrack_mpi.so, loaded only under mpirun: without it every rank exits 2
+// naming the file, and nothing is written.
+TEST_F(BatchCliTest, MpirunWithoutTheMpiModuleIsExit2NamingTheFile) {
+  const std::string mpirun = REGIONTRACK_MPIRUN;
+  if (mpirun.empty() || !fs::exists(mpirun)) GTEST_SKIP() << "no mpirun (or built without MPI)";
+  const fs::path study = Write("study.yaml", SmallStudy(4, 1.0));
+  const fs::path empty = dir_ / "no_modules", out = dir_ / "mpi";
+  fs::create_directories(empty);
+  const rt::test::CliResult r =
+      rt::test::RunBinary("REGIONTRACK_MODULE_DIR=" + empty.string() +
+                              " OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " +
+                              mpirun + " -np 2 --oversubscribe " + REGIONTRACK_BINARY,
+                          "batch " + study.string() + " --jobs 1 --quiet --out " + out.string());
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("Exit code:    2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find((empty / "regiontrack_mpi.so").string()), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST_F(BatchCliTest, KilledAndResumedEqualsUninterrupted) {
   const int runs = 40;
   const fs::path study = Write("study.yaml", SmallStudy(runs, 2.0));
