@@ -19,8 +19,12 @@ function(regiontrack_add_module name)
   set_target_properties(${name} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
                                            VISIBILITY_INLINES_HIDDEN ON
                                            LIBRARY_OUTPUT_DIRECTORY ${REGIONTRACK_MODULE_OUTPUT_DIR})
-  # the static libraries' symbols stay inside the module
-  target_link_options(${name} PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+  # the static libraries' symbols stay inside the module; every symbol resolved at link time
+  # (not with sanitizers, whose runtime may be the executable's)
+  target_link_options(${name} PRIVATE -Wl,--exclude-libs,ALL)
+  if(NOT REGIONTRACK_SANITIZE AND NOT REGIONTRACK_SANITIZE_THREAD)
+    target_link_options(${name} PRIVATE -Wl,--no-undefined)
+  endif()
   install(TARGETS ${name} LIBRARY DESTINATION ${REGIONTRACK_MODULE_INSTALL_DIR})
 endfunction()
 
