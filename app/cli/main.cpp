@@ -1,4 +1,5 @@
-// regiontrack: command-line scenario runner.
+// regiontrack: the command line, a thin wiring layer: DeclareCommands parses, one function per
+// command (Check, Batch, Validate, Run) wires the parts, WithExitStatus maps errors to statuses.
 #include <fmt/format.h>
 
 #include <unistd.h>

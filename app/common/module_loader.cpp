@@ -38,7 +38,7 @@ std::string Joined(const std::vector<fs::path>& paths) {
 
 void* LoadModuleSymbol(const std::string& file, const char* symbol, bool global,
                        const std::string& what) {
-  static std::mutex mutex;  // dlerror() is per thread, but keep the messages together
+  static std::mutex mutex;  // one dlopen/dlerror pair at a time
   const std::lock_guard<std::mutex> lock(mutex);
   const std::vector<fs::path> candidates = Candidates(file);
   for (const fs::path& path : candidates) {
