@@ -59,9 +59,9 @@ std::string SummaryJson(const RunSummary& s, const std::string& run_id) {
   j["peak_tau_jump"] = s.peak_tau_jump;
   j["tau_jump_steps"] = s.tau_jump_steps;
   if (s.has_obstacles) {
-    j["min_clearance_obstacles"] = Number(s.min_clearance_obstacles);
+    j["min_clearance_obstacles"] = Number(s.min_clearance_obstacles);  // FCL, independent
+    j["min_clearance_obstacles_controller"] = Number(s.min_clearance_obstacles_controller);
     j["obstacle_safe_clearance_r"] = s.obstacle_safe_clearance;
-    j["min_clearance_obstacles_fcl"] = Number(s.min_clearance_obstacles_fcl);
     j["obstacle_collision_steps"] = s.obstacle_collision_steps;
   }
   j["completed"] = s.completed;
@@ -83,7 +83,8 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
       "min_clearance_world,max_s,max_dzeta,max_tau_applied,n_saturated");
   obstacles_ = !scene.controller.obstacles.empty();
-  timeseries_->Write(obstacles_ ? ",min_clearance_obstacles,min_clearance_obstacles_fcl\n" : "\n");
+  timeseries_->Write(obstacles_ ? ",min_clearance_obstacles,min_clearance_obstacles_controller\n"
+                                : "\n");
   if (scene.dim == 2) {
     // the region's boundary at seven instants, for plots (tools/plot_run.py)
     outline_ = Open("region.csv");
@@ -124,8 +125,9 @@ void RunRecorder::OnStep(const Simulation& sim) {
                                  m.n_inside_strict, m.min_sep_T, m.min_clearance_world, m.max_s,
                                  m.max_dzeta, m.max_tau_applied, m.n_saturated));
   if (obstacles_)
-    timeseries_->Write(fmt::format(",{},{}", m.min_clearance_obstacles,
-                                   m.min_clearance_obstacles_fcl));  // inf: none within reach
+    timeseries_->Write(
+        fmt::format(",{},{}", m.min_clearance_obstacles,
+                    m.min_clearance_obstacles_controller));  // inf: none within reach
   timeseries_->Write("\n");
   if (!write_robots_) return;
   const ControllerData& c = sim.controller();
@@ -223,11 +225,12 @@ std::string Verdict(const RunSummary& s, const std::string& out_dir) {
       s.min_sep_T, s.safe_distance_r, s.min_clearance_exact ? "" : ">= ", s.min_clearance_world,
       s.collision_steps);
   if (s.has_obstacles)
-    text += fmt::format("  min obstacle clearance {:.4g} m (controller, analytic; r = {:.4g} m)\n",
-                        s.min_clearance_obstacles, s.obstacle_safe_clearance);
+    text += fmt::format(
+        "  min obstacle clearance {:.4g} m (FCL narrowphase; r = {:.4g} m); contact steps: {}\n",
+        s.min_clearance_obstacles, s.obstacle_safe_clearance, s.obstacle_collision_steps);
   if (s.has_obstacles)
-    text += fmt::format("  min obstacle clearance {:.4g} m (FCL narrowphase); contact steps: {}\n",
-                        s.min_clearance_obstacles_fcl, s.obstacle_collision_steps);
+    text += fmt::format("  min obstacle clearance {:.4g} m (controller, analytic)\n",
+                        s.min_clearance_obstacles_controller);
   text += fmt::format("  final max |s| = {:.3g} m/s, max |dzeta| = {:.3g}\n", s.final_max_s,
                       s.final_max_dzeta);
   text += fmt::format("  {} steps in {:.3f} s wall ({:.1f}x real time)\n", s.steps, s.wall_seconds,

@@ -43,7 +43,7 @@ class RunRecorder : public RunObserver {
   std::string run_id_;
   const Scene& scene_;
   bool write_robots_;
-  bool obstacles_ = false;  // the scene has obstacles: timeseries gets min_clearance_obstacles
+  bool obstacles_ = false;  // the scene has obstacles: timeseries gets min_clearance_obstacles_controller
   std::unique_ptr<AtomicFile> timeseries_, robots_, outline_;
   long outline_every_ = 1;
   std::string buffer_;

@@ -51,12 +51,12 @@ struct StepMetrics {
   double max_tau_applied = 0.0;        ///< max_i |sat(tau_i)|, N (= max_tau when unlimited)
   int n_saturated = 0;                 ///< robots with |tau_i| > max_force_i
   double max_tau_jump = 0.0;           ///< max_i |tau_i(k) - tau_i(k-1)|, N (0 at the first step)
-  /// smallest robot-obstacle clearance the controller sensed (analytic distance minus robot
-  /// radius), m; +inf when no robot is within reach of an obstacle (docs/obstacles.md)
+  /// smallest robot-obstacle clearance measured independently by FCL's narrowphase on the real
+  /// shapes (ObstacleMonitor), m; +inf when no robot is within the monitor's margin
   double min_clearance_obstacles = std::numeric_limits<double>::infinity();
-  /// the same, measured independently by FCL's narrowphase on the real shapes (ObstacleMonitor),
-  /// m; +inf when no robot is within the monitor's margin
-  double min_clearance_obstacles_fcl = std::numeric_limits<double>::infinity();
+  /// the same as the controller sensed it (analytic distance minus robot radius), m; +inf when
+  /// no robot is within reach of an obstacle (docs/obstacles.md)
+  double min_clearance_obstacles_controller = std::numeric_limits<double>::infinity();
   int obstacle_contact_pairs = 0;  ///< robot-obstacle pairs in contact (FCL clearance <= 0)
 };
 
@@ -109,10 +109,12 @@ struct RunSummary {
   double longest_saturation_s = 0.0;  ///< longest saturation episode of any robot, s
   double peak_tau_jump = 0.0;         ///< max one-step change max_i |tau_i(k) - tau_i(k-1)|, N
   long tau_jump_steps = 0;            ///< steps whose max_tau_jump exceeds kTauJumpThreshold
-  bool has_obstacles = false;         ///< the scene has obstacles (the two keys below are written)
-  double min_clearance_obstacles = std::numeric_limits<double>::infinity();  ///< over the run, m
-  double obstacle_safe_clearance = 0.0;  ///< controller.obstacle.r, m
-  double min_clearance_obstacles_fcl = std::numeric_limits<double>::infinity();  ///< FCL, m
+  bool has_obstacles = false;         ///< the scene has obstacles (the four keys below are written)
+  double min_clearance_obstacles =
+      std::numeric_limits<double>::infinity();  ///< FCL, over the run, m
+  double min_clearance_obstacles_controller =
+      std::numeric_limits<double>::infinity();  ///< analytic, m
+  double obstacle_safe_clearance = 0.0;         ///< controller.obstacle.r, m
   long obstacle_collision_steps = 0;  ///< checked steps with a robot-obstacle contact (FCL)
   bool completed = false;             ///< ran for the whole duration
   bool success = false;
@@ -196,7 +198,7 @@ class Simulation {
     double min_clearance_world = std::numeric_limits<double>::infinity();
     bool clearance_exact = false;
     int penetrating_pairs = 0;
-    double min_clearance_obstacles_fcl = std::numeric_limits<double>::infinity();
+    double min_clearance_obstacles = std::numeric_limits<double>::infinity();
     int obstacle_contact_pairs = 0;
   };
   const Separation& separation() const { return separation_; }

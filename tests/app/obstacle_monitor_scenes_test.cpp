@@ -38,7 +38,7 @@ TEST_P(ObstacleMonitorScenes, FclClearanceAgreesWithTheControllersEveryStep) {
   const double R = scene.controller.obstacles.gains.R;
   while (sim.step_index() < scene.steps() && sim.Step()) {
     const StepMetrics& m = sim.metrics();
-    const double analytic = m.min_clearance_obstacles, fcl = m.min_clearance_obstacles_fcl;
+    const double analytic = m.min_clearance_obstacles_controller, fcl = m.min_clearance_obstacles;
     EXPECT_EQ(m.obstacle_contact_pairs, 0);
     // both see the pairs within R (the controller's broadphase reports within R too)
     if (std::isfinite(analytic) && analytic < R && std::isfinite(fcl)) {
@@ -60,11 +60,11 @@ TEST_P(ObstacleMonitorScenes, SummaryReportsTheFclFigure) {
   SCOPED_TRACE(s.failure_reason.value_or(""));
   EXPECT_TRUE(s.success);
   EXPECT_EQ(s.obstacle_collision_steps, 0);
-  EXPECT_GT(s.min_clearance_obstacles_fcl, scene.controller.obstacles.gains.r);
-  EXPECT_LT(s.min_clearance_obstacles_fcl, scene.controller.obstacles.gains.R);
+  EXPECT_GT(s.min_clearance_obstacles, scene.controller.obstacles.gains.r);
+  EXPECT_LT(s.min_clearance_obstacles, scene.controller.obstacles.gains.R);
   // the final state is checked by FCL too, so FCL's minimum is at most the controller's
-  EXPECT_LE(s.min_clearance_obstacles_fcl, s.min_clearance_obstacles + 1e-6);
-  EXPECT_GT(s.min_clearance_obstacles_fcl, s.min_clearance_obstacles - 0.05);
+  EXPECT_LE(s.min_clearance_obstacles, s.min_clearance_obstacles_controller + 1e-6);
+  EXPECT_GT(s.min_clearance_obstacles, s.min_clearance_obstacles_controller - 0.05);
 }
 
 INSTANTIATE_TEST_SUITE_P(
