@@ -13,8 +13,9 @@
 /// exact wherever the nearest feature (face, edge, vertex) does not change; across such borders
 /// the gradient stays continuous outside the shape, only the Hessian jumps.
 ///
-/// Meshes are measured through DistanceQuery, an interface that physics/ implements with FCL and
-/// injects, so core/ never includes a geometry library.
+/// Meshes are measured through DistanceQuery (core/triangle_mesh.h), whose nearest-triangle
+/// search physics/ implements with FCL and app/sim injects, so core/ never includes a geometry
+/// library.
 #include <array>
 #include <memory>
 #include <string>
@@ -43,8 +44,11 @@ struct DistanceSample {
   Mat3 hessian = Mat3::Zero();
 };
 
-/// Distance to a shape in its own coordinates (implemented with FCL in physics/ for meshes).
-/// Implementations must be thread-safe for concurrent const calls.
+struct TriangleMesh;
+
+/// Distance to a shape in its own coordinates (core/triangle_mesh.h for meshes, whose nearest
+/// triangle physics/ finds with FCL). Implementations must be thread-safe for concurrent const
+/// calls.
 class DistanceQuery {
  public:
   virtual ~DistanceQuery() = default;
@@ -52,6 +56,9 @@ class DistanceQuery {
   virtual DistanceSample Query(const Vec3& y) const = 0;
   /// Axis-aligned bounds of the shape in its own coordinates (m).
   virtual void Bounds(Vec3& lo, Vec3& hi) const = 0;
+  /// The triangles of a mesh query (shape coordinates), for drawing and for other libraries'
+  /// copies; null when the query has none.
+  virtual const TriangleMesh* Triangles() const { return nullptr; }
 };
 
 /// Rigid motion of an obstacle: x = Rot(t) p + o(t), Rot(t) = exp(angle(t) [axis]x).

@@ -1,10 +1,12 @@
 #include "core/triangle_mesh.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <numbers>
+#include <stdexcept>
 #include <utility>
 
 namespace rt {
@@ -16,6 +18,7 @@ struct Closest {
   Vec3 point;
   Feature feature = Feature::kFace;
   Vec3 edge = Vec3::Zero();  ///< unit edge direction when feature == kEdge
+  int index = 0;             ///< vertex 0..2 (a, b, c) or edge 0..2 (ab, ac, bc)
 };
 
 /// Nearest point of triangle abc to p by Voronoi regions (Ericson, Real-Time Collision
@@ -23,25 +26,53 @@ struct Closest {
 Closest ClosestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return {a, Feature::kVertex};
+  if (d1 <= 0.0 && d2 <= 0.0) return {a, Feature::kVertex, Vec3::Zero(), 0};
   const Vec3 bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0.0 && d4 <= d3) return {b, Feature::kVertex};
+  if (d3 >= 0.0 && d4 <= d3) return {b, Feature::kVertex, Vec3::Zero(), 1};
   const double vc = d1 * d4 - d3 * d2;
   if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0)
-    return {a + (d1 / (d1 - d3)) * ab, Feature::kEdge, ab.normalized()};
+    return {a + (d1 / (d1 - d3)) * ab, Feature::kEdge, ab.normalized(), 0};
   const Vec3 cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0.0 && d5 <= d6) return {c, Feature::kVertex};
+  if (d6 >= 0.0 && d5 <= d6) return {c, Feature::kVertex, Vec3::Zero(), 2};
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0)
-    return {a + (d2 / (d2 - d6)) * ac, Feature::kEdge, ac.normalized()};
+    return {a + (d2 / (d2 - d6)) * ac, Feature::kEdge, ac.normalized(), 1};
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
     return {b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b), Feature::kEdge,
-            (c - b).normalized()};
+            (c - b).normalized(), 2};
   const double denom = 1.0 / (va + vb + vc);
-  return {a + ab * (vb * denom) + ac * (vc * denom), Feature::kFace};
+  return {a + ab * (vb * denom) + ac * (vc * denom), Feature::kFace, Vec3::Zero(), 0};
+}
+
+/// Unsigned distance, gradient and Hessian from y to its nearest point `c` of a triangle.
+DistanceSample FromClosest(const Vec3& y, const Closest& c) {
+  DistanceSample s;
+  const Vec3 u = y - c.point;
+  const double d = u.norm();
+  s.distance = d;
+  s.gradient = u / d;
+  const Mat3 gg = s.gradient * s.gradient.transpose();
+  switch (c.feature) {
+    case Feature::kVertex:
+      s.hessian = (Mat3::Identity() - gg) / d;
+      break;
+    case Feature::kEdge:
+      s.hessian = (Mat3::Identity() - c.edge * c.edge.transpose() - gg) / d;
+      break;
+    case Feature::kFace:
+      s.hessian.setZero();
+      break;
+  }
+  return s;
+}
+
+void Negate(DistanceSample& s) {
+  s.distance = -s.distance;
+  s.gradient = -s.gradient;
+  s.hessian = -s.hessian;
 }
 
 }  // namespace
@@ -70,6 +101,47 @@ std::string CheckClosed(const TriangleMesh& mesh) {
              std::to_string(edge.second + 1) + ") belongs to " + std::to_string(count) +
              (count == 1 ? " face" : " faces") + " (every edge must be shared by two faces)";
   return "";
+}
+
+PseudoNormals ComputePseudoNormals(const TriangleMesh& mesh) {
+  const auto& v = mesh.vertices;
+  const auto& f = mesh.faces;
+  PseudoNormals out;
+  out.face.resize(f.size());
+  out.vertex.assign(v.size(), Vec3::Zero());
+  std::map<std::pair<int, int>, Vec3> edge_sum;
+  for (size_t k = 0; k < f.size(); ++k) {
+    const Vec3 &a = v[f[k][0]], &b = v[f[k][1]], &c = v[f[k][2]];
+    const Vec3 n = (b - a).cross(c - a).normalized();
+    out.face[k] = n;
+    for (int corner = 0; corner < 3; ++corner) {
+      const Vec3& p = v[f[k][corner]];
+      const Vec3 e1 = (v[f[k][(corner + 1) % 3]] - p).normalized();
+      const Vec3 e2 = (v[f[k][(corner + 2) % 3]] - p).normalized();
+      out.vertex[f[k][corner]] += std::acos(std::clamp(e1.dot(e2), -1.0, 1.0)) * n;
+      const int i = f[k][corner], j = f[k][(corner + 1) % 3];
+      // (try_emplace: a default Eigen vector is uninitialised)
+      edge_sum.try_emplace({std::min(i, j), std::max(i, j)}, Vec3::Zero()).first->second += n;
+    }
+  }
+  out.edge.resize(f.size());
+  for (size_t k = 0; k < f.size(); ++k) {
+    const int ends[3][2] = {{f[k][0], f[k][1]}, {f[k][0], f[k][2]}, {f[k][1], f[k][2]}};
+    for (int e = 0; e < 3; ++e)
+      out.edge[k][e] =
+          edge_sum.at({std::min(ends[e][0], ends[e][1]), std::max(ends[e][0], ends[e][1])});
+  }
+  return out;
+}
+
+TriangleMeshDistance::TriangleMeshDistance(TriangleMesh mesh,
+                                           std::shared_ptr<const NearestTriangleSearch> search)
+    : TriangleMeshDistance(std::move(mesh)) {
+  if (!search) throw std::invalid_argument("TriangleMeshDistance: the search is null");
+  const std::string closed = CheckClosed(mesh_);
+  if (!closed.empty()) throw std::invalid_argument("TriangleMeshDistance: mesh " + closed);
+  search_ = std::move(search);
+  normals_ = ComputePseudoNormals(mesh_);
 }
 
 TriangleMeshDistance::TriangleMeshDistance(TriangleMesh mesh) : mesh_(std::move(mesh)) {
@@ -101,6 +173,19 @@ double TriangleMeshDistance::WindingNumber(const Vec3& y) const {
 }
 
 DistanceSample TriangleMeshDistance::Query(const Vec3& y) const {
+  if (search_) {
+    // the injected search names the triangle; its feature, derivatives and sign are core's
+    const int k = search_->NearestFace(y);
+    const auto& f = mesh_.faces[k];
+    const Closest c =
+        ClosestOnTriangle(y, mesh_.vertices[f[0]], mesh_.vertices[f[1]], mesh_.vertices[f[2]]);
+    DistanceSample s = FromClosest(y, c);
+    const Vec3& pseudo_normal = c.feature == Feature::kFace   ? normals_.face[k]
+                                : c.feature == Feature::kEdge ? normals_.edge[k][c.index]
+                                                              : normals_.vertex[f[c.index]];
+    if ((y - c.point).dot(pseudo_normal) < 0.0) Negate(s);  // inside: -d
+    return s;
+  }
   double best = std::numeric_limits<double>::infinity();
   Closest nearest;
   for (const auto& f : mesh_.faces) {
@@ -112,29 +197,9 @@ DistanceSample TriangleMeshDistance::Query(const Vec3& y) const {
       nearest = c;
     }
   }
-  DistanceSample s;
-  const Vec3 u = y - nearest.point;
-  const double d = u.norm();
-  s.distance = d;
-  s.gradient = u / d;
-  const Mat3 gg = s.gradient * s.gradient.transpose();
-  switch (nearest.feature) {
-    case Feature::kVertex:
-      s.hessian = (Mat3::Identity() - gg) / d;
-      break;
-    case Feature::kEdge:
-      s.hessian = (Mat3::Identity() - nearest.edge * nearest.edge.transpose() - gg) / d;
-      break;
-    case Feature::kFace:
-      s.hessian.setZero();
-      break;
-  }
+  DistanceSample s = FromClosest(y, nearest);
   // inside a closed mesh the signed distance is -d
-  if (WindingNumber(y) > 0.5) {
-    s.distance = -s.distance;
-    s.gradient = -s.gradient;
-    s.hessian = -s.hessian;
-  }
+  if (WindingNumber(y) > 0.5) Negate(s);
   return s;
 }
 

@@ -5,11 +5,12 @@
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
-#include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/sphere.h>
+#include <fcl/geometry/shape/triangle_p.h>
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/detail/gjk_solver_libccd.h>
 #include <fcl/narrowphase/distance.h>
 
 #include <Eigen/Geometry>
@@ -19,7 +20,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -44,37 +44,6 @@ std::intptr_t TagOf(const Object* object) {
   return reinterpret_cast<std::intptr_t>(object->getUserData());
 }
 
-enum class Feature { kVertex, kEdge, kFace };
-
-struct Closest {
-  Vec3 point;
-  Feature feature = Feature::kFace;
-  int index = 0;  ///< vertex 0..2 (a, b, c) or edge 0..2 (ab, ac, bc)
-};
-
-// Nearest point of triangle abc to p by Voronoi regions (Ericson, Real-Time Collision
-// Detection, 5.1.5), the same case analysis as core/triangle_mesh.cpp, with the feature index.
-Closest ClosestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return {a, Feature::kVertex, 0};
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0.0 && d4 <= d3) return {b, Feature::kVertex, 1};
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return {a + (d1 / (d1 - d3)) * ab, Feature::kEdge, 0};
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0.0 && d5 <= d6) return {c, Feature::kVertex, 2};
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return {a + (d2 / (d2 - d6)) * ac, Feature::kEdge, 1};
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
-    return {b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b), Feature::kEdge, 2};
-  const double denom = 1.0 / (va + vb + vc);
-  return {a + ab * (vb * denom) + ac * (vc * denom), Feature::kFace, 0};
-}
-
 // Rotation taking z to the unit vector u.
 Mat3 RotationZTo(const Vec3& u) {
   return Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), u).toRotationMatrix();
@@ -90,135 +59,112 @@ Transform MakeTransform(const Mat3& rotation, const Vec3& translation) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-// FclMeshDistance
+// FclNearestTriangle
 
-struct FclMeshDistance::Impl {
-  TriangleMesh mesh;
-  std::shared_ptr<Mesh> bvh;
-  std::unique_ptr<Object> object;  // the mesh at identity, shared by all (const) queries
-  std::shared_ptr<fcl::Sphere<double>> point;    // radius-0 probe
-  std::vector<Vec3> face_normal;                 // unit
-  std::vector<std::array<Vec3, 3>> edge_normal;  // per face: ab, ac, bc (sum of the 2 faces)
-  std::vector<Vec3> vertex_normal;               // angle-weighted
-  std::vector<std::array<Vec3, 3>> edge_unit;    // per face: ab, ac, bc directions
-  Vec3 lo, hi;
+// The triangles as FCL objects (fcl::TriangleP) in a DynamicAABBTreeCollisionManager: the
+// nearest one from the tree's distance() traversal (AABB bounds prune), each leaf measured by
+// FCL's closed-form sphere-triangle distance. FCL's BVHModel-shape distance would fit a bounding
+// volume to the probe and copy vertices on every query (heap allocations); this path makes none.
+struct FclNearestTriangle::Impl {
+  std::vector<Vec3> vertices;
+  std::vector<std::array<int, 3>> faces;
+  std::vector<std::unique_ptr<Object>> triangles;  // user data: the face index
+  fcl::DynamicAABBTreeCollisionManager<double> tree;
+  fcl::detail::GJKSolver_libccd<double> solver;
 };
 
-FclMeshDistance::FclMeshDistance(TriangleMesh mesh) : impl_(std::make_unique<Impl>()) {
-  const std::string closed = CheckClosed(mesh);
-  if (!closed.empty()) throw std::invalid_argument("FclMeshDistance: mesh " + closed);
+namespace {
+
+struct NearestSearch {
+  const std::vector<Vec3>* vertices = nullptr;
+  const std::vector<std::array<int, 3>>* faces = nullptr;
+  const fcl::detail::GJKSolver_libccd<double>* solver = nullptr;
+  fcl::Sphere<double> probe{0.0};
+  Vec3 y;
+  double best = std::numeric_limits<double>::infinity();
+  int face = -1;
+};
+
+// distance() callback: one triangle whose bounds are nearer than the best distance so far.
+bool NearestTriangleLeaf(Object* a, Object* b, void* data, double& min_dist) {
+  auto& d = *static_cast<NearestSearch*>(data);
+  const Object* triangle = TagOf(a) >= 0 ? a : b;
+  const int k = static_cast<int>(TagOf(triangle));
+  const auto& f = (*d.faces)[k];
+  const auto& v = *d.vertices;
+  double distance = 0.0;
+  if (!d.solver->shapeTriangleDistance(d.probe, MakeTransform(Mat3::Identity(), d.y), v[f[0]],
+                                       v[f[1]], v[f[2]], &distance, nullptr, nullptr))
+    distance = 0.0;  // on the triangle
+  if (distance < d.best || (distance == d.best && k < d.face)) {
+    d.best = distance;
+    d.face = k;
+  }
+  min_dist = d.best;
+  return false;
+}
+
+}  // namespace
+
+FclNearestTriangle::FclNearestTriangle(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
-  m.mesh = std::move(mesh);
-  const auto& v = m.mesh.vertices;
-  const auto& f = m.mesh.faces;
-
-  // pseudo-normals: faces, edges (sum of the two adjacent face normals), vertices (sum of the
-  // adjacent face normals weighted by the face's angle at the vertex)
-  m.face_normal.resize(f.size());
-  m.vertex_normal.assign(v.size(), Vec3::Zero());
-  std::map<std::pair<int, int>, Vec3> edge_sum;
-  for (size_t k = 0; k < f.size(); ++k) {
-    const Vec3 &a = v[f[k][0]], &b = v[f[k][1]], &c = v[f[k][2]];
-    const Vec3 n = (b - a).cross(c - a).normalized();
-    m.face_normal[k] = n;
-    for (int corner = 0; corner < 3; ++corner) {
-      const Vec3& p = v[f[k][corner]];
-      const Vec3 e1 = (v[f[k][(corner + 1) % 3]] - p).normalized();
-      const Vec3 e2 = (v[f[k][(corner + 2) % 3]] - p).normalized();
-      m.vertex_normal[f[k][corner]] += std::acos(std::clamp(e1.dot(e2), -1.0, 1.0)) * n;
-      const int i = f[k][corner], j = f[k][(corner + 1) % 3];
-      // (try_emplace: a default Eigen vector is uninitialised)
-      edge_sum.try_emplace({std::min(i, j), std::max(i, j)}, Vec3::Zero()).first->second += n;
-    }
+  m.vertices = mesh.vertices;
+  m.faces = mesh.faces;
+  std::vector<Object*> raw;
+  for (size_t k = 0; k < m.faces.size(); ++k) {
+    const auto& f = m.faces[k];
+    auto shape = std::make_shared<fcl::TriangleP<double>>(m.vertices[f[0]], m.vertices[f[1]],
+                                                          m.vertices[f[2]]);
+    m.triangles.push_back(std::make_unique<Object>(shape, Transform::Identity()));
+    m.triangles.back()->setUserData(Tag(static_cast<std::intptr_t>(k)));
+    raw.push_back(m.triangles.back().get());
   }
-  m.edge_normal.resize(f.size());
-  m.edge_unit.resize(f.size());
-  for (size_t k = 0; k < f.size(); ++k) {
-    const int ends[3][2] = {{f[k][0], f[k][1]}, {f[k][0], f[k][2]}, {f[k][1], f[k][2]}};
-    for (int e = 0; e < 3; ++e) {
-      const int i = ends[e][0], j = ends[e][1];
-      m.edge_normal[k][e] = edge_sum.at({std::min(i, j), std::max(i, j)});
-      m.edge_unit[k][e] = (v[j] - v[i]).normalized();
-    }
-  }
-
-  // BVH of the triangles
-  std::vector<fcl::Vector3<double>> points(v.begin(), v.end());
-  std::vector<fcl::Triangle> triangles;
-  triangles.reserve(f.size());
-  for (const auto& face : f) triangles.emplace_back(face[0], face[1], face[2]);
-  m.bvh = std::make_shared<Mesh>();
-  m.bvh->beginModel(static_cast<int>(triangles.size()), static_cast<int>(points.size()));
-  m.bvh->addSubModel(points, triangles);
-  m.bvh->endModel();
-  m.bvh->computeLocalAABB();
-  m.object = std::make_unique<Object>(m.bvh, Transform::Identity());
-  m.point = std::make_shared<fcl::Sphere<double>>(0.0);
-
-  m.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-  m.hi = -m.lo;
-  for (const Vec3& p : v) {
-    m.lo = m.lo.cwiseMin(p);
-    m.hi = m.hi.cwiseMax(p);
-  }
+  m.tree.registerObjects(raw);
+  m.tree.setup();
 }
 
-FclMeshDistance::~FclMeshDistance() = default;
+FclNearestTriangle::~FclNearestTriangle() = default;
 
-const TriangleMesh& FclMeshDistance::mesh() const { return impl_->mesh; }
-
-void FclMeshDistance::Bounds(Vec3& lo, Vec3& hi) const {
-  lo = impl_->lo;
-  hi = impl_->hi;
-}
-
-DistanceSample FclMeshDistance::Query(const Vec3& y) const {
+double FclNearestTriangle::SurfaceDistance(const Vec3& y, int& face) const {
   const Impl& m = *impl_;
-  // nearest triangle from FCL's BVH traversal (b1: primitive of the mesh, the first object)
-  const Object probe(m.point, MakeTransform(Mat3::Identity(), y));
-  fcl::DistanceRequest<double> request;
-  fcl::DistanceResult<double> result;
-  fcl::distance(m.object.get(), &probe, request, result);
-  const int k = static_cast<int>(result.b1);
-  if (k < 0 || k >= static_cast<int>(m.mesh.faces.size())) {
-    std::fprintf(stderr, "regiontrack: FclMeshDistance: FCL returned no triangle\n");
+  // the probe: a point at y. Its shape is the calling thread's own (FCL's object constructor
+  // rewrites the shape's local bounds), made once per thread.
+  thread_local const std::shared_ptr<fcl::Sphere<double>> point =
+      std::make_shared<fcl::Sphere<double>>(0.0);
+  Object probe(point, MakeTransform(Mat3::Identity(), y));
+  probe.setUserData(Tag(-1));
+  NearestSearch search;
+  search.vertices = &m.vertices;
+  search.faces = &m.faces;
+  search.solver = &m.solver;
+  search.y = y;
+  m.tree.distance(&probe, &search, NearestTriangleLeaf);
+  face = search.face;
+  if (face < 0 || face >= static_cast<int>(m.faces.size())) {
+    std::fprintf(stderr, "regiontrack: FclNearestTriangle: FCL returned no triangle\n");
     std::abort();
   }
+  return search.best;
+}
 
-  // exact nearest feature of that triangle
-  const auto& face = m.mesh.faces[k];
-  const auto& v = m.mesh.vertices;
-  const Closest c = ClosestOnTriangle(y, v[face[0]], v[face[1]], v[face[2]]);
-  DistanceSample s;
-  const Vec3 u = y - c.point;
-  const double d = u.norm();
-  s.distance = d;
-  s.gradient = u / d;
-  const Mat3 gg = s.gradient * s.gradient.transpose();
-  Vec3 pseudo_normal = Vec3::Zero();
-  switch (c.feature) {
-    case Feature::kVertex:
-      s.hessian = (Mat3::Identity() - gg) / d;
-      pseudo_normal = m.vertex_normal[face[c.index]];
-      break;
-    case Feature::kEdge: {
-      const Vec3& e = m.edge_unit[k][c.index];
-      s.hessian = (Mat3::Identity() - e * e.transpose() - gg) / d;
-      pseudo_normal = m.edge_normal[k][c.index];
-      break;
-    }
-    case Feature::kFace:
-      s.hessian.setZero();
-      pseudo_normal = m.face_normal[k];
-      break;
+int FclNearestTriangle::NearestFace(const Vec3& y) const {
+  int face = -1;
+  SurfaceDistance(y, face);
+  return face;
+}
+
+std::shared_ptr<const TriangleMeshDistance> MakeFclMeshDistance(TriangleMesh mesh) {
+  const std::string closed = CheckClosed(mesh);
+  if (!closed.empty()) throw std::invalid_argument("MakeFclMeshDistance: mesh " + closed);
+  auto search = std::make_shared<const FclNearestTriangle>(mesh);
+  return std::make_shared<const TriangleMeshDistance>(std::move(mesh), std::move(search));
+}
+
+void InjectFclMeshDistance(std::vector<Obstacle>& obstacles) {
+  for (Obstacle& o : obstacles) {
+    if (o.shape != ObstacleShape::kMesh || !o.mesh || !o.mesh->Triangles()) continue;
+    o.mesh = MakeFclMeshDistance(*o.mesh->Triangles());
   }
-  // inside (u against the pseudo-normal): the signed distance is -d
-  if (u.dot(pseudo_normal) < 0.0) {
-    s.distance = -s.distance;
-    s.gradient = -s.gradient;
-    s.hessian = -s.hessian;
-  }
-  return s;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -229,9 +175,10 @@ namespace {
 // One obstacle in FCL: the object (world placement = pose * local) and, for meshes, the query.
 struct FclObstacle {
   std::shared_ptr<fcl::CollisionGeometry<double>> geometry;
-  std::unique_ptr<Object> object;           // placed by Check
-  Transform local = Transform::Identity();  // shape frame -> obstacle frame p
-  std::shared_ptr<const FclMeshDistance> mesh;
+  std::unique_ptr<Object> object;                      // placed by Check
+  Transform local = Transform::Identity();             // shape frame -> obstacle frame p
+  std::shared_ptr<const FclNearestTriangle> mesh;      // FCL's distance to the surface
+  std::shared_ptr<const TriangleMeshDistance> inside;  // its sign (pseudo-normals)
   bool moving = false;
 };
 
@@ -259,38 +206,41 @@ FclObstacle BuildObstacle(const Obstacle& o) {
       break;
     }
     case ObstacleShape::kPolygon: {
-      // a prism: vertices 0..n-1 at z = -h, n..2n-1 at z = +h; faces bottom, top, sides
+      // a closed triangulated prism, vertices 0..n-1 at z = -h and n..2n-1 at z = +h, measured
+      // like a mesh (FCL's sphere-triangle distance on a BVH, exact and allocation-free; FCL's
+      // GJK on an fcl::Convex allocates on every query)
       const int n = static_cast<int>(o.vertices.size());
-      auto vertices = std::make_shared<std::vector<fcl::Vector3<double>>>();
+      TriangleMesh prism;
       for (double z : {-kHalfHeight2d, kHalfHeight2d})
-        for (const Vec2& p : o.vertices) vertices->emplace_back(p.x(), p.y(), z);
-      auto faces = std::make_shared<std::vector<int>>();
-      faces->push_back(n);  // bottom, seen from below: clockwise in the plane
-      for (int k = n - 1; k >= 0; --k) faces->push_back(k);
-      faces->push_back(n);  // top
-      for (int k = 0; k < n; ++k) faces->push_back(n + k);
+        for (const Vec2& p : o.vertices) prism.vertices.emplace_back(p.x(), p.y(), z);
+      for (int k = 1; k + 1 < n; ++k) {
+        prism.faces.push_back({0, k + 1, k});          // bottom, outward is -z
+        prism.faces.push_back({n, n + k, n + k + 1});  // top, outward is +z
+      }
       for (int k = 0; k < n; ++k) {
         const int next = (k + 1) % n;
-        faces->insert(faces->end(), {4, k, next, n + next, n + k});
+        prism.faces.push_back({k, next, n + next});  // side of the edge k -> k + 1
+        prism.faces.push_back({k, n + next, n + k});
       }
-      geometry = std::make_shared<fcl::Convex<double>>(vertices, n + 2, faces);
+      out.mesh = std::make_shared<const FclNearestTriangle>(prism);
+      out.inside = MakeFclMeshDistance(std::move(prism));
+      Vec3 lo, hi;
+      out.inside->Bounds(lo, hi);
+      geometry = std::make_shared<fcl::Box<double>>(hi - lo);
+      out.local = MakeTransform(Mat3::Identity(), 0.5 * (lo + hi));
       break;
     }
     case ObstacleShape::kMesh: {
-      TriangleMesh mesh;
-      if (const auto* fcl_mesh = dynamic_cast<const FclMeshDistance*>(o.mesh.get())) {
-        mesh = fcl_mesh->mesh();
-      } else if (const auto* core_mesh = dynamic_cast<const TriangleMeshDistance*>(o.mesh.get())) {
-        mesh = core_mesh->mesh();
-      } else {
+      const TriangleMesh* mesh = o.mesh->Triangles();
+      if (!mesh)
         throw std::invalid_argument(
-            "ObstacleMonitor: a mesh obstacle's query must be a TriangleMeshDistance or an "
-            "FclMeshDistance");
-      }
-      out.mesh = std::make_shared<const FclMeshDistance>(std::move(mesh));
+            "ObstacleMonitor: a mesh obstacle's query must have triangles (a "
+            "TriangleMeshDistance)");
+      out.mesh = std::make_shared<const FclNearestTriangle>(*mesh);
+      out.inside = MakeFclMeshDistance(*mesh);
       // the broadphase object: the mesh's bounding box (the narrowphase is the BVH query)
       Vec3 lo, hi;
-      out.mesh->Bounds(lo, hi);
+      out.inside->Bounds(lo, hi);
       geometry = std::make_shared<fcl::Box<double>>(hi - lo);
       out.local = MakeTransform(Mat3::Identity(), 0.5 * (lo + hi));
       break;
@@ -301,17 +251,21 @@ FclObstacle BuildObstacle(const Obstacle& o) {
   return out;
 }
 
-// FCL's signed clearance of a sphere from the obstacle o, its object `placed` in the world.
-double SphereClearance(const FclObstacle& o, const Object& placed, const Vec3& centre,
+// FCL's signed clearance of a sphere (`shape`, of radius `radius`) from the obstacle o, its
+// object `placed` in the world. Allocates nothing unless the two are in contact.
+double SphereClearance(const FclObstacle& o, const Object& placed,
+                       const std::shared_ptr<fcl::Sphere<double>>& shape, const Vec3& centre,
                        double radius) {
   if (o.mesh) {
     const Transform& world = placed.getTransform();
-    // the BVH query in the mesh's own frame, signed by pseudo-normals
+    // FCL's point-to-triangle distance in the mesh's own frame, signed by pseudo-normals
     const Transform pose = world * o.local.inverse();
-    return o.mesh->Query(pose.inverse() * centre).distance - radius;
+    const Vec3 y = pose.inverse() * centre;
+    int face = -1;
+    const double d = o.mesh->SurfaceDistance(y, face);
+    return (o.inside->Query(y).distance < 0.0 ? -d : d) - radius;
   }
-  const Object sphere(std::make_shared<fcl::Sphere<double>>(radius),
-                      MakeTransform(Mat3::Identity(), centre));
+  const Object sphere(shape, MakeTransform(Mat3::Identity(), centre));
   // separated: FCL's distance (closed form for sphere-sphere, sphere-box and sphere-capsule,
   // GJK for the convex prism). FCL's own signed distance runs EPA, whose libccd extension
   // asserts on some sphere-box penetrations, so a penetration is measured by collide() instead.
@@ -343,7 +297,8 @@ struct ObstacleMonitor::Impl {
   std::vector<FclObstacle> obstacles;
   std::vector<double> radii;
   double margin = 0.0;
-  std::vector<std::unique_ptr<Object>> robots;  // inflated spheres
+  std::vector<std::unique_ptr<Object>> robots;                     // inflated spheres (broadphase)
+  std::vector<std::shared_ptr<fcl::Sphere<double>>> robot_shapes;  // true radii (narrowphase)
   fcl::DynamicAABBTreeCollisionManager<double> robot_tree, obstacle_tree;
   bool registered = false;
   double placed_at = std::numeric_limits<double>::quiet_NaN();
@@ -375,7 +330,8 @@ struct ObstacleMonitor::Impl {
     const int i = static_cast<int>(ta);
     const int k = static_cast<int>(-tb - 1);
     const FclObstacle& o = acc.monitor->obstacles[k];
-    const double c = SphereClearance(o, *o.object, acc.centres[i], acc.monitor->radii[i]);
+    const double c = SphereClearance(o, *o.object, acc.monitor->robot_shapes[i], acc.centres[i],
+                                     acc.monitor->radii[i]);
     ObstacleClearanceReport& r = acc.report;
     ++r.candidate_pairs;
     if (c <= 0.0) ++r.contact_pairs;
@@ -413,6 +369,7 @@ ObstacleMonitor::ObstacleMonitor(std::span<const Obstacle> obstacles,
           "ObstacleMonitor: robot radius must be positive and finite (robot " + std::to_string(i) +
           ")");
     m.radii.push_back(robot_radii[i]);
+    m.robot_shapes.push_back(std::make_shared<fcl::Sphere<double>>(robot_radii[i]));
     auto object = std::make_unique<Object>(
         std::make_shared<fcl::Sphere<double>>(robot_radii[i] + inflation), Transform::Identity());
     object->setUserData(Tag(static_cast<std::intptr_t>(i)));
@@ -467,7 +424,7 @@ double ObstacleMonitor::Clearance(int obstacle, const Vec3& centre, double radiu
   const FclObstacle& o = m.obstacles.at(obstacle);
   // placed at t, leaving the broadphase state untouched
   const Object placed(o.geometry, PoseTransform(m.model[obstacle], t) * o.local);
-  return SphereClearance(o, placed, centre, radius);
+  return SphereClearance(o, placed, std::make_shared<fcl::Sphere<double>>(radius), centre, radius);
 }
 
 int ObstacleMonitor::robots() const { return static_cast<int>(impl_->radii.size()); }

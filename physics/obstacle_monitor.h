@@ -3,9 +3,10 @@
 /// the real shapes, knowing nothing of the controller's analytic distance (docs/obstacles.md).
 ///
 /// Each obstacle becomes an FCL object built from its shape parameters: a sphere is an
-/// fcl::Sphere, a box an fcl::Box, a capsule an fcl::Capsule, a 2D polygon an fcl::Convex prism,
-/// a mesh an fcl::BVHModel<OBBRSS>. In 2D the robots lie in the plane z = 0 and the 2D shapes
-/// are extruded along z (a box of height 2 m, a prism of height 2 m; a circle stays a sphere):
+/// fcl::Sphere, a box an fcl::Box, a capsule an fcl::Capsule, a 2D polygon a triangulated prism
+/// and a mesh an fcl::BVHModel<OBBRSS> (FCL's point-to-triangle distance, signed by core's
+/// pseudo-normal test). In 2D the robots lie in the plane z = 0 and the 2D shapes are extruded
+/// along z (a box of height 2 m, a prism of height 2 m; a circle stays a sphere):
 /// the distance of a sphere centred in the plane to such a body is the in-plane distance.
 /// Moving obstacles are placed at each check's time by the same rigid motion as in the model,
 /// x = Rot(t) p + o(t).
@@ -44,8 +45,8 @@ struct ObstacleClearanceReport {
 /// FCL check of N spheres (robots) against a fixed list of obstacles.
 class ObstacleMonitor {
  public:
-  /// Obstacles as in the model (ValidateObstacle holds; a mesh's query must be a
-  /// TriangleMeshDistance or an FclMeshDistance, whose triangles FCL is given); robot radii
+  /// Obstacles as in the model (ValidateObstacle holds; a mesh's query must have Triangles(),
+  /// which FCL is given); robot radii
   /// (m, > 0) fix N; margin > 0 (m) is the clearance below which pairs are measured. Throws
   /// std::invalid_argument on a bad radius, margin or obstacle.
   ObstacleMonitor(std::span<const Obstacle> obstacles, std::span<const double> robot_radii,
@@ -74,24 +75,28 @@ class ObstacleMonitor {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The mesh DistanceQuery of core/obstacle.h implemented with FCL: the nearest triangle from
-/// fcl::distance on a BVHModel<OBBRSS> (O(log faces) per query instead of core's O(faces)), the
-/// nearest feature of that triangle by Voronoi regions (face, edge or vertex, which fixes the
-/// Hessian exactly as in core/triangle_mesh.h), and the sign from the angle-weighted
-/// pseudo-normal of that feature (Baerentzen and Aanaes 2005), exact for a closed, consistently
-/// oriented mesh. Thread-safe for concurrent Query calls.
-class FclMeshDistance : public DistanceQuery {
+/// core's NearestTriangleSearch (core/triangle_mesh.h) on FCL: fcl::distance from a radius-0
+/// sphere to a BVHModel<OBBRSS> of the triangles, O(log faces) per query instead of core's
+/// O(faces). Thread-safe for concurrent queries; no allocation per query.
+class FclNearestTriangle : public NearestTriangleSearch {
  public:
-  /// The mesh must be closed (CheckClosed empty); throws std::invalid_argument otherwise.
-  explicit FclMeshDistance(TriangleMesh mesh);
-  ~FclMeshDistance() override;
-  DistanceSample Query(const Vec3& y) const override;
-  void Bounds(Vec3& lo, Vec3& hi) const override;
-  const TriangleMesh& mesh() const;
+  explicit FclNearestTriangle(const TriangleMesh& mesh);
+  ~FclNearestTriangle() override;
+  int NearestFace(const Vec3& y) const override;
+  /// FCL's own unsigned distance from y to the mesh surface (m), and the triangle it found.
+  double SurfaceDistance(const Vec3& y, int& face) const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The mesh distance the controller uses: core's TriangleMeshDistance with the nearest triangle
+/// found by FCL (sign from pseudo-normals). Throws std::invalid_argument for an open mesh.
+std::shared_ptr<const TriangleMeshDistance> MakeFclMeshDistance(TriangleMesh mesh);
+
+/// Replaces the query of every mesh obstacle by MakeFclMeshDistance of its triangles: what
+/// app/sim injects before the controller sees a scene. Other shapes are left alone.
+void InjectFclMeshDistance(std::vector<Obstacle>& obstacles);
 
 }  // namespace rt

@@ -110,6 +110,9 @@ class StageClock {
 
 Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
     : scene_(std::move(scene_in)), safe_distance_r_(MinSafeDistance(scene_)) {
+  // mesh obstacles: the controller's nearest triangle from FCL's BVH instead of core's loop
+  // (same distance, gradient and Hessian; core/triangle_mesh.h)
+  InjectFclMeshDistance(scene_.controller.obstacles.obstacles);
   const Scene& scene = scene_;
   const int n = scene.n_robots();
   const int threads = sim_options.threads > 0
@@ -185,7 +188,7 @@ Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x,
   if (obstacle_monitor_) {
     // FCL's narrowphase on the real shapes, independent of the controller's analytic distance
     const ObstacleClearanceReport obstacles = obstacle_monitor_->Check(x, t);
-    if (obstacles.exact) out.min_clearance_obstacles_fcl = obstacles.min_clearance;
+    if (obstacles.exact) out.min_clearance_obstacles = obstacles.min_clearance;
     out.obstacle_contact_pairs = obstacles.contact_pairs;
     const double r = scene_.controller.obstacles.gains.r;
     if (obstacles.exact && obstacles.min_clearance <= r) {
@@ -331,7 +334,7 @@ bool Simulation::Advance() {
   metrics_.clearance_exact = separation_.clearance_exact;
   metrics_.penetrating_pairs = separation_.penetrating_pairs;
   metrics_.separation_checked = checked;
-  metrics_.min_clearance_obstacles_fcl = separation_.min_clearance_obstacles_fcl;
+  metrics_.min_clearance_obstacles = separation_.min_clearance_obstacles;
   metrics_.obstacle_contact_pairs = separation_.obstacle_contact_pairs;
   metrics_fresh_ = true;
   return !stop_reason_;
@@ -442,7 +445,7 @@ void Simulation::UpdateMetrics() {
   has_previous_input_ = true;
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   if (!scene_.controller.obstacles.empty())
-    m.min_clearance_obstacles = ctrl_.obstacles.min_clearance;
+    m.min_clearance_obstacles_controller = ctrl_.obstacles.min_clearance;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
   clock.Lap(Stage::kMetrics);
 }
@@ -481,8 +484,8 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
     const bool ok = sim.Step();
     // the controller's obstacle clearance of the step, also of a step that stopped on it
     if (summary.has_obstacles && sim.controller().obstacles.clearance.size() > 0)
-      summary.min_clearance_obstacles =
-          std::min(summary.min_clearance_obstacles, sim.controller().obstacles.min_clearance);
+      summary.min_clearance_obstacles_controller = std::min(
+          summary.min_clearance_obstacles_controller, sim.controller().obstacles.min_clearance);
     if (sim.step_metrics_fresh()) {
       const StepMetrics& m = sim.metrics();
       last = m;
@@ -512,8 +515,8 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
       // once per checked step: with monitor.check_every = k the monitors' figures are held
       // over the k - 1 unchecked steps and would otherwise count k times
       summary.collision_steps += m.separation_checked && m.penetrating_pairs > 0;
-      summary.min_clearance_obstacles_fcl =
-          std::min(summary.min_clearance_obstacles_fcl, m.min_clearance_obstacles_fcl);
+      summary.min_clearance_obstacles =
+          std::min(summary.min_clearance_obstacles, m.min_clearance_obstacles);
       summary.obstacle_collision_steps += m.separation_checked && m.obstacle_contact_pairs > 0;
       summary.max_adaptation_step_ratio =
           std::max(summary.max_adaptation_step_ratio, m.adaptation_step_ratio);
@@ -550,8 +553,8 @@ RunSummary RunScene(const Scene& scene, std::vector<RunObserver*> observers,
     summary.min_clearance_world = final_sep.min_clearance_world;
     summary.min_clearance_exact = final_sep.clearance_exact;
   }
-  summary.min_clearance_obstacles_fcl =
-      std::min(summary.min_clearance_obstacles_fcl, final_sep.min_clearance_obstacles_fcl);
+  summary.min_clearance_obstacles =
+      std::min(summary.min_clearance_obstacles, final_sep.min_clearance_obstacles);
   summary.obstacle_collision_steps += final_sep.obstacle_contact_pairs > 0;
   summary.final_max_violation = last.max_violation;
   summary.final_max_row = last.max_row;

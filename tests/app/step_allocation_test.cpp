@@ -1,6 +1,9 @@
 // No heap allocation in Simulation::Step after the first step: a counting global operator new
-// over 100 steps of paper2d (one thread) and of a 2,000-robot scene on the parallel path (the
-// pool's loops and the monitor overlapping the physics step).
+// over 100 steps of paper2d (one thread), of a 2,000-robot scene on the parallel path (the
+// pool's loops and the monitor overlapping the physics step), and of obstacle scenes in 2D
+// (sphere, box, capsule, polygon, static and moving) and 3D (sphere, box, capsule, a static and
+// a moving, tumbling mesh) with robots within the barrier's reach, so that the controller's
+// obstacle terms and the FCL obstacle monitor measure pairs at every step.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -103,6 +106,68 @@ TEST(StepAllocation, ParallelStepsOf2000RobotsAllocateNothing) {
   options.threads = 2;  // the parallel path, whatever the machine
   Simulation sim(scene, options);
   EXPECT_EQ(AllocationsOverSteps(sim, 100), 0);
+}
+
+/// 100 steps of an obstacle scene allocate nothing, and the obstacle check measured pairs.
+void ExpectObstacleStepsAllocateNothing(const std::string& yaml, const std::string& name) {
+  const Scene scene =
+      LoadSceneString(yaml, std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/" + name);
+  ASSERT_FALSE(scene.controller.obstacles.empty());
+  Simulation sim(scene);
+  EXPECT_EQ(AllocationsOverSteps(sim, 100), 0);
+  // the pairs were really measured: by FCL and by the controller, within the sensing reach
+  const double R = scene.controller.obstacles.gains.R;
+  EXPECT_LT(sim.metrics().min_clearance_obstacles, R);
+  EXPECT_LT(sim.metrics().min_clearance_obstacles_controller, R);
+  EXPECT_GT(sim.metrics().min_clearance_obstacles, scene.controller.obstacles.gains.r);
+}
+
+// a small barrier gain: the robots start within its reach and stay nearly still (with k = 0.5
+// a robot starting 0.5 m from an obstacle is pushed at ~60 N), so the step is measured with
+// the same candidate pairs throughout and no robot pair appears (whose first appearance would
+// grow core's neighbour lists once)
+const char* kObstacleGains =
+    "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05,\n"
+    "             obstacle: {k: 0.001, R: 0.6, r: 0.25}}\n";
+
+TEST(StepAllocation, Obstacle2dStepsAllocateNothing) {
+  // 3 x 3 robots at spacing 0.8, each obstacle about 0.5 m from the nearest one
+  const std::string yaml =
+      "name: alloc2d\ndim: 2\nduration: 1.0\ndt: 0.001\nrobots:\n"
+      "  layout: {type: grid, counts: [3, 3], spacing: 0.8, center: [0.0, 0.0]}\n"
+      "  radius: 0.1\n  mass: 1.5\n  damping: 1.0\n"
+      "region:\n  rows: [{shape: ellipse, semi_axes: [3.0, 3.0]}]\n"
+      "obstacles:\n"
+      "  - {shape: sphere, center: [2.0, 0.0], radius: 0.6}\n"
+      "  - {shape: sphere, center: [0.0, 2.0], radius: 0.6,\n"
+      "     motion: {origin: [{ramp: {initial: 0.0, rate: 0.05}}, 0.0]}}\n"
+      "  - {shape: box, center: [-1.9, 0.0], half_extents: [0.5, 0.5], rotation: 0.1}\n"
+      "  - {shape: capsule, from: [-1.0, -1.6], to: [1.0, -1.6], radius: 0.2,\n"
+      "     motion: {rotation: {ramp: {initial: 0.0, rate: 0.02}}}}\n"
+      "  - {shape: polygon, vertices: [[1.2, 1.2], [2.2, 1.2], [1.7, 2.2]]}\n" +
+      std::string(kObstacleGains);
+  ExpectObstacleStepsAllocateNothing(yaml, "alloc2d.yaml");
+}
+
+TEST(StepAllocation, Obstacle3dStepsWithMeshesAllocateNothing) {
+  // 3 x 3 x 3 robots at spacing 1.2, each obstacle about 0.5 m from the nearest robot; the
+  // rock of gate3d (meshes/rock.obj) on either side, one static, one drifting and tumbling about x
+  const std::string yaml =
+      "name: alloc3d\ndim: 3\nduration: 1.0\ndt: 0.001\nrobots:\n"
+      "  layout: {type: grid, counts: [3, 3, 3], spacing: 1.2, center: [0.0, 0.0, 0.0]}\n"
+      "  radius: 0.1\n  mass: 1.5\n  damping: 1.0\n"
+      "region:\n  rows: [{shape: ellipsoid, semi_axes: [4.0, 4.0, 4.0]}]\n"
+      "obstacles:\n"
+      "  - shape: mesh\n    file: meshes/rock.obj\n"
+      "    motion: {origin: [2.4, {ramp: {initial: 0.0, rate: 0.05}}, 0.0],\n"
+      "             rotation: {ramp: {initial: 0.0, rate: 0.1}}, axis: [1.0, 0.0, 0.0]}\n"
+      "  - shape: mesh\n    file: meshes/rock.obj\n"
+      "    motion: {origin: [-2.4, 0.0, 0.0]}\n"
+      "  - {shape: sphere, center: [0.0, 2.4, 0.0], radius: 0.6}\n"
+      "  - {shape: box, center: [0.0, -2.3, 0.0], half_extents: [0.5, 0.5, 0.5]}\n"
+      "  - {shape: capsule, from: [-0.5, 0.0, 2.1], to: [0.5, 0.0, 2.1], radius: 0.3}\n" +
+      std::string(kObstacleGains);
+  ExpectObstacleStepsAllocateNothing(yaml, "alloc3d.yaml");
 }
 
 }  // namespace

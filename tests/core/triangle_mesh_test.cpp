@@ -2,12 +2,19 @@
 //  - a cube mesh gives the same signed distance, gradient and Hessian as the analytic box,
 //    outside and inside, at random points;
 //  - a tetrahedron's gradient and Hessian against central differences; winding numbers;
-//  - CheckClosed accepts closed meshes and names the open edge of an open one.
+//  - CheckClosed accepts closed meshes and names the open edge of an open one;
+//  - with an injected NearestTriangleSearch (here a plain loop standing in for physics/'s FCL
+//    BVH) the pseudo-normal sign, distance, gradient and Hessian equal the reference's, and the
+//    derivatives match central differences, on a concave mesh.
 #include "core/triangle_mesh.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <utility>
 
 #include "tests/core/test_util.h"
 
@@ -82,6 +89,77 @@ TEST(TriangleMesh, CheckClosedNamesTheOpenEdge) {
   EXPECT_NE(CheckClosed(cube).find("refers to vertex 10"), std::string::npos);
   TriangleMesh empty;
   EXPECT_EQ(CheckClosed(empty), "has no faces");
+}
+
+/// The nearest triangle by a loop, as an injected search (physics/ injects FCL's BVH).
+class LoopSearch : public NearestTriangleSearch {
+ public:
+  explicit LoopSearch(TriangleMesh mesh) : mesh_(std::move(mesh)) {}
+  int NearestFace(const Vec3& y) const override {
+    int best = -1;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < mesh_.faces.size(); ++k) {
+      const auto& f = mesh_.faces[k];
+      // the squared distance to the triangle's plane-clamped nearest point, via a one-face mesh
+      TriangleMesh one;
+      one.vertices = {mesh_.vertices[f[0]], mesh_.vertices[f[1]], mesh_.vertices[f[2]]};
+      one.faces = {{0, 1, 2}};
+      const double d = std::abs(TriangleMeshDistance(one).Query(y).distance);
+      if (d < best_d) {
+        best_d = d;
+        best = static_cast<int>(k);
+      }
+    }
+    return best;
+  }
+
+ private:
+  TriangleMesh mesh_;
+};
+
+/// A cube with a dent pushed into its top face: closed and concave.
+TriangleMesh DentedCube(const Vec3& h) {
+  TriangleMesh m = Cube(h);
+  m.faces.erase(m.faces.begin() + 2, m.faces.begin() + 4);  // the top face z = +h
+  m.vertices.emplace_back(0.0, 0.0, -0.2 * h.z());
+  m.faces.push_back({4, 5, 8});
+  m.faces.push_back({5, 7, 8});
+  m.faces.push_back({7, 6, 8});
+  m.faces.push_back({6, 4, 8});
+  return m;
+}
+
+TEST(TriangleMesh, InjectedSearchAgreesWithTheReference) {
+  const TriangleMesh m = DentedCube(Vec3(0.7, 0.9, 0.6));
+  ASSERT_EQ(CheckClosed(m), "");
+  const TriangleMeshDistance reference(m);
+  const TriangleMeshDistance searched(m, std::make_shared<LoopSearch>(m));
+  EXPECT_TRUE(searched.searched());
+  EXPECT_EQ(searched.Triangles(), &searched.mesh());
+  SplitMix64 rng(21);
+  int inside = 0, tested = 0;
+  const double step = 1e-5;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Vec3 y = RandomVec(rng, -1.3, 1.3, 3);
+    const DistanceSample a = reference.Query(y), b = searched.Query(y);
+    EXPECT_NEAR(a.distance, b.distance, 1e-14) << y.transpose();
+    EXPECT_LT((a.gradient - b.gradient).norm(), 1e-12) << y.transpose();
+    EXPECT_LT((a.hessian - b.hessian).norm(), 1e-9 * (1.0 + a.hessian.norm())) << y.transpose();
+    inside += a.distance < 0.0;
+    if (std::abs(a.distance) < 0.02 || trial % 4 != 0) continue;
+    ++tested;
+    auto f = [&](const Vec3& p) { return searched.Query(p).distance; };
+    auto g = [&](const Vec3& p) { return searched.Query(p).gradient; };
+    EXPECT_LT(RelErr(b.gradient, testing::FdGradient(f, y, 3, step)), 1e-6) << y.transpose();
+    EXPECT_LT(RelErr(b.hessian, testing::FdJacobian(g, y, 3, step)), 1e-5) << y.transpose();
+  }
+  EXPECT_GT(inside, 50);
+  EXPECT_GT(tested, 80);
+  // an open mesh cannot be signed by pseudo-normals
+  TriangleMesh open = m;
+  open.faces.pop_back();
+  EXPECT_THROW(TriangleMeshDistance(open, std::make_shared<LoopSearch>(open)),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -4,16 +4,22 @@
 //    and inside, to 1e-6 m; a mesh obstacle against core/triangle_mesh's exact distance;
 //  - Check() equals a brute-force loop over all robot-obstacle pairs (minimum, closest pair,
 //    contacts) with fewer candidate pairs than all pairs;
-//  - FclMeshDistance (FCL's BVH) agrees with core's brute-force TriangleMeshDistance in
-//    distance, gradient and Hessian, on a convex and on a concave mesh, inside and outside.
+//  - MakeFclMeshDistance (nearest triangle from FCL's BVH, pseudo-normal sign) agrees with core's
+//    brute-force, winding-number TriangleMeshDistance in distance, gradient and Hessian, on a
+//    convex and a concave mesh and on the shipped scenes/meshes/rock.obj, inside and outside;
+//  - InjectFclMeshDistance swaps only the meshes' queries.
 #include "physics/obstacle_monitor.h"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace rt {
@@ -266,25 +272,65 @@ TEST(ObstacleMonitor, RejectsBadInput) {
   EXPECT_THROW(monitor.Check(nan, 0.0), std::domain_error);
 }
 
+/// The closed mesh of the shipped scene gate3d (scenes/meshes/rock.obj): "v x y z" and
+/// "f a b c" lines only, read here so that the physics test does not depend on scenes/.
+TriangleMesh ShippedRock() {
+  std::ifstream in(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/meshes/rock.obj");
+  TriangleMesh m;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string kind;
+    words >> kind;
+    if (kind == "v") {
+      Vec3 p;
+      words >> p.x() >> p.y() >> p.z();
+      m.vertices.push_back(p);
+    } else if (kind == "f") {
+      std::array<int, 3> f{};
+      for (int& k : f) {
+        std::string token;
+        words >> token;
+        k = std::stoi(token.substr(0, token.find('/'))) - 1;
+      }
+      m.faces.push_back(f);
+    }
+  }
+  return m;
+}
+
 TEST(FclMeshDistance, AgreesWithCoreBruteForceDistance) {
-  for (const TriangleMesh& mesh : {Cube(Vec3(0.8, 0.5, 0.6)), DentedCube(Vec3(0.7, 0.9, 0.6))}) {
+  const TriangleMesh rock = ShippedRock();
+  ASSERT_GE(rock.faces.size(), 20u);
+  ASSERT_EQ(CheckClosed(rock), "");
+  for (const TriangleMesh& mesh :
+       {Cube(Vec3(0.8, 0.5, 0.6)), DentedCube(Vec3(0.7, 0.9, 0.6)), rock}) {
     const TriangleMeshDistance core(mesh);
-    const FclMeshDistance fcl(mesh);
+    const auto fcl = MakeFclMeshDistance(mesh);
+    const FclNearestTriangle search(mesh);
+    ASSERT_TRUE(fcl->searched());
+    ASSERT_FALSE(core.searched());
     Vec3 lo, hi, clo, chi;
-    fcl.Bounds(lo, hi);
+    fcl->Bounds(lo, hi);
     core.Bounds(clo, chi);
     EXPECT_EQ(lo, clo);
     EXPECT_EQ(hi, chi);
+    const Vec3 mid = 0.5 * (lo + hi), half = 0.8 * (hi - lo);
     std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
     int inside = 0, outside = 0;
     for (int trial = 0; trial < 3000; ++trial) {
-      const Vec3 y = RandomPoint(rng, 3, 1.6);
+      const Vec3 y = mid + Vec3(u(rng), u(rng), u(rng)).cwiseProduct(half);
       const DistanceSample want = core.Query(y);
-      const DistanceSample got = fcl.Query(y);
+      const DistanceSample got = fcl->Query(y);
       SCOPED_TRACE(testing::Message() << "faces " << mesh.faces.size() << " y " << y.transpose());
       EXPECT_NEAR(got.distance, want.distance, 1e-12);
       EXPECT_LT((got.gradient - want.gradient).norm(), 1e-9);
       EXPECT_LT((got.hessian - want.hessian).norm(), 1e-6 * (1.0 + want.hessian.norm()));
+      // FCL's own point-to-triangle distance, as the monitor uses it
+      int face = -1;
+      const double surface = search.SurfaceDistance(y, face);
+      EXPECT_NEAR(surface, std::abs(want.distance), 1e-9);
       (want.distance < 0.0 ? inside : outside) += 1;
     }
     EXPECT_GT(inside, 100);
@@ -298,8 +344,12 @@ TEST(FclMeshDistance, IsInjectableAsTheControllersMeshQuery) {
   const TriangleMesh mesh = DentedCube(Vec3(0.7, 0.9, 0.6));
   Obstacle with_core = MakeMesh(mesh);
   AddMotion(with_core);
-  Obstacle with_fcl = with_core;
-  with_fcl.mesh = std::make_shared<FclMeshDistance>(mesh);
+  std::vector<Obstacle> injected = {with_core, MakeSphere(3, Vec3::Zero(), 1.0)};
+  InjectFclMeshDistance(injected);
+  const Obstacle& with_fcl = injected[0];
+  ASSERT_NE(with_fcl.mesh, with_core.mesh);
+  ASSERT_TRUE(dynamic_cast<const TriangleMeshDistance&>(*with_fcl.mesh).searched());
+  EXPECT_EQ(injected[1].mesh, nullptr);
   ValidateObstacle(with_fcl);
   std::mt19937 rng(5);
   for (int trial = 0; trial < 300; ++trial) {
@@ -309,6 +359,8 @@ TEST(FclMeshDistance, IsInjectableAsTheControllersMeshQuery) {
     const ObstacleDistance a = DistanceToObstacle(with_core, pose, x);
     const ObstacleDistance b = DistanceToObstacle(with_fcl, pose, x);
     EXPECT_NEAR(a.distance, b.distance, 1e-12);
+    EXPECT_LT((a.gradient - b.gradient).norm(), 1e-9);
+    EXPECT_NEAR(a.distance_rate, b.distance_rate, 1e-9);
     EXPECT_LT((a.gradient_rate - b.gradient_rate).norm(), 1e-6 * (1.0 + a.gradient_rate.norm()));
   }
   // and the monitor accepts a mesh given by FCL's query
@@ -321,7 +373,7 @@ TEST(FclMeshDistance, IsInjectableAsTheControllersMeshQuery) {
 TEST(FclMeshDistance, RejectsAnOpenMesh) {
   TriangleMesh open = Cube(Vec3::Ones());
   open.faces.pop_back();
-  EXPECT_THROW(FclMeshDistance{open}, std::invalid_argument);
+  EXPECT_THROW(MakeFclMeshDistance(open), std::invalid_argument);
 }
 
 }  // namespace
