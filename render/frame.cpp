@@ -5,9 +5,11 @@
 #include <cstdio>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Geometry>
 
+#include "core/triangle_mesh.h"
 #include "render/font.h"
 
 namespace rt {
@@ -76,6 +78,95 @@ void ValidateFrame(const FrameDescription& frame) {
       throw std::invalid_argument("frame: robot " + std::to_string(i) +
                                   " needs a finite position and a positive radius");
   }
+  for (size_t k = 0; k < frame.obstacles.size(); ++k) {
+    const FrameObstacle& o = frame.obstacles[k];
+    const bool placed = o.origin.allFinite() && o.rotation.allFinite();
+    const bool mesh_ok = o.shape != ObstacleShape::kMesh || (o.mesh && frame.dim == 3);
+    const bool flat_ok =
+        o.shape != ObstacleShape::kPolygon || (o.vertices.size() >= 3 && frame.dim == 2);
+    if (!placed || !mesh_ok || !flat_ok)
+      throw std::invalid_argument("frame: obstacle " + std::to_string(k) +
+                                  " needs a finite placement (a mesh its triangles, in 3D; a "
+                                  "polygon 3 vertices, in 2D)");
+  }
+}
+
+FrameObstacle PlaceObstacle(const Obstacle& obstacle, double t) {
+  FrameObstacle out;
+  out.shape = obstacle.shape;
+  out.center = obstacle.center;
+  out.radius = obstacle.radius;
+  out.half_extents = obstacle.half_extents;
+  out.orientation = obstacle.orientation;
+  out.from = obstacle.from;
+  out.to = obstacle.to;
+  out.vertices = obstacle.vertices;
+  if (obstacle.mesh && obstacle.mesh->Triangles())  // aliasing: shares the query's ownership
+    out.mesh = std::shared_ptr<const TriangleMesh>(obstacle.mesh, obstacle.mesh->Triangles());
+  const ObstaclePose pose = EvaluateObstaclePose(obstacle, t);
+  out.rotation = pose.rotation;
+  out.origin = pose.origin;
+  return out;
+}
+
+std::vector<Vec3> ObstacleOutline2D(const FrameObstacle& o, int segments) {
+  std::vector<Vec3> local;
+  const int n = std::max(segments, 8);
+  const double turn = 2.0 * std::numbers::pi;
+  switch (o.shape) {
+    case ObstacleShape::kSphere:
+      for (int k = 0; k < n; ++k)
+        local.push_back(o.center +
+                        o.radius * Vec3(std::cos(turn * k / n), std::sin(turn * k / n), 0.0));
+      break;
+    case ObstacleShape::kBox: {
+      const Vec3 ax = o.orientation.col(0) * o.half_extents.x();
+      const Vec3 ay = o.orientation.col(1) * o.half_extents.y();
+      const double sign = o.orientation.determinant() >= 0.0 ? 1.0 : -1.0;  // keep it CCW
+      for (const auto& [u, v] : {std::pair{-1.0, -1.0}, {1.0, -1.0}, {1.0, 1.0}, {-1.0, 1.0}})
+        local.push_back(o.center + u * ax + sign * v * ay);
+      break;
+    }
+    case ObstacleShape::kCapsule: {
+      // a stadium: half a circle round `to`, then half round `from`, counter-clockwise
+      Vec3 axis = o.to - o.from;
+      axis.z() = 0.0;
+      const double start = std::atan2(axis.y(), axis.x()) - 0.5 * std::numbers::pi;
+      const int half = n / 2;
+      for (int k = 0; k <= half; ++k) {
+        const double a = start + std::numbers::pi * k / half;
+        local.push_back(o.to + o.radius * Vec3(std::cos(a), std::sin(a), 0.0));
+      }
+      for (int k = 0; k <= half; ++k) {
+        const double a = start + std::numbers::pi + std::numbers::pi * k / half;
+        local.push_back(o.from + o.radius * Vec3(std::cos(a), std::sin(a), 0.0));
+      }
+      break;
+    }
+    case ObstacleShape::kPolygon:
+      for (const Vec2& v : o.vertices) local.emplace_back(v.x(), v.y(), 0.0);
+      break;
+    case ObstacleShape::kMesh:
+      break;
+  }
+  std::vector<Vec3> world;
+  world.reserve(local.size());
+  for (const Vec3& p : local) {
+    Vec3 x = o.ToWorld(p);
+    x.z() = 0.0;
+    world.push_back(x);
+  }
+  return world;
+}
+
+WorldBox ObstacleWorldBox(const Obstacle& obstacle, double t) {
+  Vec3 lo, hi;
+  ObstacleBounds(obstacle, EvaluateObstaclePose(obstacle, t), lo, hi);
+  WorldBox box;
+  if (obstacle.dim == 2) lo.z() = hi.z() = 0.0;
+  box.Extend(lo);
+  box.Extend(hi);
+  return box;
 }
 
 WorldBox RegionTBox(const Region& region) {

@@ -8,9 +8,11 @@
 /// (i + 0.5, j + 0.5). A 2D camera looks down the world z axis with world +x to the right and
 /// world +y up on screen.
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "core/obstacle.h"
 #include "core/region.h"
 #include "core/region_motion.h"
 #include "core/types.h"
@@ -44,6 +46,8 @@ inline constexpr Rgba kGround{0.945f, 0.945f, 0.929f, 1.0f};  ///< 3D ground pla
 inline constexpr Rgba kGridMinor{0.62f, 0.62f, 0.60f, 0.30f};
 inline constexpr Rgba kGridMajor{0.50f, 0.50f, 0.48f, 0.40f};
 inline constexpr Rgba kShadow{0.0f, 0.0f, 0.0f, 0.22f};  ///< robot shadows on the ground (3D)
+inline constexpr Rgba kObstacleFill{0.549f, 0.337f, 0.294f, 1.0f};  ///< tab:brown, opaque
+inline constexpr Rgba kObstacleEdge{0.333f, 0.204f, 0.176f, 1.0f};  ///< 2D outline
 }  // namespace palette
 
 /// One robot as drawn: a disc (2D) or sphere (3D) of its true radius.
@@ -56,6 +60,30 @@ struct FrameRobot {
 
 /// The palette colour of a robot state.
 Rgba RobotColour(FrameRobot::State state);
+
+/// One obstacle as drawn: its shape in its own coordinates p (the fields of core/obstacle.h's
+/// Obstacle that its shape uses) and where it is at the frame's time, x = rotation p + origin.
+struct FrameObstacle {
+  ObstacleShape shape = ObstacleShape::kSphere;
+  Vec3 center = Vec3::Zero();                   ///< sphere, box: m
+  double radius = 0.0;                          ///< sphere, capsule: m
+  Vec3 half_extents = Vec3::Zero();             ///< box: m (z unused in 2D)
+  Mat3 orientation = Mat3::Identity();          ///< box: columns are its axes
+  Vec3 from = Vec3::Zero(), to = Vec3::Zero();  ///< capsule segment, m
+  std::vector<Vec2> vertices;                   ///< polygon, counter-clockwise, m
+  std::shared_ptr<const TriangleMesh> mesh;     ///< mesh triangles (shared, not copied)
+  Mat3 rotation = Mat3::Identity();             ///< placement at the frame's time
+  Vec3 origin = Vec3::Zero();                   ///< m
+  Vec3 ToWorld(const Vec3& p) const { return rotation * p + origin; }
+};
+
+/// Obstacle `obstacle` where its motion puts it at time t (s).
+FrameObstacle PlaceObstacle(const Obstacle& obstacle, double t);
+
+/// The outline of a 2D obstacle at its placement, world m (z = 0), counter-clockwise, not
+/// repeating the first point: a disc and a capsule's ends with `segments` points per full turn,
+/// a box's four corners, a polygon's vertices. Every 2D outline is convex. Empty for a mesh.
+std::vector<Vec3> ObstacleOutline2D(const FrameObstacle& obstacle, int segments = 64);
 
 /// The view. 2D: orthographic, top-down, `centre` at the image centre, `metres_per_pixel`.
 /// 3D: perspective from `eye` looking at `target`. FitCamera() fills one in for a whole run.
@@ -87,6 +115,7 @@ struct FrameDescription {
   std::vector<FrameRobot> robots;
   std::vector<std::vector<Vec3>> trails;  ///< per robot, world m, oldest first (fades out)
   std::vector<Vec3> centre_path;          ///< the region origin's path so far, world m
+  std::vector<FrameObstacle> obstacles;   ///< placed at `time`; drawn under the robots
   Camera camera;
   bool legend = true;     ///< draw the robot-state legend (bottom right)
   bool scale_bar = true;  ///< draw the scale bar (2D) or grid spacing (3D), bottom left
@@ -120,6 +149,8 @@ struct WorldBox {
 WorldBox RegionTBox(const Region& region);
 /// World box of the region at one instant: RegionTBox mapped through A_bar and origin.
 WorldBox RegionWorldBox(const Region& region, const RegionFrame& frame);
+/// World box of an obstacle at its placement (core's ObstacleBounds; z = 0 in 2D).
+WorldBox ObstacleWorldBox(const Obstacle& obstacle, double t);
 
 /// A camera framing the world box [min, max] (robots and region over the whole run) in a
 /// width x height image, leaving room for the HUD on top and the scale bar below.

@@ -9,6 +9,9 @@
 #include <utility>
 
 #include <Eigen/Geometry>
+#include <numbers>
+
+#include "core/triangle_mesh.h"
 
 namespace rt {
 namespace {
@@ -21,8 +24,7 @@ constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
 
 }  // namespace
 
-RenderMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
-                               int cells_along_longest) {
+RenderMesh TriangulateRegion(const Region& region, const WorldBox& t_box, int cells_along_longest) {
   if (region.dim != 3) throw std::invalid_argument("TriangulateRegion: region must be 3D");
   if (t_box.Empty()) throw std::invalid_argument("TriangulateRegion: empty box");
   cells_along_longest = std::max(cells_along_longest, 4);
@@ -154,6 +156,92 @@ RenderMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
           }
         }
       }
+  return mesh;
+}
+
+namespace {
+
+void AddTriangle(RenderMesh& mesh, const std::array<Vec3, 3>& p, const std::array<Vec3, 3>& n) {
+  for (int k = 0; k < 3; ++k) {
+    mesh.positions.push_back(p[k].cast<float>());
+    mesh.normals.push_back(n[k].cast<float>());
+  }
+}
+
+/// A capsule of radius r round the segment a-b (a sphere when a == b) in the obstacle's own
+/// coordinates: rings of latitude, the lower half round a and the upper half round b, so the
+/// cylinder is the band between the two equators.
+void AddCapsule(RenderMesh& mesh, const FrameObstacle& o, const Vec3& a, const Vec3& b, double r,
+                int segments) {
+  const Vec3 axis = b - a;
+  const Vec3 e3 = axis.norm() > 0.0 ? Vec3(axis.normalized()) : Vec3(Vec3::UnitZ());
+  const Vec3 e1 = e3.unitOrthogonal(), e2 = e3.cross(e1);
+  const int around = std::max(segments, 8), quarter = std::max(segments / 4, 2);
+  struct Ring {
+    double latitude;
+    Vec3 centre;
+  };
+  std::vector<Ring> rings;
+  for (int i = 0; i <= quarter; ++i)
+    rings.push_back({-0.5 * std::numbers::pi * (1.0 - double(i) / quarter), a});
+  for (int i = 0; i <= quarter; ++i) rings.push_back({0.5 * std::numbers::pi * i / quarter, b});
+  const auto point = [&](const Ring& ring, int j, Vec3& normal) {
+    const double lon = 2.0 * std::numbers::pi * j / around;
+    normal = std::cos(ring.latitude) * (std::cos(lon) * e1 + std::sin(lon) * e2) +
+             std::sin(ring.latitude) * e3;
+    const Vec3 local = ring.centre + r * normal;
+    normal = o.rotation * normal;
+    return o.ToWorld(local);
+  };
+  for (size_t i = 0; i + 1 < rings.size(); ++i)
+    for (int j = 0; j < around; ++j) {
+      Vec3 n00, n01, n10, n11;
+      const Vec3 p00 = point(rings[i], j, n00), p01 = point(rings[i], j + 1, n01);
+      const Vec3 p10 = point(rings[i + 1], j, n10), p11 = point(rings[i + 1], j + 1, n11);
+      AddTriangle(mesh, {p00, p01, p11}, {n00, n01, n11});
+      AddTriangle(mesh, {p00, p11, p10}, {n00, n11, n10});
+    }
+}
+
+}  // namespace
+
+RenderMesh ObstacleSurface(const FrameObstacle& o, int segments) {
+  RenderMesh mesh;
+  switch (o.shape) {
+    case ObstacleShape::kSphere:
+      AddCapsule(mesh, o, o.center, o.center, o.radius, segments);
+      break;
+    case ObstacleShape::kCapsule:
+      AddCapsule(mesh, o, o.from, o.to, o.radius, segments);
+      break;
+    case ObstacleShape::kBox: {
+      for (int axis = 0; axis < 3; ++axis)
+        for (const double side : {-1.0, 1.0}) {
+          const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+          const Vec3 c = o.center + side * o.half_extents[axis] * o.orientation.col(axis);
+          const Vec3 du = o.half_extents[u] * o.orientation.col(u);
+          const Vec3 dv = o.half_extents[v] * o.orientation.col(v);
+          const Vec3 n = o.rotation * (side * o.orientation.col(axis));
+          const Vec3 p0 = o.ToWorld(c - du - dv), p1 = o.ToWorld(c + du - dv);
+          const Vec3 p2 = o.ToWorld(c + du + dv), p3 = o.ToWorld(c - du + dv);
+          AddTriangle(mesh, {p0, p1, p2}, {n, n, n});
+          AddTriangle(mesh, {p0, p2, p3}, {n, n, n});
+        }
+      break;
+    }
+    case ObstacleShape::kMesh: {
+      if (!o.mesh) break;
+      const auto& v = o.mesh->vertices;
+      for (const auto& f : o.mesh->faces) {
+        const Vec3 a = o.ToWorld(v[f[0]]), b = o.ToWorld(v[f[1]]), c = o.ToWorld(v[f[2]]);
+        const Vec3 n = (b - a).cross(c - a).normalized();
+        AddTriangle(mesh, {a, b, c}, {n, n, n});
+      }
+      break;
+    }
+    case ObstacleShape::kPolygon:
+      break;
+  }
   return mesh;
 }
 

@@ -29,6 +29,11 @@ struct RenderMesh {
 /// gradient in T space (a covector: world normal = A^T n) of the row shading its triangles, so
 /// creases between rows stay sharp; the box cut uses face normals.
 RenderMesh TriangulateRegion(const Region& region, const WorldBox& t_box,
-                               int cells_along_longest = 64);
+                             int cells_along_longest = 64);
+
+/// The surface of a 3D obstacle at its placement, world m, not indexed: a sphere and a capsule
+/// with smooth normals (`segments` around, `segments / 4` per half turn of latitude), a box and
+/// a mesh with face normals. Empty for the 2D-only polygon.
+RenderMesh ObstacleSurface(const FrameObstacle& obstacle, int segments = 32);
 
 }  // namespace rt

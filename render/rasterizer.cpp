@@ -692,7 +692,7 @@ struct OffscreenRenderer::Impl {
   GLuint region_program = 0, mesh_program = 0, sphere_program = 0, ground_program = 0;
   Stream solid_stream, line_stream, disc_stream, text_stream, ground_stream, sphere_stream;
   GLuint empty_vao = 0, font_texture = 0;
-  GpuMesh region_mesh;
+  GpuMesh region_mesh, obstacle_mesh;
   bool region_cached = false;
   Region cached_region;
   WorldBox cached_t_box;
@@ -721,6 +721,8 @@ struct OffscreenRenderer::Impl {
   void DrawScene2D(const FrameDescription& frame);
   void DrawScene3D(const FrameDescription& frame);
   void DrawRegion3D(const FrameDescription& frame, const Mat4& view_proj, const Vec3& light);
+  void DrawObstacles2D(const FrameDescription& frame);
+  void DrawObstacles3D(const FrameDescription& frame, const Mat4& view_proj, const Vec3& light);
   void DrawOverlay(const FrameDescription& frame);
   void DrawLines(const std::vector<float>& vertices, int scale);
 };
@@ -926,6 +928,7 @@ void OffscreenRenderer::Impl::DrawScene2D(const FrameDescription& frame) {
   };
 
   DrawRegion2D(frame);
+  DrawObstacles2D(frame);
 
   // the centre path (dashed) and the trails (fading: oldest transparent)
   std::vector<float> lines;
@@ -958,6 +961,66 @@ void OffscreenRenderer::Impl::DrawScene2D(const FrameDescription& frame) {
   const Rgba& edge = palette::kRobotEdge;
   gl.Uniform4f(Uniform(disc_program, "u_edge"), edge.r, edge.g, edge.b, edge.a);
   DrawStream(gl, disc_stream, discs);
+}
+
+void OffscreenRenderer::Impl::DrawObstacles2D(const FrameDescription& frame) {
+  if (frame.obstacles.empty()) return;
+  const PixelSpace ps{static_cast<double>(width), static_cast<double>(height)};
+  const int scale = TextScale(width, height);
+  const Mat4 to_clip = WorldToClip(frame.camera, width, height);
+  // opaque fills (every 2D outline is convex: a fan), then a thin anti-aliased edge on top
+  std::vector<float> fill, edges;
+  for (const FrameObstacle& o : frame.obstacles) {
+    const std::vector<Vec3> outline = ObstacleOutline2D(o);
+    if (outline.size() < 3) continue;
+    std::vector<LinePoint> points;
+    for (const Vec3& x : outline) {
+      const PixelPoint q = WorldToPixel(to_clip, width, height, x);
+      points.push_back({q.x, q.y, 0.0, 1.0f});
+    }
+    for (size_t k = 1; k + 1 < points.size(); ++k)
+      for (const size_t i : {size_t{0}, k, k + 1}) {
+        fill.insert(fill.end(), {ps.X(points[i].x), ps.Y(points[i].y), 0.0f});
+        PushColour(fill, palette::kObstacleFill);
+      }
+    points.push_back(points[0]);  // closed, overlapping the first segment for a clean joint
+    points.push_back(points[1]);
+    AddPolyline(edges, ps, points, palette::kObstacleEdge, 0.5 * scale, false);
+  }
+  gl.UseProgram(solid_program);
+  DrawStream(gl, solid_stream, fill);
+  DrawLines(edges, scale);
+}
+
+void OffscreenRenderer::Impl::DrawObstacles3D(const FrameDescription& frame, const Mat4& view_proj,
+                                              const Vec3& light) {
+  if (frame.obstacles.empty()) return;
+  RenderMesh surfaces;  // all obstacles at this frame's placement, world coordinates
+  for (const FrameObstacle& o : frame.obstacles) {
+    const RenderMesh one = ObstacleSurface(o);
+    surfaces.positions.insert(surfaces.positions.end(), one.positions.begin(), one.positions.end());
+    surfaces.normals.insert(surfaces.normals.end(), one.normals.begin(), one.normals.end());
+  }
+  if (surfaces.positions.empty()) return;
+  Upload(gl, surfaces, obstacle_mesh);
+  const Eigen::Matrix4f model = Eigen::Matrix4f::Identity();
+  const Eigen::Matrix3f normal_matrix = Eigen::Matrix3f::Identity();
+  const Eigen::Matrix4f vp = ToFloat(view_proj);
+  const GLuint p = mesh_program;
+  gl.UseProgram(p);
+  gl.UniformMatrix4fv(Uniform(p, "u_model"), 1, GL_FALSE, model.data());
+  gl.UniformMatrix3fv(Uniform(p, "u_normal_matrix"), 1, GL_FALSE, normal_matrix.data());
+  gl.UniformMatrix4fv(Uniform(p, "u_view_proj"), 1, GL_FALSE, vp.data());
+  const Vec3& eye = frame.camera.eye;
+  gl.Uniform3f(Uniform(p, "u_eye"), static_cast<float>(eye.x()), static_cast<float>(eye.y()),
+               static_cast<float>(eye.z()));
+  gl.Uniform3f(Uniform(p, "u_light"), static_cast<float>(light.x()), static_cast<float>(light.y()),
+               static_cast<float>(light.z()));
+  gl.Uniform1f(Uniform(p, "u_specular"), 0.10f);
+  const Rgba& c = palette::kObstacleFill;
+  gl.Uniform4f(Uniform(p, "u_colour"), c.r, c.g, c.b, 1.0f);
+  gl.Uniform1f(Uniform(p, "u_fresnel"), 0.0f);
+  DrawMesh(gl, obstacle_mesh);  // opaque, writing depth
 }
 
 void OffscreenRenderer::Impl::DrawRegion3D(const FrameDescription& frame, const Mat4& view_proj,
@@ -1085,6 +1148,9 @@ void OffscreenRenderer::Impl::DrawScene3D(const FrameDescription& frame) {
     DrawStream(gl, ground_stream, shadows);
     gl.DepthMask(GL_TRUE);
   }
+
+  // obstacles: opaque lit surfaces, before the robots so that their silhouettes blend over them
+  DrawObstacles3D(frame, view_proj, light);
 
   // robots: lit spheres of their true radius (impostors), far to near so that each
   // anti-aliased silhouette blends over what lies behind it

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -18,9 +19,7 @@
 #include "render/video_writer.h"
 
 namespace rt {
-namespace {
 
-/// Robots' start and the region over the whole run (the motion is known in advance).
 WorldBox RunBounds(const Scene& scene) {
   WorldBox box;
   for (const RobotSpec& r : scene.robots) {
@@ -31,12 +30,73 @@ WorldBox RunBounds(const Scene& scene) {
   for (int k = 0; k <= samples; ++k) {
     const double t = scene.duration * k / samples;
     box.Extend(RegionWorldBox(scene.controller.region, EvaluateMotion(scene.controller.motion, t)));
+    for (const Obstacle& o : scene.controller.obstacles.obstacles)
+      box.Extend(ObstacleWorldBox(o, t));
   }
   if (scene.dim == 2) box.min.z() = box.max.z() = 0.0;
   return box;
 }
 
-}  // namespace
+int DescribeFrame(const Simulation& sim, double time, std::span<const Vec3> positions,
+                  std::span<const Vec3> T, const NeighborList* neighbours, const Camera& fitted,
+                  int width, int height, FrameDescription& frame) {
+  const Scene& s = sim.scene();
+  const int n = s.n_robots();
+  frame.dim = s.dim;
+  frame.width = width;
+  frame.height = height;
+  frame.time = time;
+  frame.region = s.controller.region;
+  frame.region_frame = EvaluateMotion(s.controller.motion, time);
+  const RegionFrame& rf = frame.region_frame;
+  const auto& obstacles = s.controller.obstacles.obstacles;
+  frame.obstacles.resize(obstacles.size());
+  for (size_t k = 0; k < obstacles.size(); ++k)
+    frame.obstacles[k] = PlaceObstacle(obstacles[k], time);
+
+  // camera: fixed, orbiting the run's box, or following the region's centre (3D)
+  frame.camera = fitted;
+  if (s.dim == 3 && s.render.camera != "fixed") {
+    const Vec3 offset = fitted.eye - fitted.target;
+    if (s.render.camera == "orbit") {
+      const double angle = 2.0 * std::numbers::pi * time / s.render.orbit_period;
+      const Eigen::AngleAxisd turn(angle, Vec3::UnitZ());
+      frame.camera.eye = fitted.target + turn * offset;
+    } else {  // follow
+      frame.camera.target = rf.origin;
+      frame.camera.eye = rf.origin + offset;
+    }
+  }
+
+  // robots, coloured by state
+  const double r_safe = s.controller.gains.front().r, R = s.controller.gains.front().R;
+  const double close = r_safe + 0.1 * (R - r_safe);  // in the steep part of the barrier
+  frame.robots.resize(n);
+  int inside = 0;
+  for (int i = 0; i < n; ++i) {
+    double nearest = std::numeric_limits<double>::infinity();
+    if (neighbours) {
+      for (const int j : neighbours->Of(i)) nearest = std::min(nearest, (T[i] - T[j]).norm());
+    } else {
+      for (int j = 0; j < n; ++j)
+        if (j != i) nearest = std::min(nearest, (T[i] - T[j]).norm());
+    }
+    const bool in =
+        RegionWorldDistance(s.controller.region, rf, positions[i]) <= s.inside_tolerance;
+    inside += in;
+    FrameRobot& robot = frame.robots[i];
+    robot.position = positions[i];
+    robot.radius = s.robots[i].radius;
+    robot.state = nearest < close ? FrameRobot::State::kTooClose
+                  : in            ? FrameRobot::State::kInside
+                                  : FrameRobot::State::kOutside;
+  }
+  const StepMetrics& m = sim.metrics();
+  frame.hud = fmt::format(
+      "t = {:6.2f} s   {}   max |tau| = {:.3g} N   inside {}/{}   min sep T {:.3f} (r {})", time,
+      ControllerName(s.controller.kind), m.max_tau, inside, n, m.min_sep_T, r_safe);
+  return inside;
+}
 
 FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
     : scene_(scene), options_(options) {
@@ -55,11 +115,6 @@ FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
                                            options_.fps);
   image_ = std::make_unique<Image>();
   trails_.resize(scene.n_robots());
-  frame_.dim = scene.dim;
-  frame_.width = options_.width;
-  frame_.height = options_.height;
-  frame_.region = scene.controller.region;
-  frame_.robots.resize(scene.n_robots());
 }
 
 FrameRecorder::~FrameRecorder() = default;
@@ -88,54 +143,24 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
   const auto& x = sim.positions();
   const int n = s.n_robots();
 
-  frame_.time = time;
-  frame_.region_frame = EvaluateMotion(s.controller.motion, time);
-  const RegionFrame& rf = frame_.region_frame;
+  // robots at the frame time: between the two steps around it
+  interpolated_.resize(n);
+  for (int i = 0; i < n; ++i)
+    interpolated_[i] =
+        previous_.empty() ? x[i] : Vec3((1.0 - weight) * previous_[i] + weight * x[i]);
+  DescribeFrame(sim, time, interpolated_, c.T, &c.neighbors, camera_, options_.width,
+                options_.height, frame_);
 
-  // camera: fixed, orbiting the run's box, or following the region's centre (3D)
-  frame_.camera = camera_;
-  if (s.dim == 3 && s.render.camera != "fixed") {
-    const Vec3 offset = camera_.eye - camera_.target;
-    if (s.render.camera == "orbit") {
-      const double angle = 2.0 * std::numbers::pi * time / s.render.orbit_period;
-      const Eigen::AngleAxisd turn(angle, Vec3::UnitZ());
-      frame_.camera.eye = camera_.target + turn * offset;
-    } else {  // follow
-      frame_.camera.target = rf.origin;
-      frame_.camera.eye = rf.origin + offset;
-    }
-  }
-
-  // robots at the frame time, coloured by state
-  const double r_safe = s.controller.gains.front().r, R = s.controller.gains.front().R;
-  const double close = r_safe + 0.1 * (R - r_safe);  // in the steep part of the barrier
   const size_t trail_points = static_cast<size_t>(s.render.trail_seconds * options_.fps) + 1;
-  int inside = 0;
   for (int i = 0; i < n; ++i) {
-    const Vec3 p = previous_.empty() ? x[i] : Vec3((1.0 - weight) * previous_[i] + weight * x[i]);
-    FrameRobot& robot = frame_.robots[i];
-    robot.position = p;
-    robot.radius = s.robots[i].radius;
-    double nearest = std::numeric_limits<double>::infinity();
-    for (const int j : c.neighbors.Of(i)) nearest = std::min(nearest, (c.T[i] - c.T[j]).norm());
-    const bool in = RegionWorldDistance(s.controller.region, rf, p) <= s.inside_tolerance;
-    inside += in;
-    robot.state = nearest < close ? FrameRobot::State::kTooClose
-                  : in            ? FrameRobot::State::kInside
-                                  : FrameRobot::State::kOutside;
     std::deque<Vec3>& trail = trails_[i];
-    trail.push_back(p);
+    trail.push_back(interpolated_[i]);
     while (trail.size() > trail_points) trail.pop_front();
   }
   frame_.trails.resize(n);
   for (int i = 0; i < n; ++i) frame_.trails[i].assign(trails_[i].begin(), trails_[i].end());
-  centre_path_.push_back(rf.origin);
+  centre_path_.push_back(frame_.region_frame.origin);
   frame_.centre_path = centre_path_;
-
-  const StepMetrics& m = sim.metrics();
-  frame_.hud = fmt::format(
-      "t = {:6.2f} s   {}   max |tau| = {:.3g} N   inside {}/{}   min sep T {:.3f} (r {})", time,
-      ControllerName(s.controller.kind), m.max_tau, inside, n, m.min_sep_T, r_safe);
 
   renderer_->RenderInto(frame_, *image_);
   if (!options_.frames_dir.empty())

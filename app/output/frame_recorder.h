@@ -9,6 +9,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,20 @@ namespace rt {
 class OffscreenRenderer;
 class VideoWriter;
 struct Image;
+
+/// The world box a run's frames are fitted to: the robots' start, and the region and the
+/// obstacles at 201 instants over the run (their motions are known in advance).
+WorldBox RunBounds(const Scene& scene);
+
+/// One frame's drawing of a simulation, built here for both `run --frames` and Python's
+/// rt.render_frame: size, region and obstacles placed at `time` (s), the camera (`fitted`, or
+/// orbiting or following as the scene's render.camera says, in 3D), the robots at `positions`
+/// (world m) coloured by state and the heads-up line. "Too close" compares the T-space points
+/// `T` over the controller's neighbour lists when `neighbours` is given, else over every pair.
+/// Leaves trails and centre_path to the caller. Returns the number of robots inside.
+int DescribeFrame(const Simulation& sim, double time, std::span<const Vec3> positions,
+                  std::span<const Vec3> T, const NeighborList* neighbours, const Camera& fitted,
+                  int width, int height, FrameDescription& frame);
 
 struct FrameOptions {
   std::string frames_dir;  ///< write frame_000000.png ... here (empty: none)
@@ -52,7 +67,8 @@ class FrameRecorder : public RunObserver {
   std::unique_ptr<OffscreenRenderer> renderer_;
   std::unique_ptr<VideoWriter> video_;
   std::unique_ptr<Image> image_;
-  std::vector<Vec3> previous_;  // positions at the previous step
+  std::vector<Vec3> previous_;      // positions at the previous step
+  std::vector<Vec3> interpolated_;  // positions at the frame time
   double previous_time_ = -1.0;
   int frames_ = 0;
   double render_seconds_ = 0.0;

@@ -1,7 +1,7 @@
 # Scene-level tests: real scenes through the whole closed loop, and the command line.
 regiontrack_add_test(shipped_scenes_test SOURCES shipped_scenes_test.cpp LIBS regiontrack_sim)
 regiontrack_add_test(simulation_test SOURCES simulation_test.cpp LIBS regiontrack_sim)
-regiontrack_add_test(obstacle_scenes_test SOURCES obstacle_scenes_test.cpp LIBS regiontrack_sim)
+regiontrack_add_test(obstacle_scenes_test SOURCES obstacle_scenes_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(obstacle_monitor_scenes_test SOURCES obstacle_monitor_scenes_test.cpp
                      LIBS regiontrack_sim)
 regiontrack_add_test(cli_test SOURCES cli_test.cpp LIBS regiontrack_output)
@@ -32,3 +32,8 @@ regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regi
 regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
 target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
 add_dependencies(reliability_test regiontrack)
+
+# The one frame builder of run --frames and rt.render_frame, obstacles included (needs render/).
+if(TARGET regiontrack_render)
+  regiontrack_add_test(frame_recorder_test SOURCES frame_recorder_test.cpp LIBS regiontrack_output)
+endif()

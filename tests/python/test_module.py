@@ -225,6 +225,18 @@ def test_render_frame_shape_and_content():
         rt.render_frame(sim, size=(8, 8))
 
 
+@pytest.mark.skipif(not rt._rt.has_render, reason="built without render/")
+def test_render_frame_draws_the_obstacles():
+    # forest2d's 14 circles in the obstacle colour (render/frame.h palette::kObstacleFill)
+    sim = rt.Simulation(rt.load_scene(scene_path("forest2d.yaml"), overrides=["duration=1"]))
+    image = rt.render_frame(sim, size=(320, 240))
+    brown = np.all(np.abs(image.astype(int) - [140, 86, 75]) <= 1, axis=2)
+    assert brown.sum() > 14 * 20
+    plain = rt.render_frame(rt.Simulation(rt.load_scene(scene_path("paper2d.yaml"),
+                                                        overrides=["duration=1"])), size=(320, 240))
+    assert np.all(np.abs(plain.astype(int) - [140, 86, 75]) <= 1, axis=2).sum() == 0
+
+
 def test_shipped_scenes_dir():
     scenes = rt.shipped_scenes_dir()
     assert os.path.isfile(os.path.join(scenes, "paper2d.yaml"))

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -201,6 +202,87 @@ TEST(TextScale, GrowsWithTheImage) {
   EXPECT_EQ(TextScale(1280, 720), 2);
   EXPECT_EQ(TextScale(1920, 1080), 3);
   EXPECT_EQ(TextScale(16, 16), 1);
+}
+
+TEST(Obstacles, OutlinesAreCounterClockwiseAtTheirPlacement) {
+  FrameObstacle disc;
+  disc.shape = ObstacleShape::kSphere;
+  disc.center = Vec3(1.0, 0.0, 0.0);
+  disc.radius = 0.5;
+  disc.rotation = AxisAngleRotation(Vec3::UnitZ(), 0.5 * std::numbers::pi);
+  disc.origin = Vec3(2.0, 3.0, 0.0);
+  const std::vector<Vec3> ring = ObstacleOutline2D(disc, 32);
+  ASSERT_EQ(ring.size(), 32u);
+  const Vec3 centre(2.0, 4.0, 0.0);  // the rotation takes (1, 0) to (0, 1)
+  double area = 0.0;
+  for (size_t k = 0; k < ring.size(); ++k) {
+    EXPECT_NEAR((ring[k] - centre).norm(), 0.5, 1e-12);
+    const Vec3 &p = ring[k], &q = ring[(k + 1) % ring.size()];
+    area += 0.5 * (p.x() * q.y() - q.x() * p.y());
+  }
+  EXPECT_GT(area, 0.0);  // counter-clockwise
+  EXPECT_NEAR(area, 0.5 * 32 * 0.25 * std::sin(2.0 * std::numbers::pi / 32), 1e-12);
+
+  FrameObstacle box;
+  box.shape = ObstacleShape::kBox;
+  box.half_extents = Vec3(1.0, 0.5, 0.0);
+  box.orientation = AxisAngleRotation(Vec3::UnitZ(), 0.3);
+  const std::vector<Vec3> corners = ObstacleOutline2D(box);
+  ASSERT_EQ(corners.size(), 4u);
+  for (const Vec3& c : corners) {
+    const Vec3 local = box.orientation.transpose() * c;
+    EXPECT_NEAR(std::abs(local.x()), 1.0, 1e-12);
+    EXPECT_NEAR(std::abs(local.y()), 0.5, 1e-12);
+  }
+
+  FrameObstacle capsule;
+  capsule.shape = ObstacleShape::kCapsule;
+  capsule.from = Vec3(0.0, 0.0, 0.0);
+  capsule.to = Vec3(0.0, 2.0, 0.0);
+  capsule.radius = 0.25;
+  for (const Vec3& p : ObstacleOutline2D(capsule)) {
+    // every outline point lies on the capsule's surface: 0.25 m from the segment
+    const double along = std::clamp(p.y(), 0.0, 2.0);
+    EXPECT_NEAR((p - Vec3(0.0, along, 0.0)).norm(), 0.25, 1e-12);
+  }
+
+  FrameObstacle polygon;
+  polygon.shape = ObstacleShape::kPolygon;
+  polygon.vertices = {Vec2(0, 0), Vec2(1, 0), Vec2(0, 1)};
+  polygon.origin = Vec3(5.0, 0.0, 0.0);
+  const std::vector<Vec3> v = ObstacleOutline2D(polygon);
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[1], Vec3(6.0, 0.0, 0.0));
+}
+
+TEST(Obstacles, PlacedAtTheFrameTime) {
+  Obstacle o;
+  o.shape = ObstacleShape::kSphere;
+  o.dim = 2;
+  o.radius = 0.4;
+  o.motion.origin[0] = TimeFunction::Ramp(1.0, 2.0);  // x = 1 + 2 t
+  for (const double t : {0.0, 0.5, 2.0}) {
+    const FrameObstacle placed = PlaceObstacle(o, t);
+    EXPECT_EQ(placed.origin, EvaluateObstaclePose(o, t).origin);
+    EXPECT_NEAR(placed.origin.x(), 1.0 + 2.0 * t, 1e-12);
+    const WorldBox box = ObstacleWorldBox(o, t);
+    EXPECT_NEAR(box.min.x(), 1.0 + 2.0 * t - 0.4, 1e-12);
+    EXPECT_EQ(box.min.z(), 0.0);
+  }
+}
+
+TEST(Obstacles, ValidateFrameRefusesABrokenObstacle) {
+  FrameDescription frame;
+  frame.camera.dim = 2;
+  FrameObstacle mesh;
+  mesh.shape = ObstacleShape::kMesh;  // no triangles, and in 2D
+  frame.obstacles = {mesh};
+  EXPECT_THROW(ValidateFrame(frame), std::invalid_argument);
+  frame.obstacles[0].shape = ObstacleShape::kSphere;
+  frame.obstacles[0].origin = Vec3(std::nan(""), 0, 0);
+  EXPECT_THROW(ValidateFrame(frame), std::invalid_argument);
+  frame.obstacles[0].origin = Vec3::Zero();
+  EXPECT_NO_THROW(ValidateFrame(frame));
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -133,6 +134,45 @@ TEST(TriangulateRegion, RejectsTwoDimensionalRegions) {
   EXPECT_THROW(TriangulateRegion(flat, RegionTBox(flat)), std::invalid_argument);
   Region sphere{3, {MakeEllipsoid(Vec3::Zero(), Vec3::Ones())}};
   EXPECT_THROW(TriangulateRegion(sphere, WorldBox{}), std::invalid_argument);
+}
+
+TEST(ObstacleSurface, ShapesLieOnTheirSurfaceWithOutwardNormals) {
+  FrameObstacle sphere;
+  sphere.shape = ObstacleShape::kSphere;
+  sphere.center = Vec3(0.5, 0.0, 0.0);
+  sphere.radius = 0.7;
+  sphere.rotation = AxisAngleRotation(Vec3::UnitZ(), 0.5 * std::numbers::pi);
+  sphere.origin = Vec3(1.0, 2.0, 3.0);
+  const Vec3 centre(1.0, 2.5, 3.0);
+  const RenderMesh s = ObstacleSurface(sphere, 24);
+  ASSERT_GT(s.TriangleCount(), 100u);
+  for (size_t k = 0; k < s.positions.size(); ++k) {
+    const Vec3 p = s.positions[k].cast<double>(), n = s.normals[k].cast<double>();
+    EXPECT_NEAR((p - centre).norm(), 0.7, 1e-5);
+    EXPECT_GT(n.dot(p - centre), 0.69);
+  }
+  FrameObstacle capsule;
+  capsule.shape = ObstacleShape::kCapsule;
+  capsule.from = Vec3(0, 0, 0);
+  capsule.to = Vec3(0, 0, 2);
+  capsule.radius = 0.2;
+  for (const Eigen::Vector3f& q : ObstacleSurface(capsule).positions) {
+    const Vec3 p = q.cast<double>();
+    EXPECT_NEAR((p - Vec3(0, 0, std::clamp(p.z(), 0.0, 2.0))).norm(), 0.2, 1e-5);
+  }
+  FrameObstacle box;
+  box.shape = ObstacleShape::kBox;
+  box.half_extents = Vec3(1.0, 0.5, 0.25);
+  const RenderMesh b = ObstacleSurface(box);
+  EXPECT_EQ(b.TriangleCount(), 12u);
+  for (size_t k = 0; k < b.positions.size(); ++k) {
+    const Vec3 p = b.positions[k].cast<double>(), n = b.normals[k].cast<double>();
+    EXPECT_NEAR(p.cwiseAbs().cwiseQuotient(box.half_extents).maxCoeff(), 1.0, 1e-6);
+    EXPECT_NEAR(n.dot(p.cwiseQuotient(box.half_extents)), 1.0, 1e-6);  // on the face it shades
+  }
+  FrameObstacle polygon;
+  polygon.shape = ObstacleShape::kPolygon;
+  EXPECT_EQ(ObstacleSurface(polygon).TriangleCount(), 0u);
 }
 
 }  // namespace

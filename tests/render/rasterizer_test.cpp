@@ -10,6 +10,7 @@
 
 #include <Eigen/LU>
 
+#include "core/triangle_mesh.h"
 #include "render/png_writer.h"
 #include "tests/render/sample_frames.h"
 
@@ -291,6 +292,106 @@ TEST(Rasterizer, ThreeDimensionalRobotAndBackground) {
   EXPECT_NO_THROW(Renderer().Render(frame));
   frame.region.rows = {MakeHalfSpace(Vec3::Zero(), Vec3(0, 0, 1), 0.0)};
   EXPECT_NO_THROW(Renderer().Render(frame));
+}
+
+/// A 2D or 3D obstacle description placed by hand (the app places the scene's).
+FrameObstacle Disc(const Vec3& origin, double radius) {
+  FrameObstacle o;
+  o.shape = ObstacleShape::kSphere;
+  o.radius = radius;
+  o.origin = origin;
+  return o;
+}
+
+const Pixel kObstacle = Bytes(palette::kObstacleFill);
+
+TEST(Rasterizer, ObstaclesAreFilledWhereTheyAreAndMoveWithTheirPlacement) {
+  FrameDescription frame = Empty2D();
+  frame.region.rows = {MakeEllipsoid(Vec3::Zero(), Vec3(2.0, 1.0, 1.0))};
+  FrameObstacle box;
+  box.shape = ObstacleShape::kBox;
+  box.half_extents = Vec3(1.0, 0.3, 0.0);
+  box.rotation = AxisAngleRotation(Vec3::UnitZ(), 0.5 * std::numbers::pi);  // now tall
+  box.origin = Vec3(3.5, 0.0, 0.0);
+  FrameObstacle capsule;
+  capsule.shape = ObstacleShape::kCapsule;
+  capsule.from = Vec3(-4.0, -3.0, 0.0);
+  capsule.to = Vec3(-1.0, -3.0, 0.0);
+  capsule.radius = 0.3;
+  FrameObstacle triangle;
+  triangle.shape = ObstacleShape::kPolygon;
+  triangle.vertices = {Vec2(-4.0, 1.0), Vec2(-2.5, 1.0), Vec2(-3.25, 2.5)};
+  frame.obstacles = {Disc(Vec3(1.0, 0.0, 0.0), 0.5), box, capsule, triangle};
+  frame.robots = {{Vec3(1.0, 0.0, 0.0), 0.1, FrameRobot::State::kInside}};  // on top of the disc
+  const Image image = Renderer().Render(frame);
+  const Camera& cam = frame.camera;
+  // each obstacle's interior has the obstacle colour, over the region's fill too
+  EXPECT_TRUE(Near(At(image, cam, Vec3(1.3, 0.0, 0)), kObstacle, 1));  // disc, inside the region
+  EXPECT_TRUE(Near(At(image, cam, Vec3(3.5, 0.8, 0)), kObstacle, 1));  // the box is rotated
+  EXPECT_TRUE(Near(At(image, cam, Vec3(4.2, 0.0, 0)), kBackground, 0));
+  EXPECT_TRUE(Near(At(image, cam, Vec3(-1.1, -3.0, 0)), kObstacle, 1));  // capsule's round end
+  EXPECT_TRUE(Near(At(image, cam, Vec3(-2.5, -2.8, 0)), kObstacle, 1));
+  EXPECT_TRUE(Near(At(image, cam, Vec3(-2.5, -2.5, 0)), kBackground, 0));
+  EXPECT_TRUE(Near(At(image, cam, Vec3(-3.25, 1.5, 0)), kObstacle, 1));  // polygon
+  EXPECT_TRUE(Near(At(image, cam, Vec3(-2.6, 2.0, 0)), kBackground, 0));
+  // the robot is drawn over the obstacle
+  EXPECT_TRUE(
+      Near(At(image, cam, Vec3(1.0, 0.0, 0)), Bytes(RobotColour(FrameRobot::State::kInside)), 2));
+  // the edge is darker than the fill
+  const Pixel edge = At(image, cam, Vec3(1.0, 0.5, 0));
+  EXPECT_LT(edge[0] + edge[1] + edge[2], kObstacle[0] + kObstacle[1] + kObstacle[2] - 40);
+
+  // the same disc placed elsewhere (a moving obstacle at a later frame): the colour moves with it
+  frame.obstacles = {Disc(Vec3(-1.0, 2.5, 0.0), 0.5)};
+  frame.robots.clear();
+  const Image moved = Renderer().Render(frame);
+  EXPECT_TRUE(Near(At(moved, cam, Vec3(-1.0, 2.5, 0)), kObstacle, 1));
+  EXPECT_FALSE(Near(At(moved, cam, Vec3(1.3, 0.0, 0)), kObstacle, 30));
+  EXPECT_TRUE(Near(At(moved, cam, Vec3(1.3, 0.0, 0)), kFill, 2));
+}
+
+TEST(Rasterizer, ObstaclesAreLitSurfacesIn3D) {
+  FrameDescription frame;
+  frame.dim = 3;
+  frame.width = kWidth;
+  frame.height = kHeight;
+  frame.legend = false;
+  frame.camera = FitCamera(3, Vec3(-4, -2, 0), Vec3(4, 2, 2.5), kWidth, kHeight);
+  FrameObstacle cube;
+  cube.shape = ObstacleShape::kMesh;
+  auto mesh = std::make_shared<TriangleMesh>();
+  for (int k = 0; k < 8; ++k)
+    mesh->vertices.emplace_back((k & 1) ? 0.5 : -0.5, (k & 2) ? 0.5 : -0.5, (k & 4) ? 0.5 : -0.5);
+  mesh->faces = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  cube.mesh = mesh;
+  cube.origin = Vec3(-2.5, 0.0, 1.0);
+  FrameObstacle capsule;
+  capsule.shape = ObstacleShape::kCapsule;
+  capsule.from = Vec3(0.0, 0.0, 0.3);
+  capsule.to = Vec3(0.0, 0.0, 2.0);
+  capsule.radius = 0.3;
+  capsule.origin = Vec3(2.5, 0.0, 0.0);
+  FrameObstacle box;
+  box.shape = ObstacleShape::kBox;
+  box.half_extents = Vec3(0.4, 0.4, 0.4);
+  box.origin = Vec3(0.0, 0.0, 1.0);
+  frame.obstacles = {Disc(Vec3(0.0, 0.0, 2.2), 0.35), cube, capsule, box};
+  const Image image = Renderer().Render(frame);
+  const auto brownish = [](const Pixel& p) {
+    return p[0] > p[1] + 12 && p[0] > p[2] + 15 && p[0] < 230;  // not the near-white background
+  };
+  for (const Vec3& x :
+       {Vec3(0.0, 0.0, 2.2), Vec3(-2.5, 0.0, 1.0), Vec3(2.5, 0.0, 1.2), Vec3(0.0, 0.0, 1.0)})
+    EXPECT_TRUE(brownish(At(image, frame.camera, x)))
+        << x.transpose() << ": " << int(At(image, frame.camera, x)[0]) << " "
+        << int(At(image, frame.camera, x)[1]) << " " << int(At(image, frame.camera, x)[2]);
+  if (const char* dump = std::getenv("REGIONTRACK_DUMP_FRAME")) WritePng(image, dump);
+  // moved: the colour follows the placement
+  frame.obstacles = {Disc(Vec3(-3.0, 0.0, 2.0), 0.35)};
+  const Image moved = Renderer().Render(frame);
+  EXPECT_TRUE(brownish(At(moved, frame.camera, Vec3(-3.0, 0.0, 2.0))));
+  EXPECT_FALSE(brownish(At(moved, frame.camera, Vec3(0.0, 0.0, 2.2))));
 }
 
 TEST(Rasterizer, RenderingIsRepeatable) {
