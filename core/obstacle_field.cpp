@@ -30,6 +30,12 @@ BarrierSample ObstacleBarrier(const ObstacleGains& gains, double clearance) {
   return b;
 }
 
+double BarrierStiffnessRatio(const ObstacleGains& gains, double clearance, double mass_estimate,
+                             double mass, double dt) {
+  if (clearance <= gains.r) return std::numeric_limits<double>::infinity();
+  return mass_estimate * std::abs(ObstacleBarrier(gains, clearance).curvature) * dt / mass;
+}
+
 void ValidateObstacleField(const ObstacleField& field, int dim, int n_robots) {
   const ObstacleGains& g = field.gains;
   auto positive = [](double value, const char* what) {

@@ -40,6 +40,14 @@ struct BarrierSample {
 /// The barrier at clearance c: zero for c >= R; +infinity potential for c <= r.
 BarrierSample ObstacleBarrier(const ObstacleGains& gains, double clearance);
 
+/// Sampled-data stiffness of the barrier at clearance c (m), docs/obstacles.md section 4:
+/// M_hat U''(c) dt / M, the loop gain of the Hessian term's velocity feedback (through xddot_r
+/// and Y theta_hat) held over one step of dt (s), with the mass estimate M_hat and the true mass
+/// M (kg). The loop is only stable below about 2: above it a robot can be flung instead of
+/// held. 0 beyond R; +infinity at or below r.
+double BarrierStiffnessRatio(const ObstacleGains& gains, double clearance, double mass_estimate,
+                             double mass, double dt);
+
 /// The obstacles of a scene as the controller sees them.
 struct ObstacleField {
   std::vector<Obstacle> obstacles;

@@ -48,6 +48,30 @@ std::vector<std::string> SceneWarnings(const Scene& scene) {
         "robot {}: initial adaptation step ratio k_theta |Y|^2 dt^2 / M = {:.3g}; the discrete "
         "adaptive law is stable below about 4 (reduce k_theta or dt)",
         worst_ratio_robot, worst_ratio));
+  // the obstacle barrier's sampled-data stiffness at the start (docs/obstacles.md section 4)
+  if (!scene.controller.obstacles.empty()) {
+    double worst = 0.0, worst_clearance = 0.0;
+    int worst_robot = -1;
+    for (int i = 0; i < n && i < static_cast<int>(data.obstacles.clearance.size()); ++i) {
+      const double c = data.obstacles.clearance[i];
+      if (!std::isfinite(c)) continue;
+      const double ratio = BarrierStiffnessRatio(scene.controller.obstacles.gains, c,
+                                                 scene.controller.gains[i].theta_hat0.x(),
+                                                 scene.robots[i].mass, scene.dt);
+      if (ratio > worst) {
+        worst = ratio;
+        worst_robot = i;
+        worst_clearance = c;
+      }
+    }
+    if (worst > 1.0)
+      warnings.push_back(fmt::format(
+          "robot {}: obstacle barrier stiffness M_hat U''(c) dt / M = {:.3g} at its start "
+          "clearance {:.3g} m; the sampled loop is only stable below about 2, so a robot this "
+          "deep in the barrier can be flung (reduce controller.obstacle.k or dt, or start "
+          "farther from the obstacles)",
+          worst_robot, worst, worst_clearance));
+  }
   return warnings;
 }
 

@@ -9,13 +9,16 @@
 //  - gate3d: a tumbling rock (OBJ mesh) crosses the region's path; robots give way, no robot
 //    within obstacle.r of it, all back inside after it has passed;
 //  - an obstacle too fast for the barrier stops the run naming robot and obstacle;
-//  - obstacles keep a run bit-identical across thread counts.
+//  - obstacles keep a run bit-identical across thread counts;
+//  - SceneWarnings warns of a stiff barrier (robots starting deep in it) and not for the
+//    shipped obstacle scenes.
 #include <gtest/gtest.h>
 
 #include <bit>
 #include <cstdint>
 #include <string>
 
+#include "app/sim/scene_checks.h"
 #include "app/sim/simulation.h"
 #include "scenes/scene_loader.h"
 
@@ -29,9 +32,9 @@ Scene LoadShipped(const std::string& name, const std::vector<std::string>& overr
 
 void ExpectClearOfObstacles(const Scene& scene, const RunSummary& s) {
   ASSERT_TRUE(s.has_obstacles);
-  EXPECT_GT(s.min_clearance_obstacles, scene.controller.obstacles.gains.r);
+  EXPECT_GT(s.min_clearance_obstacles_controller, scene.controller.obstacles.gains.r);
   // the obstacles were within sensing range: the barrier acted
-  EXPECT_LT(s.min_clearance_obstacles, scene.controller.obstacles.gains.R);
+  EXPECT_LT(s.min_clearance_obstacles_controller, scene.controller.obstacles.gains.R);
   EXPECT_EQ(s.collision_steps, 0);
   EXPECT_GT(s.min_sep_T, s.safe_distance_r);
 }
@@ -55,7 +58,7 @@ TEST_P(ObstacleScenes, CorridorRegionNarrowsThroughTheGapAndRecovers) {
   for (const Vec3& p : sim.positions()) min_x_at_end = std::min(min_x_at_end, p.x());
   EXPECT_GT(min_x_at_end, 5.0);
   std::printf("corridor2d %s: min obstacle clearance %.4f m, peak |tau| %.3f N\n",
-              GetParam().c_str(), s.min_clearance_obstacles, s.peak_tau_norm);
+              GetParam().c_str(), s.min_clearance_obstacles_controller, s.peak_tau_norm);
 }
 
 TEST_P(ObstacleScenes, ForestIsSweptWithoutTouchingATree) {
@@ -70,7 +73,8 @@ TEST_P(ObstacleScenes, ForestIsSweptWithoutTouchingATree) {
   std::printf(
       "forest2d %s: min obstacle clearance %.4f m, all inside from %.3f s, peak |tau| "
       "%.3f N\n",
-      GetParam().c_str(), s.min_clearance_obstacles, *s.time_all_inside, s.peak_tau_norm);
+      GetParam().c_str(), s.min_clearance_obstacles_controller, *s.time_all_inside,
+      s.peak_tau_norm);
 }
 
 TEST_P(ObstacleScenes, GateRockCrossesThePathAndTheRegionRecloses) {
@@ -88,7 +92,8 @@ TEST_P(ObstacleScenes, GateRockCrossesThePathAndTheRegionRecloses) {
   std::printf(
       "gate3d %s: min obstacle clearance %.4f m, all inside from %.3f s, peak |tau| "
       "%.3f N\n",
-      GetParam().c_str(), s.min_clearance_obstacles, *s.time_all_inside, s.peak_tau_norm);
+      GetParam().c_str(), s.min_clearance_obstacles_controller, *s.time_all_inside,
+      s.peak_tau_norm);
 }
 
 INSTANTIATE_TEST_SUITE_P(Controllers, ObstacleScenes,
@@ -98,7 +103,7 @@ TEST(ObstacleScenesContrast, WithoutNarrowingTheWallsPushRobotsOutOfTheRegion) {
   const Scene scene = LoadShipped("corridor2d", {"region.motion.scale=1.0"});
   const RunSummary s = RunScene(scene);
   // still clear of the walls (the barrier) but out of the region while passing the gap
-  EXPECT_GT(s.min_clearance_obstacles, scene.controller.obstacles.gains.r);
+  EXPECT_GT(s.min_clearance_obstacles_controller, scene.controller.obstacles.gains.r);
   ASSERT_TRUE(s.time_all_inside.has_value());
   EXPECT_GT(*s.time_all_inside, 15.0);
 }
@@ -118,18 +123,41 @@ TEST(ObstacleScenesStop, AnObstacleTooFastForTheBarrierStopsTheRun) {
   EXPECT_NE(s.failure_reason->find("robot 0 came within 0.25 m of obstacle 0 (sphere)"),
             std::string::npos)
       << *s.failure_reason;
-  EXPECT_LE(s.min_clearance_obstacles, 0.25);
+  EXPECT_LE(s.min_clearance_obstacles_controller, 0.25);
 }
 
 TEST(ObstacleScenesDeterminism, BitIdenticalAcrossThreadCounts) {
   const Scene scene = LoadShipped("forest2d", {"duration=12"});
   const RunSummary one = RunScene(scene, {}, SimulationOptions{1, 2000});
   const RunSummary two = RunScene(scene, {}, SimulationOptions{2, 1});
-  EXPECT_EQ(std::bit_cast<uint64_t>(one.min_clearance_obstacles),
-            std::bit_cast<uint64_t>(two.min_clearance_obstacles));
+  EXPECT_EQ(std::bit_cast<uint64_t>(one.min_clearance_obstacles_controller),
+            std::bit_cast<uint64_t>(two.min_clearance_obstacles_controller));
   EXPECT_EQ(std::bit_cast<uint64_t>(one.peak_tau_norm), std::bit_cast<uint64_t>(two.peak_tau_norm));
   EXPECT_EQ(std::bit_cast<uint64_t>(one.final_max_s), std::bit_cast<uint64_t>(two.final_max_s));
-  EXPECT_LT(one.min_clearance_obstacles, scene.controller.obstacles.gains.R);
+  EXPECT_LT(one.min_clearance_obstacles_controller, scene.controller.obstacles.gains.R);
+}
+
+TEST(ObstacleScenes, AStiffBarrierAtTheStartIsWarnedOf) {
+  auto stiff = [](const std::vector<std::string>& warnings) {
+    for (const std::string& w : warnings)
+      if (w.find("obstacle barrier stiffness") != std::string::npos) return true;
+    return false;
+  };
+  for (const std::string name : {"corridor2d", "forest2d", "gate3d"})
+    EXPECT_FALSE(stiff(SceneWarnings(LoadShipped(name, {})))) << name;
+  // a robot starting at clearance 0.118 m in a band r 0.05 .. R 0.3 m (the step benchmark's
+  // dense grid): M_hat U'' dt / M is about 25
+  const std::string yaml =
+      "name: stiff\ndim: 2\nduration: 1.0\ndt: 0.001\nrobots:\n"
+      "  layout: {type: list, positions: [[0.0, 0.0]]}\n  radius: 0.1\n  mass: 1.0\n  damping: 1.0\n"
+      "region:\n  rows: [{shape: ellipse, semi_axes: [2.0, 2.0]}]\n"
+      "obstacles:\n  - {shape: sphere, center: [0.418, 0.0], radius: 0.2}\n"
+      "controller: {theta_hat0: [1.0, 1.0], obstacle: {k: 0.5, R: 0.3, r: 0.05}}\n";
+  const std::vector<std::string> warnings = SceneWarnings(LoadSceneString(yaml, "stiff.yaml"));
+  ASSERT_TRUE(stiff(warnings));
+  // a small gain is not stiff
+  EXPECT_FALSE(stiff(SceneWarnings(
+      LoadSceneString(yaml, "stiff.yaml", {"controller.obstacle={k: 0.0001, R: 0.3, r: 0.05}"}))));
 }
 
 }  // namespace

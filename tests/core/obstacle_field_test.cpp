@@ -1,5 +1,7 @@
 // Tests for core/obstacle_field and the obstacle terms of core/controller:
 //  - the barrier U(c) and its first two derivatives against central differences, its domain;
+//  - the barrier's sampled-data stiffness ratio M_hat U''(c) dt / M, and the estimate of
+//    docs/obstacles.md (about 25 in the step benchmark's dense grid);
 //  - the broadphase returns every obstacle within reach (against all pairs) and few others,
 //    and follows moving obstacles;
 //  - a robot's obstacle force is the gradient of its obstacle potential, and its rate the time
@@ -537,6 +539,25 @@ TEST(ControllerObstaclesLoop, MovingRegionPastObstaclesKeepsClearance) {
     EXPECT_LT(out.min_clearance, model.obstacles.gains.R);
     EXPECT_LT(out.final_max_row, 0.05) << out.min_clearance;  // at x_o = 6 m, past both
   }
+}
+
+TEST(ObstacleBarrier, StiffnessRatioIsMassEstimateTimesCurvatureTimesDtOverMass) {
+  const ObstacleGains gains{0.5, 0.6, 0.25};
+  for (const double c : {0.26, 0.3, 0.4, 0.55}) {
+    const double curvature = ObstacleBarrier(gains, c).curvature;
+    EXPECT_DOUBLE_EQ(BarrierStiffnessRatio(gains, c, 2.0, 1.5, 1e-3),
+                     2.0 * std::abs(curvature) * 1e-3 / 1.5);
+  }
+  EXPECT_EQ(BarrierStiffnessRatio(gains, 0.6, 1.0, 1.0, 1e-3), 0.0);  // beyond R: no barrier
+  EXPECT_EQ(BarrierStiffnessRatio(gains, 0.25, 1.0, 1.0, 1e-3),
+            std::numeric_limits<double>::infinity());
+  // it grows without bound towards r
+  EXPECT_GT(BarrierStiffnessRatio(gains, 0.251, 1.0, 1.0, 1e-3),
+            100.0 * BarrierStiffnessRatio(gains, 0.4, 1.0, 1.0, 1e-3));
+  // docs/obstacles.md: k 0.5, R 0.3, r 0.05 at c = 0.118 m and dt = 1 ms gives about 60 (the
+  // benchmark grid that blew up); the shipped scenes' gains at c = 0.4 m about 1.3
+  EXPECT_NEAR(BarrierStiffnessRatio({0.5, 0.3, 0.05}, 0.118, 1.0, 1.0, 1e-3), 59.6, 0.1);
+  EXPECT_NEAR(BarrierStiffnessRatio(gains, 0.4, 1.0, 1.0, 1e-3), 1.3, 0.2);
 }
 
 }  // namespace
