@@ -2,12 +2,10 @@
 
 // The one file of the obstacle check that includes FCL.
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
-#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/geometry/shape/triangle_p.h>
-#include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/detail/gjk_solver_libccd.h>
@@ -29,7 +27,6 @@ namespace {
 
 using Object = fcl::CollisionObject<double>;
 using Transform = fcl::Transform3<double>;
-using Mesh = fcl::BVHModel<fcl::OBBRSS<double>>;
 
 // Robots' broadphase spheres are inflated by the margin times this factor, so that rounding in
 // the AABB bounds can never drop a pair whose clearance is below the margin.
@@ -207,8 +204,8 @@ FclObstacle BuildObstacle(const Obstacle& o) {
     }
     case ObstacleShape::kPolygon: {
       // a closed triangulated prism, vertices 0..n-1 at z = -h and n..2n-1 at z = +h, measured
-      // like a mesh (FCL's sphere-triangle distance on a BVH, exact and allocation-free; FCL's
-      // GJK on an fcl::Convex allocates on every query)
+      // like a mesh (FCL's sphere-triangle distance over an AABB tree, exact and allocation-free;
+      // FCL's GJK on an fcl::Convex allocates on every query)
       const int n = static_cast<int>(o.vertices.size());
       TriangleMesh prism;
       for (double z : {-kHalfHeight2d, kHalfHeight2d})
@@ -238,7 +235,7 @@ FclObstacle BuildObstacle(const Obstacle& o) {
             "TriangleMeshDistance)");
       out.mesh = std::make_shared<const FclNearestTriangle>(*mesh);
       out.inside = MakeFclMeshDistance(*mesh);
-      // the broadphase object: the mesh's bounding box (the narrowphase is the BVH query)
+      // the broadphase object: the mesh's bounding box (the narrowphase is the triangle search)
       Vec3 lo, hi;
       out.inside->Bounds(lo, hi);
       geometry = std::make_shared<fcl::Box<double>>(hi - lo);

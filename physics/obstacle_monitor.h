@@ -4,12 +4,12 @@
 ///
 /// Each obstacle becomes an FCL object built from its shape parameters: a sphere is an
 /// fcl::Sphere, a box an fcl::Box, a capsule an fcl::Capsule, a 2D polygon a triangulated prism
-/// and a mesh an fcl::BVHModel<OBBRSS> (FCL's point-to-triangle distance, signed by core's
-/// pseudo-normal test). In 2D the robots lie in the plane z = 0 and the 2D shapes are extruded
-/// along z (a box of height 2 m, a prism of height 2 m; a circle stays a sphere):
-/// the distance of a sphere centred in the plane to such a body is the in-plane distance.
-/// Moving obstacles are placed at each check's time by the same rigid motion as in the model,
-/// x = Rot(t) p + o(t).
+/// and a mesh FCL's triangles (fcl::TriangleP) in an AABB tree, measured by FCL's closed-form
+/// point-to-triangle distance and signed by core's pseudo-normal test. In 2D the robots lie in the
+/// plane z = 0 and the 2D shapes are extruded along z (a box of height 2 m, a prism of height 2 m;
+/// a circle stays a sphere): the distance of a sphere centred in the plane to such a body is the
+/// in-plane distance. Moving obstacles are placed at each check's time by the same rigid motion as
+/// in the model, x = Rot(t) p + o(t).
 ///
 /// Candidate pairs come from a broadphase: FCL's DynamicAABBTreeCollisionManager over the
 /// robots' spheres inflated by the margin, collided with a second tree over the obstacles; never
@@ -75,9 +75,12 @@ class ObstacleMonitor {
   std::unique_ptr<Impl> impl_;
 };
 
-/// core's NearestTriangleSearch (core/triangle_mesh.h) on FCL: fcl::distance from a radius-0
-/// sphere to a BVHModel<OBBRSS> of the triangles, O(log faces) per query instead of core's
-/// O(faces). Thread-safe for concurrent queries; no allocation per query.
+/// core's NearestTriangleSearch (core/triangle_mesh.h) on FCL: the triangles as fcl::TriangleP
+/// objects in a DynamicAABBTreeCollisionManager (a bounding-volume hierarchy), the nearest one
+/// from its distance() traversal with FCL's closed-form sphere-triangle distance at the leaves,
+/// O(log faces) per query instead of core's O(faces). (FCL's BVHModel-to-shape distance would
+/// allocate on every query.) Thread-safe for concurrent queries; no allocation per query after
+/// a thread's first.
 class FclNearestTriangle : public NearestTriangleSearch {
  public:
   explicit FclNearestTriangle(const TriangleMesh& mesh);
