@@ -68,8 +68,8 @@ void RunTally::OnStep(const Simulation& sim) {
   RunSummary& s = running_;
   // the controller's obstacle clearance of the step, also of a step that stopped on it
   if (s.has_obstacles && sim.controller().obstacles.clearance.size() > 0)
-    s.min_clearance_obstacles =
-        std::min(s.min_clearance_obstacles, sim.controller().obstacles.min_clearance);
+    s.min_clearance_obstacles_controller =
+        std::min(s.min_clearance_obstacles_controller, sim.controller().obstacles.min_clearance);
   if (!sim.step_metrics_fresh()) return;
   const StepMetrics& m = sim.metrics();
   last_ = m;
@@ -98,8 +98,7 @@ void RunTally::OnStep(const Simulation& sim) {
   // once per checked step: with monitor.check_every = k the monitors' figures are held over
   // the k - 1 unchecked steps and would otherwise count k times
   s.collision_steps += m.separation_checked && m.penetrating_pairs > 0;
-  s.min_clearance_obstacles_fcl =
-      std::min(s.min_clearance_obstacles_fcl, m.min_clearance_obstacles_fcl);
+  s.min_clearance_obstacles = std::min(s.min_clearance_obstacles, m.min_clearance_obstacles);
   s.obstacle_collision_steps += m.separation_checked && m.obstacle_contact_pairs > 0;
   s.max_adaptation_step_ratio = std::max(s.max_adaptation_step_ratio, m.adaptation_step_ratio);
   if (!warned_adaptation_ && m.adaptation_step_ratio > 2.0) {
@@ -147,8 +146,8 @@ RunSummary RunTally::Summarise(const Simulation& sim, double wall_seconds, doubl
     s.min_clearance_world = final_sep.min_clearance_world;
     s.min_clearance_exact = final_sep.clearance_exact;
   }
-  s.min_clearance_obstacles_fcl =
-      std::min(s.min_clearance_obstacles_fcl, final_sep.min_clearance_obstacles_fcl);
+  s.min_clearance_obstacles =
+      std::min(s.min_clearance_obstacles, final_sep.min_clearance_obstacles);
   s.obstacle_collision_steps += final_sep.obstacle_contact_pairs > 0;
   s.final_max_violation = last_.max_violation;
   s.final_max_row = last_.max_row;

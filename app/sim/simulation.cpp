@@ -112,6 +112,9 @@ class StageClock {
 
 Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
     : scene_(std::move(scene_in)), safe_distance_r_(MinSafeDistance(scene_)) {
+  // mesh obstacles: the controller's nearest triangle from FCL's BVH instead of core's loop
+  // (same distance, gradient and Hessian; core/triangle_mesh.h)
+  InjectFclMeshDistance(scene_.controller.obstacles.obstacles);
   const Scene& scene = scene_;
   const int n = scene.n_robots();
   const int threads = sim_options.threads > 0
@@ -187,7 +190,7 @@ Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x,
   if (obstacle_monitor_) {
     // FCL's narrowphase on the real shapes, independent of the controller's analytic distance
     const ObstacleClearanceReport obstacles = obstacle_monitor_->Check(x, t);
-    if (obstacles.exact) out.min_clearance_obstacles_fcl = obstacles.min_clearance;
+    if (obstacles.exact) out.min_clearance_obstacles = obstacles.min_clearance;
     out.obstacle_contact_pairs = obstacles.contact_pairs;
     const double r = scene_.controller.obstacles.gains.r;
     if (obstacles.exact && obstacles.min_clearance <= r) {
@@ -333,7 +336,7 @@ bool Simulation::Advance() {
   metrics_.clearance_exact = separation_.clearance_exact;
   metrics_.penetrating_pairs = separation_.penetrating_pairs;
   metrics_.separation_checked = checked;
-  metrics_.min_clearance_obstacles_fcl = separation_.min_clearance_obstacles_fcl;
+  metrics_.min_clearance_obstacles = separation_.min_clearance_obstacles;
   metrics_.obstacle_contact_pairs = separation_.obstacle_contact_pairs;
   metrics_fresh_ = true;
   return !stop_reason_;
@@ -444,7 +447,7 @@ void Simulation::UpdateMetrics() {
   has_previous_input_ = true;
   m.mean_tau = n > 0 ? sum_tau / n : 0.0;
   if (!scene_.controller.obstacles.empty())
-    m.min_clearance_obstacles = ctrl_.obstacles.min_clearance;
+    m.min_clearance_obstacles_controller = ctrl_.obstacles.min_clearance;
   metrics_ = m;  // the separation fields are filled in when the monitor has finished
   clock.Lap(Stage::kMetrics);
 }

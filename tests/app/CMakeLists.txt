@@ -2,7 +2,7 @@
 regiontrack_add_test(shipped_scenes_test SOURCES shipped_scenes_test.cpp LIBS regiontrack_sim)
 regiontrack_add_test(simulation_test SOURCES simulation_test.cpp LIBS regiontrack_sim)
 regiontrack_add_test(run_tally_test SOURCES run_tally_test.cpp LIBS regiontrack_output)
-regiontrack_add_test(obstacle_scenes_test SOURCES obstacle_scenes_test.cpp LIBS regiontrack_sim)
+regiontrack_add_test(obstacle_scenes_test SOURCES obstacle_scenes_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(obstacle_monitor_scenes_test SOURCES obstacle_monitor_scenes_test.cpp
                      LIBS regiontrack_sim)
 regiontrack_add_test(cli_test SOURCES cli_test.cpp LIBS regiontrack_output)
@@ -40,4 +40,10 @@ if(TARGET regiontrack_osmesa)
   add_dependencies(module_loader_test regiontrack_osmesa)
   target_compile_definitions(module_loader_test PRIVATE
                              REGIONTRACK_MODULE_BUILD_DIR="$<TARGET_FILE_DIR:regiontrack_osmesa>")
+endif()
+
+# The one frame builder of run --frames and rt.render_frame, obstacles included (needs render/).
+if(TARGET regiontrack_render)
+  regiontrack_add_test(frame_recorder_test SOURCES frame_recorder_test.cpp
+                       LIBS regiontrack_output regiontrack_render)
 endif()

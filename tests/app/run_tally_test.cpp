@@ -51,10 +51,11 @@ TEST(RunTally, SteppedEqualsRunSceneWithObstacles) {
   const Scene scene = Load("forest2d.yaml", {"duration=2", kTreeNearTheStart});
   const RunSummary ran = RunScene(scene);
   ASSERT_TRUE(ran.has_obstacles);
-  EXPECT_LT(ran.min_clearance_obstacles_fcl, 0.6);  // some robot came within reach
-  EXPECT_LT(ran.min_clearance_obstacles, 0.6);
+  EXPECT_LT(ran.min_clearance_obstacles, 0.6);  // FCL: some robot came within reach
+  EXPECT_LT(ran.min_clearance_obstacles_controller, 0.6);
   const RunSummary stepped = Stepped(scene);
   EXPECT_EQ(stepped.min_clearance_obstacles, ran.min_clearance_obstacles);
+  EXPECT_EQ(stepped.min_clearance_obstacles_controller, ran.min_clearance_obstacles_controller);
   EXPECT_EQ(Reproducible(stepped), Reproducible(ran));
 }
 

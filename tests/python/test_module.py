@@ -151,9 +151,9 @@ def test_stepped_summary_equals_run(name, overrides, tmp_path):
     ran = rt.run(scene, out=str(tmp_path / "ran"))
     # the cases exercise what they are named for: obstacle figures and verdict, counted collisions
     if name in ("forest2d.yaml", "gate3d.yaml"):
-        assert "min_clearance_obstacles_fcl" in ran and "obstacle_collision_steps" in ran
+        assert "min_clearance_obstacles_controller" in ran and "obstacle_collision_steps" in ran
     if TREE_NEAR_THE_START in overrides:
-        assert ran["min_clearance_obstacles_fcl"] < 0.6
+        assert ran["min_clearance_obstacles"] < 0.6
     if overrides is TOUCHING_CHECK_EVERY_3:
         assert 0 < ran["collision_steps"] < scene.steps / 3 + 1
     assert list(stepped.keys()) == list(ran.keys())
@@ -242,6 +242,18 @@ def test_render_frame_shape_and_content():
     assert green.sum() + orange.sum() > 49 * 4
     with pytest.raises(ValueError):
         rt.render_frame(sim, size=(8, 8))
+
+
+@pytest.mark.skipif(not rt._rt.has_render, reason="built without render/")
+def test_render_frame_draws_the_obstacles():
+    # forest2d's 14 circles in the obstacle colour (render/frame.h palette::kObstacleFill)
+    sim = rt.Simulation(rt.load_scene(scene_path("forest2d.yaml"), overrides=["duration=1"]))
+    image = rt.render_frame(sim, size=(320, 240))
+    brown = np.all(np.abs(image.astype(int) - [140, 86, 75]) <= 1, axis=2)
+    assert brown.sum() > 14 * 20
+    plain = rt.render_frame(rt.Simulation(rt.load_scene(scene_path("paper2d.yaml"),
+                                                        overrides=["duration=1"])), size=(320, 240))
+    assert np.all(np.abs(plain.astype(int) - [140, 86, 75]) <= 1, axis=2).sum() == 0
 
 
 def test_shipped_scenes_dir():
