@@ -47,6 +47,10 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
   }
   const double inv_cell = 1.0 / radius;
   const double radius2 = radius * radius;
+  if (n <= brute_force_max_points_) {
+    FindBruteForce(points, radius2, dim, out);
+    return;
+  }
 
   // cell of every point, then the points sorted by cell (ties by index: deterministic)
   point_key_.resize(n);
@@ -129,6 +133,51 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
     const Chunk& chunk = chunks_[k];
     std::copy(chunk.indices.begin(), chunk.indices.end(),
               out.indices.begin() + out.offsets[chunk.begin]);
+  }
+}
+
+void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, int dim,
+                                  NeighborList& out) {
+  // every pair i < j once, with the grid's distance test: d2 summed over k in order of
+  // (p_j - p_i)^2, whose value does not depend on the pair's order (negation is exact)
+  const int n = static_cast<int>(points.size());
+  if (pairs_.capacity() < static_cast<size_t>(n) * (n - 1) / 2)
+    pairs_.reserve(static_cast<size_t>(n) * (n - 1) / 2);  // once: no allocation later
+  pairs_.clear();
+  counts_.assign(n, 0);
+  // 0.0 + a == a for a >= 0, so dx^2 + dy^2 [+ dz^2] is the grid's sum bit for bit
+  auto scan = [&](auto squared_distance) {
+    for (int i = 0; i < n; ++i) {
+      const Vec3& p = points[i];
+      for (int j = i + 1; j < n; ++j) {
+        if (squared_distance(points[j], p) <= radius2) {
+          pairs_.emplace_back(i, j);
+          ++counts_[i];
+          ++counts_[j];
+        }
+      }
+    }
+  };
+  if (dim == 2) {
+    scan([](const Vec3& a, const Vec3& b) {
+      const double dx = a[0] - b[0], dy = a[1] - b[1];
+      return dx * dx + dy * dy;
+    });
+  } else {
+    scan([dim](const Vec3& a, const Vec3& b) {
+      double d2 = 0.0;
+      for (int k = 0; k < dim; ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
+      return d2;
+    });
+  }
+  for (int i = 0; i < n; ++i) out.offsets[i + 1] = out.offsets[i] + counts_[i];
+  out.indices.resize(out.offsets[n]);
+  // in (i, j) order each row is filled ascending: row m gets its i < m (pairs (i, m), i
+  // ascending) before its j > m (pairs (m, j), j ascending)
+  std::copy(out.offsets.begin(), out.offsets.end() - 1, counts_.begin());  // next free entry
+  for (const auto& [i, j] : pairs_) {
+    out.indices[counts_[i]++] = j;
+    out.indices[counts_[j]++] = i;
   }
 }
 

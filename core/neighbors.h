@@ -12,6 +12,7 @@
 #include <deque>
 #include <mutex>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "core/parallel.h"
@@ -33,15 +34,32 @@ class NeighborGrid {
  public:
   NeighborGrid() = default;
   // the grid is scratch storage: a copy starts empty (and gets its own mutex)
-  NeighborGrid(const NeighborGrid&) : NeighborGrid() {}
-  NeighborGrid& operator=(const NeighborGrid&) { return *this; }
+  NeighborGrid(const NeighborGrid& other) : NeighborGrid() {
+    brute_force_max_points_ = other.brute_force_max_points_;
+  }
+  NeighborGrid& operator=(const NeighborGrid& other) {
+    brute_force_max_points_ = other.brute_force_max_points_;
+    return *this;
+  }
 
   /// Fills `out` for `points` (only the first `dim` components are used). radius > 0.
   /// `parallel` may scan chunks of points on several threads; the lists are the same.
+  /// Up to brute_force_max_points() points every pair is checked instead (serially): the same
+  /// distance test on the same arithmetic, so the same lists, without the grid's set-up.
   void Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
             const ParallelFor& parallel = SerialFor);
 
+  /// Sets below which size Find checks every pair instead of building the grid (0: always the
+  /// grid). The default kBruteForceMaxPoints is where the two cost the same (README
+  /// "Performance").
+  void set_brute_force_max_points(int n) { brute_force_max_points_ = n; }
+  int brute_force_max_points() const { return brute_force_max_points_; }
+  static constexpr int kBruteForceMaxPoints = 192;
+
  private:
+  void FindBruteForce(std::span<const Vec3> points, double radius2, int dim, NeighborList& out);
+  int brute_force_max_points_ = kBruteForceMaxPoints;
+  std::vector<std::pair<int, int>> pairs_;  // brute force: the pairs i < j within the radius
   struct Slot {
     uint64_t key = 0;
     int begin = -1;  ///< first entry of the cell in sorted_, -1 when empty

@@ -56,6 +56,13 @@ size_t ExpectMatchesBruteForce(NeighborGrid& grid, const std::vector<Vec3>& poin
     }
     total += got.size();
   }
+  // the other path (brute force against the grid) gives the same lists, entry for entry
+  NeighborGrid other;
+  other.set_brute_force_max_points(grid.brute_force_max_points() >= n ? 0 : n);
+  NeighborList other_list;
+  other.Find(points, radius, dim, other_list);
+  EXPECT_EQ(other_list.offsets, list.offsets);
+  EXPECT_EQ(other_list.indices, list.indices);
   return total;
 }
 
@@ -226,6 +233,31 @@ TEST(NeighborGrid, TwoDimensionsIgnoreZ) {
   EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1, 2}));
   grid.Find(points, 1.0, 3, list);
   EXPECT_TRUE(list.Of(0).empty());
+}
+
+TEST(NeighborGrid, BothPathsOnEverySizeAroundTheThreshold) {
+  // the grid and the all-pairs check, each at every size around the default threshold, on
+  // lattices whose neighbours sit exactly at the radius and on random sets
+  SplitMix64 rng(21);
+  for (const int dim : {2, 3})
+    for (const int n : {1, 2, 48, 49, NeighborGrid::kBruteForceMaxPoints,
+                        NeighborGrid::kBruteForceMaxPoints + 1, 300}) {
+      SCOPED_TRACE(::testing::Message() << "dim " << dim << " n " << n);
+      for (const int threshold : {0, NeighborGrid::kBruteForceMaxPoints, 1 << 30}) {
+        NeighborGrid grid;
+        grid.set_brute_force_max_points(threshold);
+        ExpectMatchesBruteForce(grid, RandomPoints(rng, n, Vec3(-1.0, -1.0, -1.0), 3.0, dim), 0.5,
+                                dim);
+        std::vector<Vec3> lattice;
+        for (int k = 0; k < n; ++k)
+          lattice.push_back(
+              Vec3(0.25 * (k % 7), 0.25 * ((k / 7) % 7), dim == 3 ? 0.25 * (k / 49) : 0.0));
+        const size_t entries = ExpectMatchesBruteForce(grid, lattice, 0.25, dim);
+        if (n > 1) {
+          EXPECT_GT(entries, 0u);  // lattice neighbours at exactly the radius
+        }
+      }
+    }
 }
 
 TEST(NeighborGrid, ReusedGridShrinksAndGrows) {
