@@ -2,7 +2,35 @@
 
 #include <algorithm>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace rt {
+namespace {
+
+void Pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#endif
+}
+
+/// Waits until `counter` differs from `old` (acquire): spins briefly, then sleeps in the
+/// futex; returns the new value.
+uint32_t AwaitChange(const std::atomic<uint32_t>& counter, uint32_t old) {
+  for (int k = 0; k < ThreadPool::kSpinIterations; ++k) {
+    const uint32_t now = counter.load(std::memory_order_acquire);
+    if (now != old) return now;
+    Pause();
+  }
+  for (;;) {
+    counter.wait(old, std::memory_order_acquire);
+    const uint32_t now = counter.load(std::memory_order_acquire);
+    if (now != old) return now;
+  }
+}
+
+}  // namespace
 
 ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
   for (int i = 0; i < static_cast<int>(workers_.size()); ++i)
@@ -10,60 +38,53 @@ ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
 }
 
 ThreadPool::~ThreadPool() {
-  {
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] {
-      return std::none_of(workers_.begin(), workers_.end(),
-                          [](const Worker& w) { return w.has_job; });
-    });
-    stop_ = true;
+  for (Worker& w : workers_) {
+    // wait for the started task, if any (its exception is dropped)
+    const uint32_t started = w.started.load(std::memory_order_relaxed);
+    for (uint32_t done = w.finished.load(std::memory_order_acquire); done != started;)
+      done = AwaitChange(w.finished, done);
   }
-  wake_.notify_all();
+  stop_.store(true, std::memory_order_relaxed);
+  for (Worker& w : workers_) {
+    w.started.fetch_add(1, std::memory_order_release);  // wakes the worker, which sees stop_
+    w.started.notify_one();
+  }
   for (Worker& w : workers_) w.thread.join();
 }
 
 void ThreadPool::Loop(int index) {
   Worker& w = workers_[index];
+  uint32_t seen = 0;
   for (;;) {
-    TaskRef job;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || w.has_job; });
-      if (!w.has_job) return;  // stop_ with nothing left to do
-      job = w.job;
-    }
+    seen = AwaitChange(w.started, seen);
+    if (stop_.load(std::memory_order_relaxed)) return;  // published by the release bump
     std::exception_ptr error;
     try {
-      job();
+      w.job();
     } catch (...) {
       error = std::current_exception();
     }
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      w.error = error;
-      w.has_job = false;
-    }
-    done_.notify_all();
+    w.error = error;
+    w.finished.store(seen, std::memory_order_release);
+    w.finished.notify_one();
   }
 }
 
 void ThreadPool::Start(int worker, TaskRef task) {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    workers_[worker].job = task;
-    workers_[worker].has_job = true;
-    workers_[worker].error = nullptr;
-  }
-  wake_.notify_all();
+  Worker& w = workers_[worker];
+  w.job = task;
+  w.error = nullptr;
+  w.started.fetch_add(1, std::memory_order_release);
+  w.started.notify_one();
 }
 
 void ThreadPool::Wait(int worker) {
+  Worker& w = workers_[worker];
+  const uint32_t started = w.started.load(std::memory_order_relaxed);
+  for (uint32_t done = w.finished.load(std::memory_order_acquire); done != started;)
+    done = AwaitChange(w.finished, done);
   std::exception_ptr error;
-  {
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] { return !workers_[worker].has_job; });
-    std::swap(error, workers_[worker].error);
-  }
+  std::swap(error, w.error);
   if (error) std::rethrow_exception(error);
 }
 
@@ -124,6 +145,12 @@ void ThreadPool::Async(TaskRef task) {
 
 void ThreadPool::WaitAsync() {
   if (!workers_.empty()) Wait(static_cast<int>(workers_.size()) - 1);
+}
+
+bool ThreadPool::AsyncDone() const {
+  if (workers_.empty()) return true;
+  const Worker& w = workers_.back();
+  return w.finished.load(std::memory_order_acquire) == w.started.load(std::memory_order_relaxed);
 }
 
 }  // namespace rt

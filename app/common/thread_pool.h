@@ -10,9 +10,15 @@
 /// b2TaskCallback), so starting one never allocates. An exception thrown by a task is caught
 /// on its thread and rethrown to the caller by the call that waits for it (never
 /// std::terminate).
-#include <condition_variable>
+///
+/// Hand-off: a worker and the caller meet on two counters per worker (jobs started, jobs
+/// finished). Each side first spins briefly (kSpinIterations pauses, about 5 us on this
+/// machine's EPYC), then sleeps in std::atomic wait (a futex), so a step's hand-off costs a few
+/// atomic operations when the other side is close, and an idle worker sleeps instead of burning its
+/// core. notify is a plain store-and-check when nobody sleeps.
+#include <atomic>
+#include <cstdint>
 #include <exception>
-#include <mutex>
 #include <thread>
 #include <type_traits>
 #include <vector>
@@ -59,6 +65,9 @@ class ThreadPool {
   /// A ParallelFor bound to this pool (For), for core/.
   ParallelFor AsParallelFor();
 
+  /// Pauses a side spins before it sleeps in std::atomic wait.
+  static constexpr int kSpinIterations = 256;
+
   /// Starts `task` on worker `worker` (0 <= worker < workers()), which must be idle.
   void Start(int worker, TaskRef task);
   /// Waits for worker `worker`'s task and rethrows its exception, if any.
@@ -68,20 +77,23 @@ class ThreadPool {
   void Async(TaskRef task);
   /// Waits for the task started by Async and rethrows its exception.
   void WaitAsync();
+  /// True when the task started by Async has returned (or none was started): WaitAsync would
+  /// not block.
+  bool AsyncDone() const;
 
  private:
-  struct Worker {
+  // each worker on its own cache lines: the counters are polled while spinning
+  struct alignas(64) Worker {
     std::thread thread;
-    TaskRef job;
-    bool has_job = false;
-    std::exception_ptr error;
+    TaskRef job;                        // written by the caller before `started` is bumped
+    std::exception_ptr error;           // written by the worker before `finished` is bumped
+    std::atomic<uint32_t> started{0};   // jobs started (or the stop signal's bump)
+    std::atomic<uint32_t> finished{0};  // jobs finished
   };
   void Loop(int index);
 
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
-  std::vector<Worker> workers_;
-  bool stop_ = false;
+  std::vector<Worker> workers_;  // sized once (atomics do not move)
+  std::atomic<bool> stop_{false};
 };
 
 }  // namespace rt

@@ -100,6 +100,8 @@ class StageClock {
     seconds_[static_cast<int>(stage)] += std::chrono::duration<double>(now - last_).count();
     last_ = now;
   }
+  /// Starts the next lap now (the time since the last lap goes to no stage).
+  void Restart() { last_ = Clock::now(); }
 
  private:
   StageSeconds& seconds_;
@@ -170,7 +172,13 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   v_step_ = v_;
 }
 
-Simulation::~Simulation() = default;
+Simulation::~Simulation() {
+  // a step left by an exception may still have its monitor task running on the pool
+  if (pool_ && async_outstanding_) try {
+      pool_->WaitAsync();
+    } catch (...) {
+    }
+}
 
 void Simulation::ReadState() { world_->ReadState(x_, v_); }
 
@@ -268,13 +276,16 @@ const std::vector<Vec3>& Simulation::ComputeControl() {
 bool Simulation::Step() {
   metrics_fresh_ = false;
   if (stop_reason_) return false;
+  StartMonitors(time_);
   if (!PrepareControl()) {
+    FinishMonitors(false);
     stop_reason_ = control_failure_;
     return false;
   }
   const int n = scene_.n_robots();
   for (int i = 0; i < n; ++i)
     if (!ctrl_.tau[i].allFinite()) {
+      FinishMonitors(false);
       stop_reason_ = "non-finite control input at robot " + std::to_string(i) +
                      " at t = " + Format(time_) + " s";
       return false;
@@ -298,8 +309,10 @@ bool Simulation::Step(std::span<const Vec3> tau) {
   if (tau.data() != tau_applied_.data()) std::copy(tau.begin(), tau.end(), tau_applied_.begin());
   if (scene_.dim == 2)
     for (Vec3& t : tau_applied_) t.z() = 0.0;
+  StartMonitors(time_);
   // the built-in law's terms and estimates advance with the state whatever input is applied
   if (!PrepareControl()) {
+    FinishMonitors(false);
     stop_reason_ = control_failure_;
     return false;
   }
@@ -316,14 +329,11 @@ bool Simulation::Advance() {
   // the safety net for non-finite values anywhere (an overflowing region, estimates, the
   // input): stop with the reason rather than write inf or NaN
   if (std::optional<std::string> what = NonFiniteValue(metrics_, ctrl_, violation_)) {
+    FinishMonitors(false);
     stop_reason_ = "non-finite " + *what + " at t = " + Format(t) + " s";
     return false;
   }
-  StartMonitors(t);
   const bool ok = StepPhysics();
-  if (pool_) pool_->WaitAsync();  // the separation check of x(t) overlapped the physics step
-  stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
-  monitor_seconds_ = 0.0;
   if (!ok) return false;
   if (monitor_reason_) stop_reason_ = monitor_reason_;
   metrics_.min_sep_T = separation_.min_sep_T;
@@ -355,21 +365,63 @@ void Simulation::ApplyForces(double t) {
 }
 
 void Simulation::StartMonitors(double t) {
-  // check the separation of x(t): on a worker thread, when there is one, while the physics
-  // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
+  // check the separation of x(t) on a worker thread, when there is one, from the start of the
+  // step until Bullet has stepped (the task reads x_, which nothing writes before
+  // FinishMonitors, and its own scratch; so the result cannot depend on timing). Without a
+  // worker FinishMonitors runs it in place, where the step needs it.
+  monitor_started_ = false;
+  monitor_posted_ = false;
   if (step_ % scene_.monitor.check_every != 0) return;
   monitor_time_ = t;
-  const TaskRef task([](void* self) { static_cast<Simulation*>(self)->RunMonitors(); }, this);
-  if (pool_)
-    pool_->Async(task);
-  else
-    task();
+  monitor_started_ = true;
+  if (!pool_) return;
+  if (async_outstanding_) {
+    // the worker has not yet come back from a task this thread took over (a loaded machine):
+    // this step's check runs in place
+    if (!pool_->AsyncDone()) return;
+    pool_->WaitAsync();  // returns at once
+    async_outstanding_ = false;
+  }
+  // whichever thread claims the task first runs it: the worker, or this thread in
+  // FinishMonitors when the worker has not begun by then (never slower than no worker)
+  monitor_claimed_.store(false, std::memory_order_relaxed);
+  pool_->Async(TaskRef(
+      [](void* self) {
+        auto& sim = *static_cast<Simulation*>(self);
+        if (!sim.monitor_claimed_.exchange(true, std::memory_order_acq_rel)) sim.RunMonitors();
+      },
+      this));
+  monitor_posted_ = true;
+  async_outstanding_ = true;
+}
+
+void Simulation::FinishMonitors(bool use) {
+  // the step's separation is taken (into separation_, the stop reason) only when the step got
+  // as far as the physics; a step stopped earlier keeps the last one, as if never checked
+  if (!monitor_started_) return;
+  monitor_started_ = false;
+  bool ran = false;
+  if (monitor_posted_ && monitor_claimed_.exchange(true, std::memory_order_acq_rel)) {
+    pool_->WaitAsync();  // the worker claimed it: wait for its result
+    async_outstanding_ = false;
+    ran = true;
+  } else if (use) {
+    RunMonitors();  // no worker, or it has not begun (it will find the task claimed)
+    ran = true;
+  }
+  monitor_posted_ = false;
+  if (!ran) return;
+  stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
+  monitor_seconds_ = 0.0;
+  if (!use) return;
+  separation_ = pending_separation_;
+  monitor_reason_ = pending_reason_;
 }
 
 void Simulation::RunMonitors() {
   const Clock::time_point start = Clock::now();
-  monitor_reason_.reset();
-  separation_ = MeasureSeparation(x_step_, monitor_time_, monitor_reason_);
+  pending_reason_.reset();
+  pending_separation_ = MeasureSeparation(x_, monitor_time_, pending_reason_);
   monitor_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
 }
 
@@ -380,6 +432,9 @@ bool Simulation::StepPhysics() {
   world_->PlaceObstacles(time_);
   world_->ApplyForces(force_);
   world_->Step();
+  clock.Lap(Stage::kPhysics);
+  FinishMonitors(true);  // before x_ is overwritten: the monitors check x(t)
+  clock.Restart();
   ++step_;
   time_ = static_cast<double>(step_) * scene_.dt;
   control_ready_ = false;

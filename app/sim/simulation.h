@@ -13,6 +13,7 @@
 /// anything, Step(tau) applies any input through the same plant (Bullet, damping,
 /// disturbances, monitors, metrics), and Step() is Step(ComputeControl()) bit for bit.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -129,9 +130,9 @@ struct SimulationOptions {
   int threads = 0;                 ///< threads for one run; 0: all cores
   int parallel_min_robots = 2000;  ///< below this a run stays on one thread (sync costs more)
   /// From this many robots (and threads > 1) the separation monitors run on a second thread
-  /// while Bullet steps, even when the loops stay serial; the default keeps small runs on one
-  /// thread (measured: README "Performance").
-  int overlap_monitors_min_robots = 2000;
+  /// from the start of the step until Bullet has stepped, even when the loops stay serial; a
+  /// study's runs use threads = 1 (measured: README "Performance").
+  int overlap_monitors_min_robots = 1;
 };
 
 /// Holds its own copy of the scene: `Simulation sim(LoadSceneFile(...))` is safe.
@@ -217,7 +218,9 @@ class Simulation {
   void ApplyForces(double t);
   void UpdateMetrics();
   void StartMonitors(double t);
-  void RunMonitors();  // the monitor task: both monitors on x_step_ at monitor_time_
+  /// Waits for (or, without a worker, runs) the step's monitor task; `use`: take its result.
+  void FinishMonitors(bool use);
+  void RunMonitors();  // the monitor task: both monitors on x_ at monitor_time_
   bool StepPhysics();
 
   Scene scene_;
@@ -242,10 +245,14 @@ class Simulation {
   bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
   std::optional<std::string> control_failure_;
   StageSeconds stage_seconds_{};
-  double monitor_time_ = 0.0;     // s, the time of x_step_ the monitor task checks
-  double monitor_seconds_ = 0.0;  // written by the monitor task, read after WaitAsync
-  Separation separation_;
-  std::optional<std::string> monitor_reason_;
+  double monitor_time_ = 0.0;                   // s, the time of x_step_ the monitor task checks
+  double monitor_seconds_ = 0.0;                // written by the monitor task, read after WaitAsync
+  bool monitor_started_ = false;                // this step checks the separation (StartMonitors)
+  bool monitor_posted_ = false;                 // ... and its task was given to the worker
+  bool async_outstanding_ = false;              // a task given to the worker not yet waited for
+  std::atomic<bool> monitor_claimed_{false};    // the posted task was taken (worker or caller)
+  Separation separation_, pending_separation_;  // pending: the task's result, until taken
+  std::optional<std::string> monitor_reason_, pending_reason_;
   std::optional<std::string> stop_reason_;
 };
 
