@@ -121,6 +121,7 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   if (split_loops || (threads > 1 && n >= sim_options.overlap_monitors_min_robots))
     pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
   if (split_loops) parallel_ = pool_->AsParallelFor();
+  loops_on_pool_ = split_loops;
   std::vector<PhysicsRobot> bodies(n);
   std::vector<double> radii(n);
   for (int i = 0; i < n; ++i) {
@@ -276,7 +277,7 @@ const std::vector<Vec3>& Simulation::ComputeControl() {
 bool Simulation::Step() {
   metrics_fresh_ = false;
   if (stop_reason_) return false;
-  StartMonitors(time_);
+  if (!loops_on_pool_) StartMonitors(time_);
   if (!PrepareControl()) {
     FinishMonitors(false);
     stop_reason_ = control_failure_;
@@ -309,7 +310,7 @@ bool Simulation::Step(std::span<const Vec3> tau) {
   if (tau.data() != tau_applied_.data()) std::copy(tau.begin(), tau.end(), tau_applied_.begin());
   if (scene_.dim == 2)
     for (Vec3& t : tau_applied_) t.z() = 0.0;
-  StartMonitors(time_);
+  if (!loops_on_pool_) StartMonitors(time_);
   // the built-in law's terms and estimates advance with the state whatever input is applied
   if (!PrepareControl()) {
     FinishMonitors(false);
@@ -333,6 +334,8 @@ bool Simulation::Advance() {
     stop_reason_ = "non-finite " + *what + " at t = " + Format(t) + " s";
     return false;
   }
+  // with the loops on the pool its worker is free only now (as before the early start)
+  if (loops_on_pool_) StartMonitors(t);
   const bool ok = StepPhysics();
   if (!ok) return false;
   if (monitor_reason_) stop_reason_ = monitor_reason_;
@@ -410,6 +413,10 @@ void Simulation::FinishMonitors(bool use) {
     ran = true;
   }
   monitor_posted_ = false;
+  if (loops_on_pool_ && async_outstanding_) {
+    pool_->WaitAsync();  // the next step's loops need every worker idle
+    async_outstanding_ = false;
+  }
   if (!ran) return;
   stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
   monitor_seconds_ = 0.0;

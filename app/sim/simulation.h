@@ -227,6 +227,7 @@ class Simulation {
   const double safe_distance_r_;  // smallest r over the robots, T units
   std::unique_ptr<ThreadPool> pool_;
   ParallelFor parallel_ = SerialFor;
+  bool loops_on_pool_ = false;  // parallel_ runs on pool_ (then the monitors start later)
   std::unique_ptr<BulletWorld> world_;
   std::unique_ptr<SeparationMonitor> world_monitor_, t_monitor_;
   std::unique_ptr<ObstacleMonitor> obstacle_monitor_;  // null without obstacles

@@ -78,6 +78,34 @@ TEST(Simulation, BitIdenticalWhateverTheThreadCount) {
   EXPECT_EQ(min_sep[0], min_sep[2]);
 }
 
+// A small run with threads > 1 keeps its loops serial and checks the separation on the second
+// core from the step's start (or on the caller's thread when the worker has not begun): the
+// same trajectories, monitor figures and verdict as one thread, also with check_every > 1.
+TEST(Simulation, MonitorsOnTheSecondCoreAreBitIdentical) {
+  for (const char* check_every : {"monitor.check_every=1", "monitor.check_every=3"}) {
+    SCOPED_TRACE(check_every);
+    const Scene scene = LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml",
+                                      {"duration=1.5", check_every});
+    std::vector<uint64_t> hashes;
+    std::vector<RunSummary> summaries;
+    for (int threads : {1, 2}) {
+      StateHash hash;
+      SimulationOptions options;
+      options.threads = threads;  // 2: loops serial (49 < parallel_min_robots), monitors overlapped
+      summaries.push_back(RunScene(scene, {&hash}, options));
+      ASSERT_TRUE(summaries.back().completed);
+      hashes.push_back(hash.hash);
+    }
+    EXPECT_EQ(hashes[0], hashes[1]);
+    EXPECT_EQ(summaries[0].min_sep_T, summaries[1].min_sep_T);
+    EXPECT_EQ(summaries[0].min_clearance_world, summaries[1].min_clearance_world);
+    EXPECT_EQ(summaries[0].min_clearance_exact, summaries[1].min_clearance_exact);
+    EXPECT_EQ(summaries[0].collision_steps, summaries[1].collision_steps);
+    EXPECT_EQ(summaries[0].success, summaries[1].success);
+    EXPECT_GT(summaries[1].stage_seconds[static_cast<int>(Stage::kMonitors)], 0.0);
+  }
+}
+
 TEST(Simulation, StepsAdvanceTimeExactlyAndMetricsDescribeTheStepStart) {
   const Scene scene = Smoke({"duration=0.01"});
   Simulation sim(scene);
