@@ -15,22 +15,29 @@ void Pause() {
 #endif
 }
 
-/// Waits until `counter` differs from `old` (acquire): spins briefly, then sleeps in the
-/// futex; returns the new value.
-uint32_t AwaitChange(const std::atomic<uint32_t>& counter, uint32_t old) {
-  for (int k = 0; k < ThreadPool::kSpinIterations; ++k) {
-    const uint32_t now = counter.load(std::memory_order_acquire);
-    if (now != old) return now;
-    Pause();
-  }
-  for (;;) {
-    counter.wait(old, std::memory_order_acquire);
-    const uint32_t now = counter.load(std::memory_order_acquire);
-    if (now != old) return now;
+}  // namespace
+
+void EventCounter::Set(uint32_t v) {
+  value.store(v, std::memory_order_seq_cst);
+  if (sleepers.load(std::memory_order_seq_cst) > 0) {
+    { std::lock_guard<std::mutex> lock(mutex); }  // a sleeper between its check and its wait
+    wake.notify_one();
   }
 }
 
-}  // namespace
+uint32_t EventCounter::AwaitChange(uint32_t old) {
+  for (int k = 0; k < kSpinIterations; ++k) {
+    const uint32_t now = value.load(std::memory_order_acquire);
+    if (now != old) return now;
+    Pause();
+  }
+  std::unique_lock<std::mutex> lock(mutex);
+  sleepers.fetch_add(1, std::memory_order_seq_cst);
+  uint32_t now;
+  while ((now = value.load(std::memory_order_seq_cst)) == old) wake.wait(lock);
+  sleepers.fetch_sub(1, std::memory_order_relaxed);
+  return now;
+}
 
 ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
   for (int i = 0; i < static_cast<int>(workers_.size()); ++i)
@@ -40,15 +47,11 @@ ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
 ThreadPool::~ThreadPool() {
   for (Worker& w : workers_) {
     // wait for the started task, if any (its exception is dropped)
-    const uint32_t started = w.started.load(std::memory_order_relaxed);
-    for (uint32_t done = w.finished.load(std::memory_order_acquire); done != started;)
-      done = AwaitChange(w.finished, done);
+    const uint32_t started = w.started.Load();
+    for (uint32_t done = w.finished.Load(); done != started;) done = w.finished.AwaitChange(done);
   }
   stop_.store(true, std::memory_order_relaxed);
-  for (Worker& w : workers_) {
-    w.started.fetch_add(1, std::memory_order_release);  // wakes the worker, which sees stop_
-    w.started.notify_one();
-  }
+  for (Worker& w : workers_) w.started.Set(w.started.Load() + 1);  // the worker sees stop_
   for (Worker& w : workers_) w.thread.join();
 }
 
@@ -56,7 +59,7 @@ void ThreadPool::Loop(int index) {
   Worker& w = workers_[index];
   uint32_t seen = 0;
   for (;;) {
-    seen = AwaitChange(w.started, seen);
+    seen = w.started.AwaitChange(seen);
     if (stop_.load(std::memory_order_relaxed)) return;  // published by the release bump
     std::exception_ptr error;
     try {
@@ -65,8 +68,7 @@ void ThreadPool::Loop(int index) {
       error = std::current_exception();
     }
     w.error = error;
-    w.finished.store(seen, std::memory_order_release);
-    w.finished.notify_one();
+    w.finished.Set(seen);
   }
 }
 
@@ -74,15 +76,13 @@ void ThreadPool::Start(int worker, TaskRef task) {
   Worker& w = workers_[worker];
   w.job = task;
   w.error = nullptr;
-  w.started.fetch_add(1, std::memory_order_release);
-  w.started.notify_one();
+  w.started.Set(w.started.Load() + 1);  // only the caller bumps it
 }
 
 void ThreadPool::Wait(int worker) {
   Worker& w = workers_[worker];
-  const uint32_t started = w.started.load(std::memory_order_relaxed);
-  for (uint32_t done = w.finished.load(std::memory_order_acquire); done != started;)
-    done = AwaitChange(w.finished, done);
+  const uint32_t started = w.started.Load();
+  for (uint32_t done = w.finished.Load(); done != started;) done = w.finished.AwaitChange(done);
   std::exception_ptr error;
   std::swap(error, w.error);
   if (error) std::rethrow_exception(error);
@@ -150,7 +150,7 @@ void ThreadPool::WaitAsync() {
 bool ThreadPool::AsyncDone() const {
   if (workers_.empty()) return true;
   const Worker& w = workers_.back();
-  return w.finished.load(std::memory_order_acquire) == w.started.load(std::memory_order_relaxed);
+  return w.finished.Load() == w.started.Load();
 }
 
 }  // namespace rt

@@ -15,10 +15,12 @@
 /// finished). Each side first spins briefly (kSpinIterations pauses, about 5 us on this
 /// machine's EPYC), then sleeps in std::atomic wait (a futex), so a step's hand-off costs a few
 /// atomic operations when the other side is close, and an idle worker sleeps instead of burning its
-/// core. notify is a plain store-and-check when nobody sleeps.
+/// core. Waking is a plain store-and-check when nobody sleeps (the mutex is taken only then).
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <exception>
+#include <mutex>
 #include <thread>
 #include <type_traits>
 #include <vector>
@@ -46,6 +48,25 @@ class TaskRef {
   void (*call_)(void* object) = nullptr;
 };
 
+/// A counter one thread bumps and another waits on: spin, then sleep on the condition
+/// variable (a sleeper announces itself in `sleepers` before its last check, and a bump
+/// looks at `sleepers` after it, so one of the two always sees the other).
+class EventCounter {
+ public:
+  uint32_t Load() const { return value.load(std::memory_order_acquire); }
+  void Set(uint32_t v);
+  /// Waits until the value differs from `old`; returns the new value.
+  uint32_t AwaitChange(uint32_t old);
+  /// Pauses spent spinning before sleeping (about 5 us on this machine's EPYC).
+  static constexpr int kSpinIterations = 256;
+
+ private:
+  std::atomic<uint32_t> value{0};
+  std::atomic<int> sleepers{0};
+  std::mutex mutex;
+  std::condition_variable wake;
+};
+
 class ThreadPool {
  public:
   /// `threads` >= 1 threads in all: the caller plus threads - 1 workers.
@@ -65,8 +86,7 @@ class ThreadPool {
   /// A ParallelFor bound to this pool (For), for core/.
   ParallelFor AsParallelFor();
 
-  /// Pauses a side spins before it sleeps in std::atomic wait.
-  static constexpr int kSpinIterations = 256;
+  static constexpr int kSpinIterations = EventCounter::kSpinIterations;
 
   /// Starts `task` on worker `worker` (0 <= worker < workers()), which must be idle.
   void Start(int worker, TaskRef task);
@@ -85,10 +105,10 @@ class ThreadPool {
   // each worker on its own cache lines: the counters are polled while spinning
   struct alignas(64) Worker {
     std::thread thread;
-    TaskRef job;                        // written by the caller before `started` is bumped
-    std::exception_ptr error;           // written by the worker before `finished` is bumped
-    std::atomic<uint32_t> started{0};   // jobs started (or the stop signal's bump)
-    std::atomic<uint32_t> finished{0};  // jobs finished
+    TaskRef job;               // written by the caller before `started` is bumped
+    std::exception_ptr error;  // written by the worker before `finished` is bumped
+    EventCounter started;      // jobs started (or the stop signal's bump)
+    EventCounter finished;     // jobs finished
   };
   void Loop(int index);
 

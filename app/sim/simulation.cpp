@@ -156,6 +156,7 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   x_.resize(n);
   v_.resize(n);
   tau_d_.assign(n, Vec3::Zero());
+  tau_d_next_.assign(n, Vec3::Zero());
   force_.assign(n, Vec3::Zero());
   tau_applied_.assign(n, Vec3::Zero());
   T_after_.resize(n);
@@ -354,9 +355,21 @@ void Simulation::ApplyForces(double t) {
   // the paper's model M xdd + eta xd + tau_d = tau, split across the pool like the controller
   StageClock clock(stage_seconds_);
   const int n = scene_.n_robots();
+  // the disturbances tau_d(t): given to the worker at the step's start (whichever thread
+  // claims them first evaluates them into tau_d_next_), else evaluated in the loop below
+  const bool given = disturbance_posted_;
+  if (given) {
+    disturbance_posted_ = false;
+    if (!disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
+      EvaluateDisturbances(t);
+    } else {
+      disturbance_ready_.AwaitChange(disturbance_round_);
+    }
+    tau_d_.swap(tau_d_next_);
+  }
   parallel_(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
-      tau_d_[i] = disturbance_[i].Eval(t);
+      if (!given) tau_d_[i] = disturbance_[i].Eval(t);
       // the plant receives sat(tau) (tau itself when the robot has no max_force)
       const double max_force = scene_.controller.gains[i].max_force;
       tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force);
@@ -372,30 +385,52 @@ void Simulation::StartMonitors(double t) {
   // step until Bullet has stepped (the task reads x_, which nothing writes before
   // FinishMonitors, and its own scratch; so the result cannot depend on timing). Without a
   // worker FinishMonitors runs it in place, where the step needs it.
+  // At the step's start (loops serial) the task also evaluates the step's disturbances,
+  // which ApplyForces takes.
   monitor_started_ = false;
   monitor_posted_ = false;
-  if (step_ % scene_.monitor.check_every != 0) return;
-  monitor_time_ = t;
-  monitor_started_ = true;
-  if (!pool_) return;
+  disturbance_posted_ = false;
+  const bool check = step_ % scene_.monitor.check_every == 0;
+  if (check) {
+    monitor_time_ = t;
+    monitor_started_ = true;
+  }
+  if (!pool_ || (!check && loops_on_pool_)) return;
   if (async_outstanding_) {
     // the worker has not yet come back from a task this thread took over (a loaded machine):
-    // this step's check runs in place
+    // this step's parts run in place
     if (!pool_->AsyncDone()) return;
     pool_->WaitAsync();  // returns at once
     async_outstanding_ = false;
   }
-  // whichever thread claims the task first runs it: the worker, or this thread in
-  // FinishMonitors when the worker has not begun by then (never slower than no worker)
+  // whichever thread claims a part first runs it: the worker, or this thread when the worker
+  // has not begun it by the time it is needed (never slower than no worker)
+  job_monitors_ = check;
+  job_disturbances_ = !loops_on_pool_;
+  job_time_ = t;
   monitor_claimed_.store(false, std::memory_order_relaxed);
+  disturbance_claimed_.store(false, std::memory_order_relaxed);
+  disturbance_round_ = disturbance_ready_.Load();  // the worker sets round + 1 when done
   pool_->Async(TaskRef(
       [](void* self) {
         auto& sim = *static_cast<Simulation*>(self);
-        if (!sim.monitor_claimed_.exchange(true, std::memory_order_acq_rel)) sim.RunMonitors();
+        if (sim.job_disturbances_ &&
+            !sim.disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
+          sim.EvaluateDisturbances(sim.job_time_);
+          sim.disturbance_ready_.Set(sim.disturbance_round_ + 1);
+        }
+        if (sim.job_monitors_ && !sim.monitor_claimed_.exchange(true, std::memory_order_acq_rel))
+          sim.RunMonitors();
       },
       this));
-  monitor_posted_ = true;
+  monitor_posted_ = check;
+  disturbance_posted_ = job_disturbances_;
   async_outstanding_ = true;
+}
+
+void Simulation::EvaluateDisturbances(double t) {
+  const int n = scene_.n_robots();
+  for (int i = 0; i < n; ++i) tau_d_next_[i] = disturbance_[i].Eval(t);
 }
 
 void Simulation::FinishMonitors(bool use) {

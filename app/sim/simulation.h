@@ -220,7 +220,8 @@ class Simulation {
   void StartMonitors(double t);
   /// Waits for (or, without a worker, runs) the step's monitor task; `use`: take its result.
   void FinishMonitors(bool use);
-  void RunMonitors();  // the monitor task: both monitors on x_ at monitor_time_
+  void RunMonitors();                   // the monitor task: both monitors on x_ at monitor_time_
+  void EvaluateDisturbances(double t);  // tau_d(t) into tau_d_next_
   bool StepPhysics();
 
   Scene scene_;
@@ -246,12 +247,19 @@ class Simulation {
   bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
   std::optional<std::string> control_failure_;
   StageSeconds stage_seconds_{};
-  double monitor_time_ = 0.0;                   // s, the time of x_step_ the monitor task checks
-  double monitor_seconds_ = 0.0;                // written by the monitor task, read after WaitAsync
-  bool monitor_started_ = false;                // this step checks the separation (StartMonitors)
-  bool monitor_posted_ = false;                 // ... and its task was given to the worker
-  bool async_outstanding_ = false;              // a task given to the worker not yet waited for
-  std::atomic<bool> monitor_claimed_{false};    // the posted task was taken (worker or caller)
+  double monitor_time_ = 0.0;                 // s, the time of x_step_ the monitor task checks
+  double monitor_seconds_ = 0.0;              // written by the monitor task, read after WaitAsync
+  bool monitor_started_ = false;              // this step checks the separation (StartMonitors)
+  bool monitor_posted_ = false;               // ... and its task was given to the worker
+  bool async_outstanding_ = false;            // a task given to the worker not yet waited for
+  std::atomic<bool> monitor_claimed_{false};  // the posted task was taken (worker or caller)
+  bool disturbance_posted_ = false;           // this step's tau_d was given to the worker
+  std::atomic<bool> disturbance_claimed_{false};
+  EventCounter disturbance_ready_;  // bumped by the worker when its tau_d_next_ is written
+  uint32_t disturbance_round_ = 0;  // its value when the task was posted
+  bool job_monitors_ = false, job_disturbances_ = false;  // the posted task's parts
+  double job_time_ = 0.0;                                 // s, its step's start time
+  std::vector<Vec3> tau_d_next_;  // tau_d(t) as the worker evaluates it, swapped into tau_d_
   Separation separation_, pending_separation_;  // pending: the task's result, until taken
   std::optional<std::string> monitor_reason_, pending_reason_;
   std::optional<std::string> stop_reason_;

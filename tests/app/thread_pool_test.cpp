@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include <atomic>
 #include <stdexcept>
 #include <vector>
@@ -77,6 +80,42 @@ TEST(ThreadPool, AnExceptionInAnAsyncTaskIsRethrownByWaitAsync) {
       EXPECT_EQ(ran, 1);
     }
   }
+}
+
+TEST(EventCounter, PingPongNeverLosesAWakeUp) {
+  // two threads hand a token back and forth, some rounds after a sleep on one side so that
+  // the other has gone past its spin to the condition variable; a lost wake-up hangs (the
+  // ctest timeout fails it)
+  EventCounter ping, pong;
+  constexpr uint32_t kRounds = 3000;
+  std::thread other([&] {
+    for (uint32_t k = 1; k <= kRounds; ++k) {
+      ping.AwaitChange(k - 1);
+      if (k % 500 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      pong.Set(k);
+    }
+  });
+  for (uint32_t k = 1; k <= kRounds; ++k) {
+    if (k % 700 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ping.Set(k);
+    EXPECT_EQ(pong.AwaitChange(k - 1), k);
+  }
+  other.join();
+  EXPECT_EQ(ping.Load(), kRounds);
+}
+
+TEST(ThreadPool, ManyShortTasksInARowAllRun) {
+  // the spin-then-sleep hand-off, task after task (the per-step pattern of a small run)
+  ThreadPool pool(2);
+  long sum = 0;
+  for (int k = 0; k < 20000; ++k) {
+    auto task = [&sum, k] { sum += k; };
+    pool.Async(task);
+    if (k % 5000 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    pool.WaitAsync();
+    EXPECT_TRUE(pool.AsyncDone());
+  }
+  EXPECT_EQ(sum, 20000L * 19999 / 2);
 }
 
 }  // namespace
