@@ -3,8 +3,10 @@
 # then hits both alike): N rounds of
 #   regiontrack run --duration 20 --no-robots-csv --quiet        (paper2d, the whole process)
 #   bullet_only_benchmark scenes/paper2d.yaml 20                 (the same 49 Bullet bodies)
-# and the medians of both wall times (whole processes) and their ratio.
-#   tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
+# and the medians of both wall times (whole processes) and their ratio. With REF=BINARY a third
+# program joins each round (another build's regiontrack, e.g. main's: before/after on the same
+# load).
+#   [REF=path/to/regiontrack] tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
 set -eu
 build=${1:-build}
 rounds=${2:-5}
@@ -19,11 +21,17 @@ wall() {  # wall seconds of a command, from the shell's clock
 }
 : > "$out/run"
 : > "$out/bullet"
+: > "$out/ref"
+ref=${REF:-}
 i=0
 while [ "$i" -lt "$rounds" ]; do
   wall "$build/app/regiontrack" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv \
     --quiet --out "$out/r" >> "$out/run"
   wall "$build/tests/app/bullet_only_benchmark" "$root/scenes/paper2d.yaml" 20 >> "$out/bullet"
+  if [ -n "$ref" ]; then
+    wall "$ref" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv --quiet \
+      --out "$out/q" >> "$out/ref"
+  fi
   i=$((i + 1))
 done
 median() { sort -g "$1" | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
@@ -34,3 +42,8 @@ printf 'regiontrack run (paper2d, 20 s, --no-robots-csv --quiet): median %.3f s 
 printf 'bullet_only_benchmark (49 bodies, 20000 steps):             median %.3f s of %s: %s\n' \
   "$bullet" "$rounds" "$(tr '\n' ' ' < "$out/bullet")"
 printf 'ratio: %.2f\n' "$(echo "$run / $bullet" | bc -l)"
+if [ -n "$ref" ]; then
+  refrun=$(median "$out/ref")
+  printf 'REF %s: median %.3f s of %s: %s\n' "$ref" "$refrun" "$rounds" "$(tr '\n' ' ' < "$out/ref")"
+  printf 'REF ratio: %.2f\n' "$(echo "$refrun / $bullet" | bc -l)"
+fi
