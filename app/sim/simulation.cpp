@@ -279,21 +279,26 @@ bool Simulation::Step() {
   metrics_fresh_ = false;
   if (stop_reason_) return false;
   if (!loops_on_pool_) StartMonitors(time_);
-  if (!PrepareControl()) {
-    FinishMonitors(false);
-    stop_reason_ = control_failure_;
-    return false;
-  }
-  const int n = scene_.n_robots();
-  for (int i = 0; i < n; ++i)
-    if (!ctrl_.tau[i].allFinite()) {
-      FinishMonitors(false);
-      stop_reason_ = "non-finite control input at robot " + std::to_string(i) +
-                     " at t = " + Format(time_) + " s";
+  try {
+    if (!PrepareControl()) {
+      SettleWorker();
+      stop_reason_ = control_failure_;
       return false;
     }
-  std::copy(ctrl_.tau.begin(), ctrl_.tau.end(), tau_applied_.begin());
-  return Advance();
+    const int n = scene_.n_robots();
+    for (int i = 0; i < n; ++i)
+      if (!ctrl_.tau[i].allFinite()) {
+        SettleWorker();
+        stop_reason_ = "non-finite control input at robot " + std::to_string(i) +
+                       " at t = " + Format(time_) + " s";
+        return false;
+      }
+    std::copy(ctrl_.tau.begin(), ctrl_.tau.end(), tau_applied_.begin());
+    return Advance();
+  } catch (...) {
+    SettleWorker();
+    throw;
+  }
 }
 
 bool Simulation::Step(std::span<const Vec3> tau) {
@@ -312,13 +317,18 @@ bool Simulation::Step(std::span<const Vec3> tau) {
   if (scene_.dim == 2)
     for (Vec3& t : tau_applied_) t.z() = 0.0;
   if (!loops_on_pool_) StartMonitors(time_);
-  // the built-in law's terms and estimates advance with the state whatever input is applied
-  if (!PrepareControl()) {
-    FinishMonitors(false);
-    stop_reason_ = control_failure_;
-    return false;
+  try {
+    // the built-in law's terms and estimates advance with the state whatever input is applied
+    if (!PrepareControl()) {
+      SettleWorker();
+      stop_reason_ = control_failure_;
+      return false;
+    }
+    return Advance();
+  } catch (...) {
+    SettleWorker();
+    throw;
   }
-  return Advance();
 }
 
 bool Simulation::Advance() {
@@ -331,7 +341,7 @@ bool Simulation::Advance() {
   // the safety net for non-finite values anywhere (an overflowing region, estimates, the
   // input): stop with the reason rather than write inf or NaN
   if (std::optional<std::string> what = NonFiniteValue(metrics_, ctrl_, violation_)) {
-    FinishMonitors(false);
+    SettleWorker();
     stop_reason_ = "non-finite " + *what + " at t = " + Format(t) + " s";
     return false;
   }
@@ -426,6 +436,17 @@ void Simulation::StartMonitors(double t) {
   monitor_posted_ = check;
   disturbance_posted_ = job_disturbances_;
   async_outstanding_ = true;
+}
+
+void Simulation::SettleWorker() {
+  // a step that ends early leaves the worker nothing it could still write: every part it has
+  // not begun is claimed here, and the parts it has begun are waited for
+  if (disturbance_posted_) {
+    disturbance_posted_ = false;
+    if (disturbance_claimed_.exchange(true, std::memory_order_acq_rel))
+      disturbance_ready_.AwaitChange(disturbance_round_);
+  }
+  FinishMonitors(false);
 }
 
 void Simulation::EvaluateDisturbances(double t) {

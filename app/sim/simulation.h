@@ -218,6 +218,9 @@ class Simulation {
   void ApplyForces(double t);
   void UpdateMetrics();
   void StartMonitors(double t);
+  /// Claims the step's worker parts not yet begun and waits for the begun ones (a step that
+  /// ends early, also by an exception).
+  void SettleWorker();
   /// Waits for (or, without a worker, runs) the step's monitor task; `use`: take its result.
   void FinishMonitors(bool use);
   void RunMonitors();                   // the monitor task: both monitors on x_ at monitor_time_
