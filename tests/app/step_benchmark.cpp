@@ -45,7 +45,8 @@ void BM_WholeStep(benchmark::State& state) {
 }
 BENCHMARK(BM_WholeStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
-// The monitors on a second thread while Bullet steps, the loops serial (a small run's option).
+// Two threads, the loops serial: the monitors and the disturbances on the second core from
+// the step's start (what a single run below parallel_min_robots does by default).
 void BM_WholeStepMonitorsOverlapped(benchmark::State& state) {
   const Scene scene = GridScene(static_cast<int>(state.range(0)));
   SimulationOptions options;
@@ -58,6 +59,19 @@ void BM_WholeStepMonitorsOverlapped(benchmark::State& state) {
   state.counters["robots"] = scene.n_robots();
 }
 BENCHMARK(BM_WholeStepMonitorsOverlapped)->Arg(49)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+// One thread, everything in order (a study's runs: regiontrack batch sets threads = 1).
+void BM_WholeStepOneThread(benchmark::State& state) {
+  const Scene scene = GridScene(static_cast<int>(state.range(0)));
+  SimulationOptions options;
+  options.threads = 1;
+  Simulation sim(scene, options);
+  for (auto _ : state) {
+    if (!sim.Step()) state.SkipWithError(sim.stop_reason()->c_str());
+  }
+  state.counters["robots"] = scene.n_robots();
+}
+BENCHMARK(BM_WholeStepOneThread)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
 void BM_ControllerOnly(benchmark::State& state) {
   const Scene scene = GridScene(static_cast<int>(state.range(0)));
