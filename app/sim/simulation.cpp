@@ -373,6 +373,7 @@ void Simulation::ApplyForces(double t) {
     if (!disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
       EvaluateDisturbances(t);
     } else {
+      if (disturbance_ready_.Load() == disturbance_round_) ++overlap_late_;
       disturbance_ready_.AwaitChange(disturbance_round_);
     }
     tau_d_.swap(tau_d_next_);
@@ -406,10 +407,23 @@ void Simulation::StartMonitors(double t) {
     monitor_started_ = true;
   }
   if (!pool_ || (!check && loops_on_pool_)) return;
+  if (!loops_on_pool_) {
+    // a loaded machine: when the worker keeps this thread waiting (it has not come back, or a
+    // part it began is not done when needed) in more than 1 of 8 steps of a window, every
+    // part runs in place for a while (the results are the same either way)
+    if (++overlap_window_ == kOverlapWindow) {
+      if (overlap_late_ * 8 > kOverlapWindow) overlap_paused_until_ = step_ + kOverlapPause;
+      overlap_window_ = overlap_late_ = 0;
+    }
+    if (step_ < overlap_paused_until_) return;
+  }
   if (async_outstanding_) {
     // the worker has not yet come back from a task this thread took over (a loaded machine):
     // this step's parts run in place
-    if (!pool_->AsyncDone()) return;
+    if (!pool_->AsyncDone()) {
+      ++overlap_late_;
+      return;
+    }
     pool_->WaitAsync();  // returns at once
     async_outstanding_ = false;
   }
@@ -461,6 +475,7 @@ void Simulation::FinishMonitors(bool use) {
   monitor_started_ = false;
   bool ran = false;
   if (monitor_posted_ && monitor_claimed_.exchange(true, std::memory_order_acq_rel)) {
+    if (!pool_->AsyncDone()) ++overlap_late_;
     pool_->WaitAsync();  // the worker claimed it: wait for its result
     async_outstanding_ = false;
     ran = true;
