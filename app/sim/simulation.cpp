@@ -121,8 +121,12 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
                           ? sim_options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const bool split_loops = threads > 1 && n >= sim_options.parallel_min_robots;
-  if (split_loops || (threads > 1 && n >= sim_options.overlap_monitors_min_robots))
-    pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
+  // not yet with obstacles: with the obstacle monitor on the worker one operator new showed
+  // up in StepAllocation.Obstacle3dStepsWithMeshesAllocateNothing (not yet traced), so those
+  // runs keep one thread
+  const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots &&
+                       scene.controller.obstacles.empty();
+  if (split_loops || overlap) pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
   if (split_loops) parallel_ = pool_->AsParallelFor();
   loops_on_pool_ = split_loops;
   std::vector<PhysicsRobot> bodies(n);
