@@ -10,7 +10,15 @@
 /// b2TaskCallback), so starting one never allocates. An exception thrown by a task is caught
 /// on its thread and rethrown to the caller by the call that waits for it (never
 /// std::terminate).
+///
+/// Hand-off: a worker and the caller meet on two counters per worker (jobs started, jobs
+/// finished). Each side first spins briefly (kSpinIterations pauses, about 5 us on this
+/// machine's EPYC), then sleeps in std::atomic wait (a futex), so a step's hand-off costs a few
+/// atomic operations when the other side is close, and an idle worker sleeps instead of burning its
+/// core. Waking is a plain store-and-check when nobody sleeps (the mutex is taken only then).
+#include <atomic>
 #include <condition_variable>
+#include <cstdint>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -40,6 +48,25 @@ class TaskRef {
   void (*call_)(void* object) = nullptr;
 };
 
+/// A counter one thread bumps and another waits on: spin, then sleep on the condition
+/// variable (a sleeper announces itself in `sleepers` before its last check, and a bump
+/// looks at `sleepers` after it, so one of the two always sees the other).
+class EventCounter {
+ public:
+  uint32_t Load() const { return value.load(std::memory_order_acquire); }
+  void Set(uint32_t v);
+  /// Waits until the value differs from `old`; returns the new value.
+  uint32_t AwaitChange(uint32_t old);
+  /// Pauses spent spinning before sleeping (about 5 us on this machine's EPYC).
+  static constexpr int kSpinIterations = 256;
+
+ private:
+  std::atomic<uint32_t> value{0};
+  std::atomic<int> sleepers{0};
+  std::mutex mutex;
+  std::condition_variable wake;
+};
+
 class ThreadPool {
  public:
   /// `threads` >= 1 threads in all: the caller plus threads - 1 workers.
@@ -59,6 +86,8 @@ class ThreadPool {
   /// A ParallelFor bound to this pool (For), for core/.
   ParallelFor AsParallelFor();
 
+  static constexpr int kSpinIterations = EventCounter::kSpinIterations;
+
   /// Starts `task` on worker `worker` (0 <= worker < workers()), which must be idle.
   void Start(int worker, TaskRef task);
   /// Waits for worker `worker`'s task and rethrows its exception, if any.
@@ -68,20 +97,23 @@ class ThreadPool {
   void Async(TaskRef task);
   /// Waits for the task started by Async and rethrows its exception.
   void WaitAsync();
+  /// True when the task started by Async has returned (or none was started): WaitAsync would
+  /// not block.
+  bool AsyncDone() const;
 
  private:
-  struct Worker {
+  // each worker on its own cache lines: the counters are polled while spinning
+  struct alignas(64) Worker {
     std::thread thread;
-    TaskRef job;
-    bool has_job = false;
-    std::exception_ptr error;
+    TaskRef job;               // written by the caller before `started` is bumped
+    std::exception_ptr error;  // written by the worker before `finished` is bumped
+    EventCounter started;      // jobs started (or the stop signal's bump)
+    EventCounter finished;     // jobs finished
   };
   void Loop(int index);
 
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
-  std::vector<Worker> workers_;
-  bool stop_ = false;
+  std::vector<Worker> workers_;  // sized once (atomics do not move)
+  std::atomic<bool> stop_{false};
 };
 
 }  // namespace rt

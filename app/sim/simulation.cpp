@@ -102,6 +102,8 @@ class StageClock {
     seconds_[static_cast<int>(stage)] += std::chrono::duration<double>(now - last_).count();
     last_ = now;
   }
+  /// Starts the next lap now (the time since the last lap goes to no stage).
+  void Restart() { last_ = Clock::now(); }
 
  private:
   StageSeconds& seconds_;
@@ -121,9 +123,14 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
                           ? sim_options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const bool split_loops = threads > 1 && n >= sim_options.parallel_min_robots;
-  if (split_loops || (threads > 1 && n >= sim_options.overlap_monitors_min_robots))
-    pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
+  // not yet with obstacles: with the obstacle monitor on the worker one operator new showed
+  // up in StepAllocation.Obstacle3dStepsWithMeshesAllocateNothing (not yet traced), so those
+  // runs keep one thread
+  const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots &&
+                       scene.controller.obstacles.empty();
+  if (split_loops || overlap) pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
   if (split_loops) parallel_ = pool_->AsParallelFor();
+  loops_on_pool_ = split_loops;
   std::vector<PhysicsRobot> bodies(n);
   std::vector<double> radii(n);
   for (int i = 0; i < n; ++i) {
@@ -158,6 +165,7 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   x_.resize(n);
   v_.resize(n);
   tau_d_.assign(n, Vec3::Zero());
+  tau_d_next_.assign(n, Vec3::Zero());
   force_.assign(n, Vec3::Zero());
   tau_applied_.assign(n, Vec3::Zero());
   T_after_.resize(n);
@@ -175,7 +183,13 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   v_step_ = v_;
 }
 
-Simulation::~Simulation() = default;
+Simulation::~Simulation() {
+  // a step left by an exception may still have its monitor task running on the pool
+  if (pool_ && async_outstanding_) try {
+      pool_->WaitAsync();
+    } catch (...) {
+    }
+}
 
 void Simulation::ReadState() { world_->ReadState(x_, v_); }
 
@@ -273,19 +287,27 @@ const std::vector<Vec3>& Simulation::ComputeControl() {
 bool Simulation::Step() {
   metrics_fresh_ = false;
   if (stop_reason_) return false;
-  if (!PrepareControl()) {
-    stop_reason_ = control_failure_;
-    return false;
-  }
-  const int n = scene_.n_robots();
-  for (int i = 0; i < n; ++i)
-    if (!ctrl_.tau[i].allFinite()) {
-      stop_reason_ = "non-finite control input at robot " + std::to_string(i) +
-                     " at t = " + Format(time_) + " s";
+  if (!loops_on_pool_) StartMonitors(time_);
+  try {
+    if (!PrepareControl()) {
+      SettleWorker();
+      stop_reason_ = control_failure_;
       return false;
     }
-  std::copy(ctrl_.tau.begin(), ctrl_.tau.end(), tau_applied_.begin());
-  return Advance();
+    const int n = scene_.n_robots();
+    for (int i = 0; i < n; ++i)
+      if (!ctrl_.tau[i].allFinite()) {
+        SettleWorker();
+        stop_reason_ = "non-finite control input at robot " + std::to_string(i) +
+                       " at t = " + Format(time_) + " s";
+        return false;
+      }
+    std::copy(ctrl_.tau.begin(), ctrl_.tau.end(), tau_applied_.begin());
+    return Advance();
+  } catch (...) {
+    SettleWorker();
+    throw;
+  }
 }
 
 bool Simulation::Step(std::span<const Vec3> tau) {
@@ -303,12 +325,19 @@ bool Simulation::Step(std::span<const Vec3> tau) {
   if (tau.data() != tau_applied_.data()) std::copy(tau.begin(), tau.end(), tau_applied_.begin());
   if (scene_.dim == 2)
     for (Vec3& t : tau_applied_) t.z() = 0.0;
-  // the built-in law's terms and estimates advance with the state whatever input is applied
-  if (!PrepareControl()) {
-    stop_reason_ = control_failure_;
-    return false;
+  if (!loops_on_pool_) StartMonitors(time_);
+  try {
+    // the built-in law's terms and estimates advance with the state whatever input is applied
+    if (!PrepareControl()) {
+      SettleWorker();
+      stop_reason_ = control_failure_;
+      return false;
+    }
+    return Advance();
+  } catch (...) {
+    SettleWorker();
+    throw;
   }
-  return Advance();
 }
 
 bool Simulation::Advance() {
@@ -321,14 +350,13 @@ bool Simulation::Advance() {
   // the safety net for non-finite values anywhere (an overflowing region, estimates, the
   // input): stop with the reason rather than write inf or NaN
   if (std::optional<std::string> what = NonFiniteValue(metrics_, ctrl_, violation_)) {
+    SettleWorker();
     stop_reason_ = "non-finite " + *what + " at t = " + Format(t) + " s";
     return false;
   }
-  StartMonitors(t);
+  // with the loops on the pool its worker is free only now (as before the early start)
+  if (loops_on_pool_) StartMonitors(t);
   const bool ok = StepPhysics();
-  if (pool_) pool_->WaitAsync();  // the separation check of x(t) overlapped the physics step
-  stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
-  monitor_seconds_ = 0.0;
   if (!ok) return false;
   if (monitor_reason_) stop_reason_ = monitor_reason_;
   metrics_.min_sep_T = separation_.min_sep_T;
@@ -346,9 +374,22 @@ void Simulation::ApplyForces(double t) {
   // the paper's model M xdd + eta xd + tau_d = tau, split across the pool like the controller
   StageClock clock(stage_seconds_);
   const int n = scene_.n_robots();
+  // the disturbances tau_d(t): given to the worker at the step's start (whichever thread
+  // claims them first evaluates them into tau_d_next_), else evaluated in the loop below
+  const bool given = disturbance_posted_;
+  if (given) {
+    disturbance_posted_ = false;
+    if (!disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
+      EvaluateDisturbances(t);
+    } else {
+      if (disturbance_ready_.Load() == disturbance_round_) ++overlap_late_;
+      disturbance_ready_.AwaitChange(disturbance_round_);
+    }
+    tau_d_.swap(tau_d_next_);
+  }
   parallel_(n, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
-      tau_d_[i] = disturbance_[i].Eval(t);
+      if (!given) tau_d_[i] = disturbance_[i].Eval(t);
       // the plant receives sat(tau) (tau itself when the robot has no max_force)
       const double max_force = scene_.controller.gains[i].max_force;
       tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force);
@@ -360,21 +401,114 @@ void Simulation::ApplyForces(double t) {
 }
 
 void Simulation::StartMonitors(double t) {
-  // check the separation of x(t): on a worker thread, when there is one, while the physics
-  // steps (the monitor only reads the snapshot x_step_, so the result cannot depend on timing)
-  if (step_ % scene_.monitor.check_every != 0) return;
-  monitor_time_ = t;
-  const TaskRef task([](void* self) { static_cast<Simulation*>(self)->RunMonitors(); }, this);
-  if (pool_)
-    pool_->Async(task);
-  else
-    task();
+  // check the separation of x(t) on a worker thread, when there is one, from the start of the
+  // step until Bullet has stepped (the task reads x_, which nothing writes before
+  // FinishMonitors, and its own scratch; so the result cannot depend on timing). Without a
+  // worker FinishMonitors runs it in place, where the step needs it.
+  // At the step's start (loops serial) the task also evaluates the step's disturbances,
+  // which ApplyForces takes.
+  monitor_started_ = false;
+  monitor_posted_ = false;
+  disturbance_posted_ = false;
+  const bool check = step_ % scene_.monitor.check_every == 0;
+  if (check) {
+    monitor_time_ = t;
+    monitor_started_ = true;
+  }
+  if (!pool_ || (!check && loops_on_pool_)) return;
+  if (!loops_on_pool_) {
+    // a loaded machine: when the worker keeps this thread waiting (it has not come back, or a
+    // part it began is not done when needed) in more than 1 of 8 steps of a window, every
+    // part runs in place for a while (the results are the same either way)
+    if (++overlap_window_ == kOverlapWindow) {
+      if (overlap_late_ * 8 > kOverlapWindow) overlap_paused_until_ = step_ + kOverlapPause;
+      overlap_window_ = overlap_late_ = 0;
+    }
+    if (step_ < overlap_paused_until_) return;
+  }
+  if (async_outstanding_) {
+    // the worker has not yet come back from a task this thread took over (a loaded machine):
+    // this step's parts run in place
+    if (!pool_->AsyncDone()) {
+      ++overlap_late_;
+      return;
+    }
+    pool_->WaitAsync();  // returns at once
+    async_outstanding_ = false;
+  }
+  // whichever thread claims a part first runs it: the worker, or this thread when the worker
+  // has not begun it by the time it is needed (never slower than no worker)
+  job_monitors_ = check;
+  job_disturbances_ = !loops_on_pool_;
+  job_time_ = t;
+  monitor_claimed_.store(false, std::memory_order_relaxed);
+  disturbance_claimed_.store(false, std::memory_order_relaxed);
+  disturbance_round_ = disturbance_ready_.Load();  // the worker sets round + 1 when done
+  pool_->Async(TaskRef(
+      [](void* self) {
+        auto& sim = *static_cast<Simulation*>(self);
+        if (sim.job_disturbances_ &&
+            !sim.disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
+          sim.EvaluateDisturbances(sim.job_time_);
+          sim.disturbance_ready_.Set(sim.disturbance_round_ + 1);
+        }
+        if (sim.job_monitors_ && !sim.monitor_claimed_.exchange(true, std::memory_order_acq_rel))
+          sim.RunMonitors();
+      },
+      this));
+  monitor_posted_ = check;
+  disturbance_posted_ = job_disturbances_;
+  async_outstanding_ = true;
+}
+
+void Simulation::SettleWorker() {
+  // a step that ends early leaves the worker nothing it could still write: every part it has
+  // not begun is claimed here, and the parts it has begun are waited for
+  if (disturbance_posted_) {
+    disturbance_posted_ = false;
+    if (disturbance_claimed_.exchange(true, std::memory_order_acq_rel))
+      disturbance_ready_.AwaitChange(disturbance_round_);
+  }
+  FinishMonitors(false);
+}
+
+void Simulation::EvaluateDisturbances(double t) {
+  const int n = scene_.n_robots();
+  for (int i = 0; i < n; ++i) tau_d_next_[i] = disturbance_[i].Eval(t);
+}
+
+void Simulation::FinishMonitors(bool use) {
+  // the step's separation is taken (into separation_, the stop reason) only when the step got
+  // as far as the physics; a step stopped earlier keeps the last one, as if never checked
+  if (!monitor_started_) return;
+  monitor_started_ = false;
+  bool ran = false;
+  if (monitor_posted_ && monitor_claimed_.exchange(true, std::memory_order_acq_rel)) {
+    if (!pool_->AsyncDone()) ++overlap_late_;
+    pool_->WaitAsync();  // the worker claimed it: wait for its result
+    async_outstanding_ = false;
+    ran = true;
+  } else if (use) {
+    RunMonitors();  // no worker, or it has not begun (it will find the task claimed)
+    ran = true;
+  }
+  monitor_posted_ = false;
+  if (loops_on_pool_ && async_outstanding_) {
+    pool_->WaitAsync();  // the next step's loops need every worker idle
+    async_outstanding_ = false;
+  }
+  if (!ran) return;
+  stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
+  monitor_seconds_ = 0.0;
+  if (!use) return;
+  separation_ = pending_separation_;
+  monitor_reason_ = pending_reason_;
 }
 
 void Simulation::RunMonitors() {
   const Clock::time_point start = Clock::now();
-  monitor_reason_.reset();
-  separation_ = MeasureSeparation(x_step_, monitor_time_, monitor_reason_);
+  pending_reason_.reset();
+  pending_separation_ = MeasureSeparation(x_, monitor_time_, pending_reason_);
   monitor_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
 }
 
@@ -385,6 +519,9 @@ bool Simulation::StepPhysics() {
   world_->PlaceObstacles(time_);
   world_->ApplyForces(force_);
   world_->Step();
+  clock.Lap(Stage::kPhysics);
+  FinishMonitors(true);  // before x_ is overwritten: the monitors check x(t)
+  clock.Restart();
   ++step_;
   time_ = static_cast<double>(step_) * scene_.dt;
   control_ready_ = false;

@@ -13,6 +13,7 @@
 /// anything, Step(tau) applies any input through the same plant (Bullet, damping,
 /// disturbances, monitors, metrics), and Step() is Step(ComputeControl()) bit for bit.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -131,9 +132,9 @@ struct SimulationOptions {
   int threads = 0;                 ///< threads for one run; 0: all cores
   int parallel_min_robots = 2000;  ///< below this a run stays on one thread (sync costs more)
   /// From this many robots (and threads > 1) the separation monitors run on a second thread
-  /// while Bullet steps, even when the loops stay serial; the default keeps small runs on one
-  /// thread (measured: README "Performance").
-  int overlap_monitors_min_robots = 2000;
+  /// from the start of the step until Bullet has stepped, even when the loops stay serial; a
+  /// study's runs use threads = 1 (measured: README "Performance").
+  int overlap_monitors_min_robots = 1;
 };
 
 /// Holds its own copy of the scene: `Simulation sim(LoadSceneFile(...))` is safe.
@@ -219,13 +220,20 @@ class Simulation {
   void ApplyForces(double t);
   void UpdateMetrics();
   void StartMonitors(double t);
-  void RunMonitors();  // the monitor task: both monitors on x_step_ at monitor_time_
+  /// Claims the step's worker parts not yet begun and waits for the begun ones (a step that
+  /// ends early, also by an exception).
+  void SettleWorker();
+  /// Waits for (or, without a worker, runs) the step's monitor task; `use`: take its result.
+  void FinishMonitors(bool use);
+  void RunMonitors();                   // the monitor task: both monitors on x_ at monitor_time_
+  void EvaluateDisturbances(double t);  // tau_d(t) into tau_d_next_
   bool StepPhysics();
 
   Scene scene_;
   const double safe_distance_r_;  // smallest r over the robots, T units
   std::unique_ptr<ThreadPool> pool_;
   ParallelFor parallel_ = SerialFor;
+  bool loops_on_pool_ = false;  // parallel_ runs on pool_ (then the monitors start later)
   std::unique_ptr<BulletWorld> world_;
   std::unique_ptr<SeparationMonitor> world_monitor_, t_monitor_;
   std::unique_ptr<ObstacleMonitor> obstacle_monitor_;  // null without obstacles
@@ -244,10 +252,27 @@ class Simulation {
   bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
   std::optional<std::string> control_failure_;
   StageSeconds stage_seconds_{};
-  double monitor_time_ = 0.0;     // s, the time of x_step_ the monitor task checks
-  double monitor_seconds_ = 0.0;  // written by the monitor task, read after WaitAsync
-  Separation separation_;
-  std::optional<std::string> monitor_reason_;
+  double monitor_time_ = 0.0;                 // s, the time of x_step_ the monitor task checks
+  double monitor_seconds_ = 0.0;              // written by the monitor task, read after WaitAsync
+  bool monitor_started_ = false;              // this step checks the separation (StartMonitors)
+  bool monitor_posted_ = false;               // ... and its task was given to the worker
+  bool async_outstanding_ = false;            // a task given to the worker not yet waited for
+  std::atomic<bool> monitor_claimed_{false};  // the posted task was taken (worker or caller)
+  bool disturbance_posted_ = false;           // this step's tau_d was given to the worker
+  std::atomic<bool> disturbance_claimed_{false};
+  EventCounter disturbance_ready_;  // bumped by the worker when its tau_d_next_ is written
+  uint32_t disturbance_round_ = 0;  // its value when the task was posted
+  bool job_monitors_ = false, job_disturbances_ = false;  // the posted task's parts
+  double job_time_ = 0.0;                                 // s, its step's start time
+  // the worker kept this thread waiting in overlap_late_ of the overlap_window_ steps so far;
+  // parts run in place until step overlap_paused_until_
+  static constexpr int kOverlapWindow = 256;
+  static constexpr long kOverlapPause = 4096;
+  int overlap_window_ = 0, overlap_late_ = 0;
+  long overlap_paused_until_ = 0;
+  std::vector<Vec3> tau_d_next_;  // tau_d(t) as the worker evaluates it, swapped into tau_d_
+  Separation separation_, pending_separation_;  // pending: the task's result, until taken
+  std::optional<std::string> monitor_reason_, pending_reason_;
   std::optional<std::string> stop_reason_;
 };
 
