@@ -260,6 +260,9 @@ int main(int argc, char** argv) {
       rt::FrameOptions options;
       options.frames_dir = frames_dir;
       options.video_path = video_path;
+      std::error_code same_ec;  // --frames into --out: the run's lock covers it
+      options.frames_dir_locked =
+          !frames_dir.empty() && std::filesystem::equivalent(frames_dir, out_dir, same_ec);
       options.fps = frame_rate;
       options.width = frame_size.first;
       options.height = frame_size.second;

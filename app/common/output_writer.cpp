@@ -64,18 +64,24 @@ bool DigestOf(const fs::path& path, uint64_t& size, std::string& sha256) {
   return !in.bad();
 }
 
-}  // namespace
-
-AtomicFile::AtomicFile(fs::path final_path) : final_(std::move(final_path)) {
+/// `.NAME.tmp-PID-COUNTER` + `suffix` next to `final_path`: unique to the process and the call.
+fs::path TemporaryName(const fs::path& final_path, const std::string& suffix) {
   static std::atomic<uint64_t> counter{0};
   // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "." + std::string at -O2
   std::string name = ".";
-  name += final_.filename().string();
+  name += final_path.filename().string();
   name += ".tmp-";
   name += std::to_string(::getpid());
   name += "-";
   name += std::to_string(counter.fetch_add(1));
-  temp_ = final_.parent_path() / name;
+  name += suffix;
+  return final_path.parent_path() / name;
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(fs::path final_path) : final_(std::move(final_path)) {
+  temp_ = TemporaryName(final_, "");
   fd_ = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd_ < 0) Fail("cannot create", final_, Errno() + " (temporary " + temp_.string() + ")");
   sha_ = EVP_MD_CTX_new();
@@ -164,6 +170,44 @@ FileDigest AtomicFile::Commit() {
   return FileDigest{final_.filename().string(), size_, digest_};
 }
 
+AtomicPath::AtomicPath(fs::path final_path) : final_(std::move(final_path)) {
+  temp_ = TemporaryName(final_, final_.extension().string());
+  const int fd = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) Fail("cannot create", final_, Errno() + " (temporary " + temp_.string() + ")");
+  ::close(fd);
+}
+
+AtomicPath::~AtomicPath() { Abandon(); }
+
+void AtomicPath::Abandon() noexcept {
+  if (committed_ || temp_.empty()) return;
+  ::unlink(temp_.c_str());
+}
+
+void AtomicPath::Commit() {
+  if (committed_) return;
+  const int fd = ::open(temp_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    const std::string why = Errno() + " (temporary " + temp_.string() + ")";
+    Abandon();
+    Fail("cannot write", final_, why);
+  }
+  const bool synced = ::fsync(fd) == 0;
+  const std::string why = synced ? "" : Errno();
+  ::close(fd);
+  if (!synced) {
+    Abandon();
+    Fail("cannot write", final_, why);
+  }
+  if (::rename(temp_.c_str(), final_.c_str()) != 0) {
+    const std::string error = Errno();
+    Abandon();
+    Fail("cannot rename into place", final_, error);
+  }
+  committed_ = true;
+  SyncDirectory(final_.parent_path());
+}
+
 FileDigest WriteFileAtomically(const fs::path& path, std::string_view bytes) {
   AtomicFile file(path);
   file.Write(bytes);
@@ -206,7 +250,7 @@ DirectoryLock::DirectoryLock(const fs::path& dir) {
     throw OutputLockedError(dir.string() +
                             " is being written by another regiontrack process (pid " +
                             (holder.empty() ? std::string("unknown") : holder) + ", lock " +
-                            lock.string() + "): wait for it or choose another --out");
+                            lock.string() + "): wait for it or choose another directory");
   }
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd_, 0) != 0 ||

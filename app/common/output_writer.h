@@ -70,6 +70,34 @@ class AtomicFile {
   std::string digest_;
 };
 
+/// A file written by another program (ffmpeg for `--video`) under a unique temporary name,
+/// committed into place like an AtomicFile. The temporary (`.NAME.tmp-PID-COUNTER.EXT`, the
+/// final name's extension kept so that the program picks the same format from it) is created
+/// empty with O_EXCL next to the final name; the program writes it by its path; Commit() fsyncs
+/// it, renames it into place and fsyncs the directory. Destroying it uncommitted removes the
+/// temporary, so a failed or stopped writer never leaves a partial file under the final name.
+class AtomicPath {
+ public:
+  /// Reserves the temporary next to `final_path`. Throws std::runtime_error naming the file.
+  explicit AtomicPath(std::filesystem::path final_path);
+  ~AtomicPath();
+  AtomicPath(const AtomicPath&) = delete;
+  AtomicPath& operator=(const AtomicPath&) = delete;
+
+  /// fsyncs the temporary, renames it to the final name and fsyncs the directory. Throws
+  /// std::runtime_error naming the final file (the temporary is then removed).
+  void Commit();
+  /// Removes the temporary without committing (idempotent, never throws).
+  void Abandon() noexcept;
+
+  const std::filesystem::path& final_path() const { return final_; }
+  const std::filesystem::path& temp_path() const { return temp_; }
+
+ private:
+  std::filesystem::path final_, temp_;
+  bool committed_ = false;
+};
+
 /// Writes `bytes` to `path` atomically and durably. Returns its digest. Throws
 /// std::runtime_error naming `path`.
 FileDigest WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes);

@@ -38,21 +38,34 @@ WorldBox RunBounds(const Scene& scene) {
 
 }  // namespace
 
+namespace {
+
+/// ffmpeg encoding into a unique temporary next to --video (created into `file`), which
+/// FrameRecorder::Finish() renames into place.
+std::unique_ptr<VideoWriter> StartVideo(const FrameOptions& options,
+                                        std::unique_ptr<AtomicPath>& file) {
+  file = std::make_unique<AtomicPath>(options.video_path);
+  try {
+    return std::make_unique<VideoWriter>(file->temp_path().string(), options.width, options.height,
+                                         options.fps);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("cannot write the video " + options.video_path + ": " + e.what());
+  }
+}
+
+}  // namespace
+
 FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
     : scene_(scene), options_(options) {
   if (!(options_.fps > 0.0)) throw std::runtime_error("--fps must be positive");
   if (options_.width < 16 || options_.height < 16)
     throw std::runtime_error("--size must be at least 16x16");
-  if (!options_.frames_dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(options_.frames_dir, ec);
-    if (ec) throw std::runtime_error("cannot create the frames directory " + options_.frames_dir);
-  }
+  // creates and locks the directory: a second run writing the same frames is refused
+  if (!options_.frames_dir.empty() && !options_.frames_dir_locked)
+    frames_lock_ = std::make_unique<DirectoryLock>(options_.frames_dir);
   camera_ = FitCamera(scene.dim, RunBounds(scene), options_.width, options_.height);
   renderer_ = std::make_unique<OffscreenRenderer>(options_.width, options_.height);
-  if (!options_.video_path.empty())
-    video_ = std::make_unique<VideoWriter>(options_.video_path, options_.width, options_.height,
-                                           options_.fps);
+  if (!options_.video_path.empty()) video_ = StartVideo(options_, video_file_);
   image_ = std::make_unique<Image>();
   trails_.resize(scene.n_robots());
   frame_.dim = scene.dim;
@@ -149,7 +162,13 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
 }
 
 void FrameRecorder::Finish() {
-  if (video_) video_->Close();
+  if (!video_) return;
+  try {
+    video_->Close();
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("cannot write the video " + options_.video_path + ": " + e.what());
+  }
+  video_file_->Commit();
 }
 
 }  // namespace rt

@@ -19,11 +19,14 @@ namespace rt {
 
 class OffscreenRenderer;
 class VideoWriter;
+class DirectoryLock;
+class AtomicPath;
 struct Image;
 
 struct FrameOptions {
-  std::string frames_dir;  ///< write frame_000000.png ... here (empty: none)
-  std::string video_path;  ///< stream to ffmpeg, H.264 yuv420p (empty: none)
+  std::string frames_dir;  ///< write frame_000000.png ... here (empty: none); locked while written
+  std::string video_path;  ///< stream to ffmpeg, H.264 yuv420p (empty: none); atomic
+  bool frames_dir_locked = false;  ///< the caller already holds frames_dir's lock (it is --out)
   double fps = 30.0;
   int width = 1280, height = 720;
 };
@@ -31,13 +34,18 @@ struct FrameOptions {
 class FrameRecorder : public RunObserver {
  public:
   /// Fits the camera to the whole run, creates the OSMesa context, starts ffmpeg. Throws
-  /// std::runtime_error (no OSMesa, no ffmpeg, unwritable directory) before the run starts.
+  /// std::runtime_error (no OSMesa, no ffmpeg, unwritable directory) before the run starts,
+  /// OutputLockedError when another process is writing the frames directory. Frames and the
+  /// video go through the one output writer (app/common/output_writer.h): each PNG is written
+  /// atomically, the frames directory is locked while this lives, and ffmpeg encodes the video
+  /// to a unique temporary that Finish() renames into place (a run that fails or is killed
+  /// leaves no partial video under its name).
   /// Keeps a reference to `scene`, which must outlive the recorder (a temporary cannot bind).
   FrameRecorder(const Scene& scene, const FrameOptions& options);
   FrameRecorder(Scene&& scene, const FrameOptions& options) = delete;
   ~FrameRecorder() override;
   void OnStep(const Simulation& sim) override;
-  /// Closes the video (checks ffmpeg's exit status).
+  /// Closes the video (checks ffmpeg's exit status) and renames it into place.
   void Finish();
 
   int frames() const { return frames_; }
@@ -50,6 +58,9 @@ class FrameRecorder : public RunObserver {
   FrameOptions options_;
   Camera camera_;
   std::unique_ptr<OffscreenRenderer> renderer_;
+  // the frames directory's lock and the video's temporary outlive the writer that uses them
+  std::unique_ptr<DirectoryLock> frames_lock_;
+  std::unique_ptr<AtomicPath> video_file_;
   std::unique_ptr<VideoWriter> video_;
   std::unique_ptr<Image> image_;
   std::vector<Vec3> previous_;  // positions at the previous step

@@ -71,6 +71,35 @@ TEST_F(OutputWriterTest, TemporariesAreUniquePerCallAndRemovedWhenNotCommitted) 
   EXPECT_EQ(CountTemporaries(), 0);
 }
 
+// AtomicPath: a file another program (ffmpeg) writes by its path, committed like AtomicFile
+TEST_F(OutputWriterTest, AtomicPathsAreUniqueKeepTheExtensionAndAreRemovedWhenNotCommitted) {
+  std::ofstream(dir_ / "v.mp4") << "previous";
+  {
+    rt::AtomicPath a(dir_ / "v.mp4"), b(dir_ / "v.mp4");
+    EXPECT_NE(a.temp_path(), b.temp_path());
+    EXPECT_EQ(a.temp_path().parent_path(), dir_);
+    EXPECT_EQ(
+        a.temp_path().filename().string().rfind(".v.mp4.tmp-" + std::to_string(::getpid()), 0), 0u)
+        << a.temp_path();
+    EXPECT_EQ(a.temp_path().extension(), ".mp4");
+    EXPECT_TRUE(fs::exists(a.temp_path())) << "reserved (O_EXCL) at construction";
+    std::ofstream(a.temp_path()) << "new video";  // the other program writes it
+    EXPECT_EQ(ReadFile(dir_ / "v.mp4"), "previous") << "nothing under the final name yet";
+    a.Commit();
+    EXPECT_EQ(ReadFile(dir_ / "v.mp4"), "new video");
+    EXPECT_FALSE(fs::exists(a.temp_path()));
+    std::ofstream(b.temp_path()) << "half a video";
+  }  // b destroyed uncommitted
+  EXPECT_EQ(ReadFile(dir_ / "v.mp4"), "new video");
+  EXPECT_EQ(CountTemporaries(), 0);
+  try {
+    rt::AtomicPath missing(dir_ / "missing_dir" / "x.mp4");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("x.mp4"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(OutputWriterTest, ErrorsNameTheFile) {
   try {
     rt::WriteFileAtomically(dir_ / "missing_dir" / "x.csv", "x");

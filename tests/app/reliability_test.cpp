@@ -1,15 +1,23 @@
 // Issue 8, the run-time half, end to end through `regiontrack run` and `check`: one
 // regression test per item (3 concurrent runs, 4 mixed directories, 7 non-finite values,
-// 8 command-line values, 12 a full disk, 14b collision steps with monitor.check_every).
+// 8 command-line values, 12 a full disk, 14b collision steps with monitor.check_every), and
+// the frames and video outputs through the same writer and lock.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
 #include <sys/mount.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "app/common/output_writer.h"
 #include "tests/cli_util.h"
@@ -57,6 +65,111 @@ TEST_F(ReliabilityTest, ASecondRunIntoALockedDirectoryIsRefusedNamingTheHolder) 
   EXPECT_EQ(r.status, 0) << r.output;  // the lock went with its holder
 }
 
+#ifdef REGIONTRACK_HAVE_RENDER
+// item 3 for frames: a frames directory being written is locked like a run directory; the
+// refused run writes nothing (no frame, no video, no temporary)
+TEST_F(ReliabilityTest, ASecondRunIntoALockedFramesDirectoryIsRefusedNamingTheHolder) {
+  const fs::path frames = dir_ / "frames", out = dir_ / "run", video = dir_ / "v.mp4";
+  const std::string args = "run " + Scene("smoke.yaml") + " --quiet --fps 10 --size 64x64";
+  {
+    const rt::DirectoryLock held(frames);  // this test process is "the first run"
+    const CliResult r = RunCli(args + " --frames " + frames.string() + " --video " +
+                               video.string() + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("pid " + std::to_string(::getpid())), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(frames.string()), std::string::npos) << r.output;
+    EXPECT_TRUE(Visible(frames).empty()) << "the refused run must write no frame";
+    if (fs::exists(out)) {
+      EXPECT_TRUE(Visible(out).empty()) << "nor a run output";
+    }
+    EXPECT_FALSE(fs::exists(video)) << "nor the video";
+    EXPECT_FALSE(AnyTemporary(dir_)) << "nor leave a temporary";
+  }
+  // the lock went with its holder
+  CliResult r = RunCli(args + " --frames " + frames.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(frames / "frame_000019.png"));
+  // frames into the run directory itself: the run's own lock covers them
+  r = RunCli(args + " --frames " + out.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "frame_000019.png"));
+}
+
+// --video is atomic: ffmpeg encodes to a unique temporary next to the target, renamed into
+// place when the video is complete. Killed mid-run, the previous file keeps its name and
+// content; a finished run replaces it whole and leaves no temporary.
+TEST_F(ReliabilityTest, AVideoIsEncodedToATemporaryAndRenamedIntoPlace) {
+  const fs::path video = dir_ / "v.mp4", out = dir_ / "run";
+  std::ofstream(video) << "previous";
+  auto temporaries = [&] {
+    std::vector<fs::path> found;
+    for (const auto& e : fs::directory_iterator(dir_))
+      if (e.path().filename().string().rfind(".v.mp4.tmp-", 0) == 0) found.push_back(e.path());
+    return found;
+  };
+
+  // a long run (30 s simulated, 150 frames), killed as soon as its temporary exists
+  const std::vector<std::string> argv_text = {REGIONTRACK_BINARY,
+                                              "run",
+                                              Scene("smoke.yaml"),
+                                              "--quiet",
+                                              "--duration",
+                                              "30",
+                                              "--fps",
+                                              "5",
+                                              "--size",
+                                              "64x64",
+                                              "--video",
+                                              video.string(),
+                                              "--out",
+                                              out.string()};
+  std::vector<char*> argv;
+  for (const std::string& a : argv_text) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  ASSERT_EQ(posix_spawn(&pid, REGIONTRACK_BINARY, &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  bool running = true;
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (temporaries().empty() && std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      running = false;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const std::vector<fs::path> during = temporaries();
+  const std::string during_content = ReadFile(video);
+  if (running) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+  }
+  ASSERT_TRUE(running) << "the run ended before the test saw its temporary";
+  ASSERT_EQ(during.size(), 1u) << "ffmpeg must write a temporary next to the video";
+  EXPECT_NE(during[0].filename().string().find(std::to_string(pid)), std::string::npos)
+      << during[0] << " is not unique to the process " << pid;
+  EXPECT_EQ(during[0].extension(), ".mp4") << "the temporary keeps the container's extension";
+  EXPECT_EQ(during_content, "previous") << "the video's name was written while encoding";
+  EXPECT_EQ(ReadFile(video), "previous") << "a killed run replaced the video";
+
+  // a SIGKILL leaves its temporary (hidden, never under the final name); a finished run
+  // replaces the video whole and leaves none of its own
+  for (const fs::path& t : temporaries()) fs::remove(t);
+  const CliResult r = RunCli("run " + Scene("smoke.yaml") + " --quiet --fps 10 --size 64x64" +
+                             " --video " + video.string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string mp4 = ReadFile(video);
+  ASSERT_GT(mp4.size(), 1000u);
+  EXPECT_EQ(mp4.substr(4, 4), "ftyp") << "an MP4 file";
+  EXPECT_TRUE(temporaries().empty());
+}
+#endif
+
 // item 4: a run directory says which files belong to one run; `check` tells ok / mixed / partial
 TEST_F(ReliabilityTest, CheckTellsACompleteRunFromAMixedOrPartialOne) {
   const fs::path out = dir_ / "run", saved = dir_ / "old_timeseries.csv";
@@ -96,24 +209,34 @@ TEST_F(ReliabilityTest, CheckTellsACompleteRunFromAMixedOrPartialOne) {
   EXPECT_EQ(RunCli("check " + (dir_ / "nowhere").string()).status, 2);
 }
 
-// item 7: an overflowing region centre stops the run (exit 3, the reason), no inf cell written
+// item 7: a state that diverges at run time stops the run (exit 3, the reason), no inf cell
+// written. k_s dt / M = 10000 x 0.001 / 1.5 > 2 makes the sampled sliding-variable loop
+// unstable (docs/controller.md): |s| grows by orders of magnitude per step until the input
+// overflows. The loader cannot see this coming (every value at t = 0 is finite), and the
+// monitor's bounds are pushed out of the way so that the non-finite stop, not the bounds
+// stop, is the one that fires. (A huge region centre is refused at load: SceneHardening.)
 TEST_F(ReliabilityTest, NonFiniteValuesStopTheRunWithExit3AndTheReason) {
   const fs::path out = dir_ / "inf";
-  const CliResult r = RunCli("run " + Scene("paper3d.yaml") +
-                             " --quiet --no-robots-csv --set duration=0.2"
-                             " --set 'region.rows.0.center=[0, 1.7976931348623157e308, 0]'"
+  const CliResult r = RunCli("run " + Scene("smoke.yaml") +
+                             " --quiet --set controller.k_s=10000 --set monitor.bounds=1e300"
                              " --out " +
                              out.string());
-  if (r.status == 2) GTEST_SKIP() << "refused at load (the loader's check): " << r.output;
+  ASSERT_NE(r.status, 2) << "the loader must accept this scene for the test to mean anything: "
+                         << r.output;
   EXPECT_EQ(r.status, 3) << r.output;
   const std::string summary = ReadFile(out / "summary.json");
-  EXPECT_NE(summary.find("non-finite"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"failure_reason\": \"stopped: non-finite"), std::string::npos)
+      << summary;
   EXPECT_NE(summary.find("at t = "), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"completed\": false"), std::string::npos) << summary;
-  const std::string csv = ReadFile(out / "timeseries.csv");
-  EXPECT_EQ(csv.find("inf"), std::string::npos) << csv.substr(0, 400);
-  EXPECT_EQ(csv.find("nan"), std::string::npos) << csv.substr(0, 400);
   EXPECT_EQ(summary.find("\"final_max_violation\": null"), std::string::npos) << summary;
+  for (const char* name : {"timeseries.csv", "robots.csv"}) {
+    const std::string csv = ReadFile(out / name);
+    EXPECT_NE(csv.find('\n'), std::string::npos) << name << ": at least the header";
+    EXPECT_EQ(csv.find("inf"), std::string::npos) << name << ": " << csv.substr(0, 400);
+    EXPECT_EQ(csv.find("nan"), std::string::npos) << name << ": " << csv.substr(0, 400);
+  }
+  EXPECT_EQ(RunCli("check " + out.string()).status, 0) << "a stopped run is a complete set";
 }
 
 // item 8: every command-line value is validated: exit 2, the option and the rule named,
