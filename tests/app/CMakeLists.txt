@@ -17,6 +17,9 @@ if(REGIONTRACK_BUILD_BENCHMARKS)
 endif()
 regiontrack_add_test(saturation_test SOURCES saturation_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(step_allocation_test SOURCES step_allocation_test.cpp LIBS regiontrack_sim)
+# its replacement operator new/delete are malloc/free; with -fsanitize at -O2 GCC 12 inlines
+# gtest's `new TestClass` into our operator delete and warns falsely of a mismatched pair
+target_compile_options(step_allocation_test PRIVATE -Wno-mismatched-new-delete)
 regiontrack_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS regiontrack_common)
 regiontrack_add_test(task_queue_test SOURCES task_queue_test.cpp LIBS regiontrack_common)
 regiontrack_add_test(progress_line_test SOURCES progress_line_test.cpp LIBS regiontrack_output)
@@ -32,3 +35,6 @@ regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regi
 regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
 target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
 add_dependencies(reliability_test regiontrack)
+if(TARGET regiontrack_render)
+  target_compile_definitions(reliability_test PRIVATE REGIONTRACK_HAVE_RENDER)
+endif()
