@@ -7,12 +7,17 @@
 #   tsan     build with TSan (preset `tsan`, build-tsan/, no render) and run the threaded and
 #            batch tests under it
 #   fuzz     tools/fuzz.sh (the scene and study loaders' libFuzzer targets, bounded time)
-# Default: release and fuzz, the stages run to the end on this machine so far. The sanitizer
-# stages are built and ready but have not yet passed once here (the 2-core machine was shared
-# by the whole team's builds): run them with
+# Default: release and fuzz. The sanitizer stages have not yet run to the end on the shared
+# 2-core machine (README "Reliability" has what ran and the measured slow-downs); run them with
 #   REGIONTRACK_TEST_STAGES="release asan tsan fuzz" tools/test.sh
 # and make them the default once they pass. Extra arguments go to the release stage's ctest
 # (e.g. tools/test.sh -R Cli).
+#
+# Sanitizer reports: every process the tests start (the test programs, the regiontrack binary
+# they run, the Python interpreter that imports the module) writes its reports to
+# BUILD/sanitizer-logs/ (log_path); a stage fails when ctest fails or when any report was
+# written, even by a child process whose exit status a test did not look at. Suppressions are
+# for third-party libraries' own issues only, each with its reason: tools/sanitizers/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -38,27 +43,59 @@ release() {
   ctest --test-dir build --output-on-failure -j "$jobs" "$@"
 }
 
+# sanitizer_logs DIR: a fresh, empty report directory
+sanitizer_logs() {
+  rm -rf "$1"
+  mkdir -p "$1"
+}
+# check_sanitizer_logs DIR: fails (printing them) when any process wrote a report
+check_sanitizer_logs() {
+  local logs
+  logs=$(find "$1" -type f -size +0 | sort)
+  [ -z "$logs" ] && return 0
+  echo "test.sh: sanitizer reports in $1:" >&2
+  for f in $logs; do
+    echo "==== $f" >&2
+    head -80 "$f" >&2
+  done
+  return 1
+}
+
+supp=$PWD/tools/sanitizers
 asan() {
   cmake --preset asan "${launcher[@]}" >/dev/null
   cmake --build --preset asan -j "$jobs"
+  local logs=$PWD/build-asan-ci/sanitizer-logs status=0
+  sanitizer_logs "$logs"
   # leaks are reported (and fail the test) too; UBSan stops at the first report
-  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    ctest --preset asan -j "$jobs"
+  ASAN_OPTIONS=detect_leaks=1:log_path=$logs/asan \
+    LSAN_OPTIONS=suppressions=$supp/lsan.supp:print_suppressions=0 \
+    UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan \
+    ctest --test-dir build-asan-ci --output-on-failure -j "$jobs" || status=$?
+  check_sanitizer_logs "$logs" || status=1
+  return $status
 }
 
-# The tests that run threads: the thread pool and chunked (parallel) stages, the simulation's
-# thread-count independence, and every batch test (threads; mpirun is excluded: Open MPI's
-# own uninstrumented threads are not ours to check).
-tsan_tests='Simulation\.|Controller\.Chunked|Neighbor|BatchCliTest|BatchReliabilityTest'
+# The tests that run threads: the thread pool and the study's task queue, the chunked
+# (parallel) controller stages, the simulation's and the obstacle scenes' thread-count
+# independence, the parallel step without allocation, and every batch test (threads; mpirun
+# is excluded: Open MPI's own uninstrumented threads are not ours to check).
+tsan_tests='ThreadPool\.|TaskQueue\.|Simulation\.|Controller\.Chunked|Neighbor|BitIdenticalAcrossThreadCounts|StepAllocation\.Parallel|BatchCliTest|BatchReliabilityTest'
 tsan() {
   cmake --preset tsan "${launcher[@]}" >/dev/null
   cmake --build --preset tsan -j "$jobs" --target regiontrack simulation_test controller_test \
-    neighbors_test batch_cli_test batch_reliability_test
+    neighbors_test thread_pool_test task_queue_test obstacle_scenes_test step_allocation_test \
+    batch_cli_test batch_reliability_test
+  local logs=$PWD/build-tsan/sanitizer-logs status=0
+  sanitizer_logs "$logs"
   # TSan needs fewer random bits of mmap than recent kernels use: run without ASLR
   local runner=()
   command -v setarch >/dev/null 2>&1 && runner=(setarch "$(uname -m)" -R)
-  TSAN_OPTIONS=halt_on_error=1 "${runner[@]}" ctest --preset tsan -j "$jobs" -R "$tsan_tests" \
-    -E Mpirun
+  TSAN_OPTIONS=halt_on_error=1:log_path=$logs/tsan:suppressions=$supp/tsan.supp \
+    "${runner[@]}" ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R "$tsan_tests" \
+    -E Mpirun || status=$?
+  check_sanitizer_logs "$logs" || status=1
+  return $status
 }
 
 fuzz() {

@@ -23,7 +23,8 @@ endforeach()
 run_step("configure the consumer" ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE} -B ${WORK_DIR}/consumer
          -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
          -DREGIONTRACK_SOURCE_DIR=${SOURCE_DIR} -DREGIONTRACK_BUILD_DIR=${BUILD_DIR}
-         -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+         -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+         "-DCMAKE_EXE_LINKER_FLAGS=${SANITIZER_LINK_FLAGS}")
 run_step("build the consumer" ${CMAKE_COMMAND} --build ${WORK_DIR}/consumer -j2)
 run_step("run the consumer" ${WORK_DIR}/consumer/consumer)
 if(NOT last_output MATCHES "consumer: ok")
@@ -34,8 +35,12 @@ run_step("run the installed binary" ${prefix}/bin/regiontrack validate
 # 4. the installed Python module (PYTHONPATH=P/lib/python3/dist-packages), when built (its code
 #    has no ';': run_step's arguments are a CMake list)
 if(PYTHON_EXECUTABLE)
+  set(sanitizer_env "")
+  if(SANITIZER_PRELOAD)  # an ASan build (see tests/python/CMakeLists.txt)
+    set(sanitizer_env LD_PRELOAD=${SANITIZER_PRELOAD} "ASAN_OPTIONS=$ENV{ASAN_OPTIONS}:detect_leaks=0")
+  endif()
   run_step("the installed Python module"
-           ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/lib/python3/dist-packages
+           ${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/lib/python3/dist-packages ${sanitizer_env}
            ${PYTHON_EXECUTABLE} -c
            "import os, regiontrack as rt
 d = rt.shipped_scenes_dir()

@@ -10,6 +10,15 @@ if(no_pytest)
   return()
 endif()
 file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
+# Under ASan (REGIONTRACK_SANITIZE) the interpreter is not instrumented, so the ASan runtime must
+# be loaded first (LD_PRELOAD) for the instrumented module to load at all; and CPython does not
+# free its own objects at exit by design, so the leak check is off in these processes (the
+# libraries the module calls are leak-checked by the C++ tests; address and UB checks stay on).
+if(REGIONTRACK_SANITIZE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(sanitizer_env "LD_PRELOAD=set:${asan_runtime};ASAN_OPTIONS=string_append::detect_leaks=0")
+endif()
 foreach(test_file ${python_tests})
   get_filename_component(name ${test_file} NAME_WE)
   add_test(NAME python.${name}
@@ -18,4 +27,7 @@ foreach(test_file ${python_tests})
   set_tests_properties(python.${name} PROPERTIES
     ENVIRONMENT "PYTHONPATH=${REGIONTRACK_PYTHON_DIR};REGIONTRACK_BINARY=$<TARGET_FILE:regiontrack>"
     TIMEOUT 900)
+  if(sanitizer_env)
+    set_property(TEST python.${name} PROPERTY ENVIRONMENT_MODIFICATION ${sanitizer_env})
+  endif()
 endforeach()
