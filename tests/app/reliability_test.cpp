@@ -136,7 +136,14 @@ TEST_F(ReliabilityTest, AVideoIsEncodedToATemporaryAndRenamedIntoPlace) {
   bool running = true;
   int status = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (temporaries().empty() && std::chrono::steady_clock::now() < deadline) {
+  // until ffmpeg has opened and written its temporary (so that the orphaned ffmpeg cannot
+  // create it again after the kill)
+  auto written = [&] {
+    const std::vector<fs::path> t = temporaries();
+    std::error_code ec;
+    return t.size() == 1 && fs::file_size(t[0], ec) > 0 && !ec;
+  };
+  while (!written() && std::chrono::steady_clock::now() < deadline) {
     if (::waitpid(pid, &status, WNOHANG) == pid) {
       running = false;
       break;
