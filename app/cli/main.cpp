@@ -289,6 +289,9 @@ std::unique_ptr<rt::FrameRecorder> MakeFrameRecorder(const CommandLine& cl,
   rt::FrameOptions options;
   options.frames_dir = cl.frames_dir;
   options.video_path = cl.video_path;
+  std::error_code same_ec;  // --frames into --out: the run's lock covers it
+  options.frames_dir_locked =
+      !cl.frames_dir.empty() && std::filesystem::equivalent(cl.frames_dir, cl.out_dir, same_ec);
   options.fps = request.fps;
   options.width = request.size.first;
   options.height = request.size.second;

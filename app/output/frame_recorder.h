@@ -20,6 +20,8 @@ namespace rt {
 
 class FrameRenderer;
 class VideoWriter;
+class DirectoryLock;
+class AtomicPath;
 struct Image;
 
 /// The world box a run's frames are fitted to: the robots' start, and the region and the
@@ -37,8 +39,9 @@ int DescribeFrame(const Simulation& sim, double time, std::span<const Vec3> posi
                   int width, int height, FrameDescription& frame);
 
 struct FrameOptions {
-  std::string frames_dir;  ///< write frame_000000.png ... here (empty: none)
-  std::string video_path;  ///< stream to ffmpeg, H.264 yuv420p (empty: none)
+  std::string frames_dir;  ///< write frame_000000.png ... here (empty: none); locked while written
+  std::string video_path;  ///< stream to ffmpeg, H.264 yuv420p (empty: none); atomic
+  bool frames_dir_locked = false;  ///< the caller already holds frames_dir's lock (it is --out)
   double fps = 30.0;
   int width = 1280, height = 720;
 };
@@ -47,14 +50,18 @@ class FrameRecorder : public RunObserver {
  public:
   /// Fits the camera to the whole run, loads the OSMesa renderer's module and creates its
   /// context, starts ffmpeg. Throws ModuleError (app/common/module_loader.h) when the module
-  /// cannot be loaded and std::runtime_error (no OSMesa, no ffmpeg, unwritable directory), all
-  /// before the run starts.
+  /// cannot be loaded, std::runtime_error (no OSMesa, no ffmpeg, unwritable directory) and
+  /// OutputLockedError when another process is writing the frames directory, all before the
+  /// run starts. Frames and the video go through the one output writer
+  /// (app/common/output_writer.h): each PNG is written atomically, the frames directory is
+  /// locked while this lives, and ffmpeg encodes the video to a unique temporary that Finish()
+  /// renames into place (a run that fails or is killed leaves no partial video under its name).
   /// Keeps a reference to `scene`, which must outlive the recorder (a temporary cannot bind).
   FrameRecorder(const Scene& scene, const FrameOptions& options);
   FrameRecorder(Scene&& scene, const FrameOptions& options) = delete;
   ~FrameRecorder() override;
   void OnStep(const Simulation& sim) override;
-  /// Closes the video (checks ffmpeg's exit status).
+  /// Closes the video (checks ffmpeg's exit status) and renames it into place.
   void Finish();
 
   int frames() const { return frames_; }
@@ -67,6 +74,9 @@ class FrameRecorder : public RunObserver {
   FrameOptions options_;
   Camera camera_;
   std::unique_ptr<FrameRenderer> renderer_;  // OSMesa, from its module (frame_renderer.h)
+  // the frames directory's lock and the video's temporary outlive the writer that uses them
+  std::unique_ptr<DirectoryLock> frames_lock_;
+  std::unique_ptr<AtomicPath> video_file_;
   std::unique_ptr<VideoWriter> video_;
   std::unique_ptr<Image> image_;
   std::vector<Vec3> previous_;      // positions at the previous step
