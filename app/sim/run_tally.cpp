@@ -3,24 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <string>
+
+#include "app/sim/figures.h"
 
 namespace rt {
 namespace {
 
-std::string Format(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
-
-double MinSafeDistance(const Scene& scene) {
-  double r = std::numeric_limits<double>::infinity();
-  for (const RobotGains& g : scene.controller.gains) r = std::min(r, g.r);
-  return r;
-}
+using sim_detail::MinSafeDistance;
+std::string Format(double value) { return sim_detail::FormatFigure(value); }
 
 /// "N of M robots outside ...", "robots physically collided ...": why a run that ended did not
 /// succeed, or nothing.

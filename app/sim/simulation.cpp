@@ -10,18 +10,29 @@
 #include <stdexcept>
 #include <thread>
 
+#include "app/sim/figures.h"
 #include "core/random.h"
 #include "core/region_metrics.h"
 
 namespace rt {
-namespace {
 
-std::string Format(double value) {
+std::string sim_detail::FormatFigure(double value) {
   std::ostringstream out;
   out.precision(6);
   out << value;
   return out.str();
 }
+
+double sim_detail::MinSafeDistance(const Scene& scene) {
+  double r = std::numeric_limits<double>::infinity();
+  for (const RobotGains& g : scene.controller.gains) r = std::min(r, g.r);
+  return r;
+}
+
+namespace {
+
+using sim_detail::MinSafeDistance;
+std::string Format(double value) { return sim_detail::FormatFigure(value); }
 
 double MaxRadius(const Scene& scene) {
   double r = 0.0;
@@ -33,12 +44,6 @@ double MaxSensingRadius(const Scene& scene) {
   double R = 0.0;
   for (const RobotGains& g : scene.controller.gains) R = std::max(R, g.R);
   return R;
-}
-
-double MinSafeDistance(const Scene& scene) {
-  double r = std::numeric_limits<double>::infinity();
-  for (const RobotGains& g : scene.controller.gains) r = std::min(r, g.r);
-  return r;
 }
 
 /// The first non-finite figure of a step's metrics or the controller's adaptive state, if any.
