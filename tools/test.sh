@@ -7,8 +7,9 @@
 #   tsan     build with TSan (preset `tsan`, build-tsan/, no render) and run the threaded and
 #            batch tests under it
 #   fuzz     tools/fuzz.sh (the scene and study loaders' libFuzzer targets, bounded time)
-# Default: release and fuzz. The sanitizer stages have not yet run to the end on the shared
-# 2-core machine (README "Reliability" has what ran and the measured slow-downs); run them with
+# Default: release and fuzz. The asan stage has run the whole suite once: nothing in our code,
+# but the two mpirun tests fail on Open MPI's own leaks at exit; tsan has not run to the end
+# (README "Reliability" has what ran and the times). Run them with
 #   REGIONTRACK_TEST_STAGES="release asan tsan fuzz" tools/test.sh
 # and make them the default once they pass. Extra arguments go to the release stage's ctest
 # (e.g. tools/test.sh -R Cli).

@@ -17,7 +17,12 @@ file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
 if(REGIONTRACK_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
                   OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(sanitizer_env "LD_PRELOAD=set:${asan_runtime};ASAN_OPTIONS=string_append::detect_leaks=0")
+  # libstdc++ too: the interpreter is C, so without it ASan's __cxa_throw interceptor finds no
+  # real function at start-up and the first C++ exception in the module aborts (CHECK failed)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                  OUTPUT_VARIABLE cxx_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(sanitizer_env
+      "LD_PRELOAD=set:${asan_runtime}:${cxx_runtime};ASAN_OPTIONS=string_append::detect_leaks=0")
 endif()
 foreach(test_file ${python_tests})
   get_filename_component(name ${test_file} NAME_WE)
