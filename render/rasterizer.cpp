@@ -723,6 +723,11 @@ struct OffscreenRenderer::Impl {
   void DrawRegion3D(const FrameDescription& frame, const Mat4& view_proj, const Vec3& light);
   void DrawObstacles2D(const FrameDescription& frame);
   void DrawObstacles3D(const FrameDescription& frame, const Mat4& view_proj, const Vec3& light);
+  /// Binds the lit-mesh program with a model transform, its normal matrix, the camera and the
+  /// light (the uniforms every lit surface shares).
+  void UseMeshProgram(const FrameDescription& frame, const Eigen::Matrix4f& model,
+                      const Eigen::Matrix3f& normal_matrix, const Mat4& view_proj,
+                      const Vec3& light);
   void DrawOverlay(const FrameDescription& frame);
   void DrawLines(const std::vector<float>& vertices, int scale);
 };
@@ -992,6 +997,23 @@ void OffscreenRenderer::Impl::DrawObstacles2D(const FrameDescription& frame) {
   DrawLines(edges, scale);
 }
 
+void OffscreenRenderer::Impl::UseMeshProgram(const FrameDescription& frame,
+                                             const Eigen::Matrix4f& model,
+                                             const Eigen::Matrix3f& normal_matrix,
+                                             const Mat4& view_proj, const Vec3& light) {
+  const Eigen::Matrix4f vp = ToFloat(view_proj);
+  const GLuint p = mesh_program;
+  gl.UseProgram(p);
+  gl.UniformMatrix4fv(Uniform(p, "u_model"), 1, GL_FALSE, model.data());
+  gl.UniformMatrix3fv(Uniform(p, "u_normal_matrix"), 1, GL_FALSE, normal_matrix.data());
+  gl.UniformMatrix4fv(Uniform(p, "u_view_proj"), 1, GL_FALSE, vp.data());
+  const Vec3& eye = frame.camera.eye;
+  gl.Uniform3f(Uniform(p, "u_eye"), static_cast<float>(eye.x()), static_cast<float>(eye.y()),
+               static_cast<float>(eye.z()));
+  gl.Uniform3f(Uniform(p, "u_light"), static_cast<float>(light.x()), static_cast<float>(light.y()),
+               static_cast<float>(light.z()));
+}
+
 void OffscreenRenderer::Impl::DrawObstacles3D(const FrameDescription& frame, const Mat4& view_proj,
                                               const Vec3& light) {
   if (frame.obstacles.empty()) return;
@@ -1005,17 +1027,8 @@ void OffscreenRenderer::Impl::DrawObstacles3D(const FrameDescription& frame, con
   Upload(gl, surfaces, obstacle_mesh);
   const Eigen::Matrix4f model = Eigen::Matrix4f::Identity();
   const Eigen::Matrix3f normal_matrix = Eigen::Matrix3f::Identity();
-  const Eigen::Matrix4f vp = ToFloat(view_proj);
   const GLuint p = mesh_program;
-  gl.UseProgram(p);
-  gl.UniformMatrix4fv(Uniform(p, "u_model"), 1, GL_FALSE, model.data());
-  gl.UniformMatrix3fv(Uniform(p, "u_normal_matrix"), 1, GL_FALSE, normal_matrix.data());
-  gl.UniformMatrix4fv(Uniform(p, "u_view_proj"), 1, GL_FALSE, vp.data());
-  const Vec3& eye = frame.camera.eye;
-  gl.Uniform3f(Uniform(p, "u_eye"), static_cast<float>(eye.x()), static_cast<float>(eye.y()),
-               static_cast<float>(eye.z()));
-  gl.Uniform3f(Uniform(p, "u_light"), static_cast<float>(light.x()), static_cast<float>(light.y()),
-               static_cast<float>(light.z()));
+  UseMeshProgram(frame, model, normal_matrix, view_proj, light);
   gl.Uniform1f(Uniform(p, "u_specular"), 0.10f);
   const Rgba& c = palette::kObstacleFill;
   gl.Uniform4f(Uniform(p, "u_colour"), c.r, c.g, c.b, 1.0f);
@@ -1056,17 +1069,8 @@ void OffscreenRenderer::Impl::DrawRegion3D(const FrameDescription& frame, const 
   model.block<3, 3>(0, 0) = frame.region_frame.A_bar.cast<float>();
   model.block<3, 1>(0, 3) = frame.region_frame.origin.cast<float>();
   const Eigen::Matrix3f normal_matrix = frame.region_frame.A.transpose().cast<float>();
-  const Eigen::Matrix4f vp = ToFloat(view_proj);
   const GLuint p = mesh_program;
-  gl.UseProgram(p);
-  gl.UniformMatrix4fv(Uniform(p, "u_model"), 1, GL_FALSE, model.data());
-  gl.UniformMatrix3fv(Uniform(p, "u_normal_matrix"), 1, GL_FALSE, normal_matrix.data());
-  gl.UniformMatrix4fv(Uniform(p, "u_view_proj"), 1, GL_FALSE, vp.data());
-  const Vec3& eye = frame.camera.eye;
-  gl.Uniform3f(Uniform(p, "u_eye"), static_cast<float>(eye.x()), static_cast<float>(eye.y()),
-               static_cast<float>(eye.z()));
-  gl.Uniform3f(Uniform(p, "u_light"), static_cast<float>(light.x()), static_cast<float>(light.y()),
-               static_cast<float>(light.z()));
+  UseMeshProgram(frame, model, normal_matrix, view_proj, light);
   gl.Uniform1f(Uniform(p, "u_specular"), 0.15f);
   const Rgba& fill = palette::kRegionFill;
 
