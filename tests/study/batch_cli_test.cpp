@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -54,6 +55,25 @@ size_t CountRows(const std::string& csv, size_t column, const std::string& value
 }
 
 std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml"; }
+
+/// The command prefix that runs a study's ranks under `mpirun -np 2`. Under AddressSanitizer the
+/// ranks (and only they: mpirun itself is not instrumented, every other process keeps its leak
+/// check) run with LeakSanitizer off, every other ASan and UBSan check on: Open MPI leaves about
+/// 116 kB allocated at exit in components it has already unloaded (the stacks end in
+/// "<unknown module>"), so no suppression by library name can match them (README "Reliability").
+/// The rest of ASAN_OPTIONS (log_path: reports still fail the stage) is kept; the last
+/// `detect_leaks` wins.
+std::string MpirunTwoRanks() {
+  std::string prefix = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " +
+                       std::string(REGIONTRACK_MPIRUN) + " -np 2 --oversubscribe";
+#if defined(__SANITIZE_ADDRESS__)
+  const char* options = std::getenv("ASAN_OPTIONS");
+  std::string rank_options = options ? std::string(options) + ":" : std::string();
+  rank_options += "detect_leaks=0";
+  prefix += " -x 'ASAN_OPTIONS=" + rank_options + "'";
+#endif
+  return prefix;
+}
 
 /// A small study on the smoke scene: every kind of parameter, per-robot ones included.
 std::string SmallStudy(int runs, double duration) {
@@ -127,9 +147,7 @@ TEST_F(BatchCliTest, MpirunGivesTheSameOutputsAsOneProcess) {
   if (mpirun.empty() || !fs::exists(mpirun)) GTEST_SKIP() << "no mpirun (or built without MPI)";
   const fs::path study = Write("study.yaml", SmallStudy(24, 1.0));
   RunStudy(study, "single", "--jobs 1");
-  const std::string env = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + mpirun +
-                          " -np 2 --oversubscribe";
-  RunStudy(study, "mpi", "--jobs 1", env);
+  RunStudy(study, "mpi", "--jobs 1", MpirunTwoRanks());
   ExpectSameOutputs("single", "mpi");
   // rank 1 did part of the work
   EXPECT_GT(CountRows(ReadFile(dir_ / "mpi" / "timing.csv"), 3, "1"), 0u)
@@ -440,9 +458,7 @@ TEST_F(BatchCliTest, ASweptStudyUnderMpirunGivesTheSameOutputs) {
   if (mpirun.empty() || !fs::exists(mpirun)) GTEST_SKIP() << "no mpirun (or built without MPI)";
   const fs::path study = Write("study.yaml", SweptStudy(4, 0.3));
   RunStudy(study, "single", "--jobs 1");
-  RunStudy(study, "mpi", "--jobs 1",
-           "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + mpirun +
-               " -np 2 --oversubscribe");
+  RunStudy(study, "mpi", "--jobs 1", MpirunTwoRanks());
   ExpectSameOutputs("single", "mpi");
   EXPECT_EQ(CountLines(dir_ / "mpi" / "runs.csv"), 1u + 2 * 4 * 3);
 }
