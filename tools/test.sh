@@ -1,18 +1,17 @@
 #!/usr/bin/env bash
 # The one test command (CI runs it: .ci/run). Stages, each timed (the times are printed at the
-# end; README "Reliability" has the CI budget):
+# end, also when a stage fails; README "Reliability -> What the test command runs" has the
+# budget and the cold times measured):
 #   release  set up (install, configure, build Release) and run the whole ctest suite
-#   asan     build with ASan + UBSan (RelWithDebInfo, preset `asan`, build-asan-ci/) and run the
-#            whole ctest suite under it (any report fails the stage)
-#   tsan     build with TSan (preset `tsan`, build-tsan/, no render) and run the threaded and
-#            batch tests under it
+#   asan     build with ASan + UBSan (preset `asan`: -O1 -g1, build-asan-ci/) and run the whole
+#            ctest suite under it, leak checking on (off only in the mpirun'ed ranks: Open MPI's
+#            own allocations at exit, tests/study/batch_cli_test.cpp); any report fails it
+#   tsan     build with TSan (preset `tsan`, build-tsan/, no render, only the test programs it
+#            runs) and run the threaded and batch tests under it
 #   fuzz     tools/fuzz.sh (the scene and study loaders' libFuzzer targets, bounded time)
-# Default: release and fuzz. The asan stage has run the whole suite once: nothing in our code,
-# but the two mpirun tests fail on Open MPI's own leaks at exit; tsan has not run to the end
-# (README "Reliability" has what ran and the times). Run them with
-#   REGIONTRACK_TEST_STAGES="release asan tsan fuzz" tools/test.sh
-# and make them the default once they pass. Extra arguments go to the release stage's ctest
-# (e.g. tools/test.sh -R Cli).
+# Default: all four, in that order. Choose with REGIONTRACK_TEST_STAGES, e.g.
+#   REGIONTRACK_TEST_STAGES="release fuzz" tools/test.sh
+# Extra arguments go to the release stage's ctest (e.g. tools/test.sh -R Cli).
 #
 # Sanitizer reports: every process the tests start (the test programs, the regiontrack binary
 # they run, the Python interpreter that imports the module) writes its reports to
@@ -22,21 +21,42 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-stages=${REGIONTRACK_TEST_STAGES:-release fuzz}
+stages=${REGIONTRACK_TEST_STAGES:-release asan tsan fuzz}
 jobs=$(nproc 2>/dev/null || echo 2)
 launcher=()
 command -v ccache >/dev/null 2>&1 &&
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 report=()
 
+current=""  # the stage running now: the EXIT trap names it when it fails
+stage_start=0
+trap 'status=$?; rm -f "$times_file"; [ -n "$current" ] && echo "test.sh: stage $current FAILED (status $status)" \
+  "after $(($(date +%s) - stage_start)) s; passed before it: ${report[*]:-none}" >&2' EXIT
+
+# children_cpu VAR: CPU seconds (user + system) of every finished child process so far into VAR
+# (bash's `times`, second line; run in this shell, not in a subshell, whose `times` are its own):
+# on a shared machine a stage's CPU time, not its wall time, says how long it takes on a machine
+# of its own
+times_file=$(mktemp)
+children_cpu() {
+  times >"$times_file"
+  printf -v "$1" '%s' "$(awk 'NR == 2 { n = 0; for (i = 1; i <= 2; ++i) { split($i, t, /[ms]/)
+                                  n += 60 * t[1] + t[2] }; printf "%d", n }' "$times_file")"
+}
+
 stage() {  # stage NAME COMMAND...: runs and times one stage; a failure stops the script
-  local name=$1 start
+  current=$1
   shift
-  start=$(date +%s)
-  echo "test.sh: stage $name"
+  stage_start=$(date +%s)
+  local cpu_start cpu_end
+  children_cpu cpu_start
+  echo "test.sh: stage $current"
   "$@"
-  report+=("$name $(($(date +%s) - start)) s")
-  echo "test.sh: stage $name passed in $(($(date +%s) - start)) s"
+  children_cpu cpu_end
+  local wall=$(($(date +%s) - stage_start)) cpu=$((cpu_end - cpu_start))
+  report+=("$current ${wall} s (CPU ${cpu} s)")
+  echo "test.sh: stage $current passed in ${wall} s wall, ${cpu} s CPU (user + system)"
+  current=""
 }
 
 release() {
