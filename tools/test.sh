@@ -6,7 +6,7 @@
 #   asan     build with ASan + UBSan (preset `asan`: -O1 -g1, build-asan-ci/) and run the whole
 #            ctest suite under it, leak checking on (off only in the mpirun'ed ranks: Open MPI's
 #            own allocations at exit, tests/study/batch_cli_test.cpp); any report fails it
-#   tsan     build with TSan (preset `tsan`, build-tsan/, no render, only the test programs it
+#   tsan     build with TSan (preset `tsan`: -O1 -g1, build-tsan/, no render, only the programs it
 #            runs) and run the threaded and batch tests under it
 #   fuzz     tools/fuzz.sh (the scene and study loaders' libFuzzer targets, bounded time)
 # Default: all four, in that order. Choose with REGIONTRACK_TEST_STAGES, e.g.
