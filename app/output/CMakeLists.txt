@@ -1,6 +1,6 @@
 # regiontrack_output: what a run leaves behind: the run directory (CSV, summary.json, resolved
 # scene), the verdict text and, when render/ is built, off-screen frames and video.
-add_library(regiontrack_output STATIC run_outputs.cpp)
+add_library(regiontrack_output STATIC run_outputs.cpp csv_text.cpp)
 target_link_libraries(regiontrack_output PUBLIC regiontrack_sim
                                          PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 if(TARGET regiontrack_render)

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "app/output/csv_text.h"
 #include "core/region_metrics.h"
 
 namespace rt {
@@ -110,43 +111,75 @@ std::unique_ptr<AtomicFile> RunRecorder::Open(const std::string& name) {
 }
 
 void RunRecorder::OnStep(const Simulation& sim) {
+  // every number is its shortest round-trip text (deterministic and exact), appended with
+  // std::to_chars to a reused buffer (app/output/csv_text.h): no formatting library per number
   const StepMetrics& m = sim.metrics();
   const long k = static_cast<long>(std::llround(m.time / scene_.dt));
   if (outline_ && (k % outline_every_ == 0 || k + 1 == scene_.steps())) {
     const Region& region = scene_.controller.region;
+    row_.clear();
     for (size_t row = 0; row < region.rows.size(); ++row)
-      for (const Vec3& p : RowOutline2d(region.rows[row], sim.controller().frame, 121))
-        outline_->Write(fmt::format("{},{},{},{}\n", m.time, row, p.x(), p.y()));
+      for (const Vec3& p : RowOutline2d(region.rows[row], sim.controller().frame, 121)) {
+        row_.Append(m.time);
+        row_.Append(',');
+        row_.Append(row);
+        row_.Append(',');
+        row_.Append(p.x());
+        row_.Append(',');
+        row_.Append(p.y());
+        row_.Append('\n');
+      }
+    outline_->Write(row_.view());
   }
   if (k % scene_.output.record_every != 0) return;
-  // shortest round-trip formatting: deterministic and exact
-  timeseries_->Write(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}", m.time, m.max_tau,
-                                 m.mean_tau, m.max_violation, m.max_row, m.n_inside,
-                                 m.n_inside_strict, m.min_sep_T, m.min_clearance_world, m.max_s,
-                                 m.max_dzeta, m.max_tau_applied, m.n_saturated));
-  if (obstacles_)
-    timeseries_->Write(
-        fmt::format(",{},{}", m.min_clearance_obstacles,
-                    m.min_clearance_obstacles_controller));  // inf: none within reach
-  timeseries_->Write("\n");
+  row_.clear();
+  for (const double value : {m.time, m.max_tau, m.mean_tau, m.max_violation, m.max_row}) {
+    row_.Append(value);
+    row_.Append(',');
+  }
+  row_.Append(m.n_inside);
+  row_.Append(',');
+  row_.Append(m.n_inside_strict);
+  for (const double value :
+       {m.min_sep_T, m.min_clearance_world, m.max_s, m.max_dzeta, m.max_tau_applied}) {
+    row_.Append(',');
+    row_.Append(value);
+  }
+  row_.Append(',');
+  row_.Append(m.n_saturated);
+  if (obstacles_) {  // inf: none within reach
+    row_.Append(',');
+    row_.Append(m.min_clearance_obstacles);
+    row_.Append(',');
+    row_.Append(m.min_clearance_obstacles_controller);
+  }
+  row_.Append('\n');
+  timeseries_->Write(row_.view());
   if (!write_robots_) return;
   const ControllerData& c = sim.controller();
   const auto& x = sim.positions();
   const auto& v = sim.velocities();
   const auto& tau = sim.applied_input();
+  const auto& tau_applied = sim.saturated_input();
   const int dim = scene_.dim;
-  buffer_.clear();
+  row_.clear();
   for (int i = 0; i < scene_.n_robots(); ++i) {
-    auto out = std::back_inserter(buffer_);
-    fmt::format_to(out, "{},{}", m.time, i);
-    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", x[i][k2]);
-    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", v[i][k2]);
-    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", tau[i][k2]);
-    for (int k2 = 0; k2 < dim; ++k2) fmt::format_to(out, ",{}", sim.saturated_input()[i][k2]);
-    fmt::format_to(out, ",{},{},{},{},{}\n", c.s[i].norm(), sim.robot_violation()[i], c.beta_hat[i],
-                   c.theta_hat[i][0], c.theta_hat[i][1]);
+    row_.Append(m.time);
+    row_.Append(',');
+    row_.Append(i);
+    for (const auto* vectors : {&x, &v, &tau, &tau_applied})
+      for (int k2 = 0; k2 < dim; ++k2) {
+        row_.Append(',');
+        row_.Append((*vectors)[i][k2]);
+      }
+    for (const double value : {c.s[i].norm(), sim.robot_violation()[i], c.beta_hat[i],
+                               c.theta_hat[i][0], c.theta_hat[i][1]}) {
+      row_.Append(',');
+      row_.Append(value);
+    }
+    row_.Append('\n');
   }
-  robots_->Write(buffer_);
+  robots_->Write(row_.view());
 }
 
 void RunRecorder::Finish(const RunSummary& summary) {

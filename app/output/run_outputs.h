@@ -13,6 +13,7 @@
 
 #include "app/common/output_writer.h"
 #include "app/common/progress_line.h"
+#include "app/output/csv_text.h"
 #include "app/sim/simulation.h"
 
 namespace rt {
@@ -43,10 +44,11 @@ class RunRecorder : public RunObserver {
   std::string run_id_;
   const Scene& scene_;
   bool write_robots_;
-  bool obstacles_ = false;  // the scene has obstacles: timeseries gets min_clearance_obstacles_controller
+  bool obstacles_ =
+      false;  // the scene has obstacles: timeseries gets min_clearance_obstacles_controller
   std::unique_ptr<AtomicFile> timeseries_, robots_, outline_;
   long outline_every_ = 1;
-  std::string buffer_;
+  CsvBuffer row_;  // the rows of one step, reused (no allocation once grown)
 };
 
 /// A run's progress line (percent, simulated time, real-time factor, ETA) on a terminal,

@@ -53,3 +53,8 @@ if(TARGET regiontrack_render)
   regiontrack_add_test(frame_recorder_test SOURCES frame_recorder_test.cpp
                        LIBS regiontrack_output regiontrack_render)
 endif()
+
+# The CSV number text and the run's CSV files against fmt's `{}`, the formatter they replaced.
+find_package(fmt CONFIG REQUIRED)  # the reference formatter
+regiontrack_add_test(csv_text_test SOURCES csv_text_test.cpp LIBS regiontrack_output fmt::fmt)
+regiontrack_add_test(run_outputs_test SOURCES run_outputs_test.cpp LIBS regiontrack_output fmt::fmt)
