@@ -17,7 +17,7 @@
 
 namespace rt {
 
-/// Longest text AppendDouble writes: `-1.2345678901234567e-308` (24 chars), with room to spare.
+/// Longest text WriteDouble writes: `-1.2345678901234567e-308` (24 chars), with room to spare.
 inline constexpr size_t kMaxDoubleChars = 32;
 
 /// Writes `value` as described above at `out` (at least kMaxDoubleChars bytes); returns the end.

@@ -123,6 +123,19 @@ TEST(CsvText, RandomBitPatterns) {
   EXPECT_EQ(c.mismatches(), 0) << "of " << c.checked();
 }
 
+TEST(CsvText, RandomBitPatternsInTheFixedRange) {
+  // every binade from 2^-14 (below 1e-4) to 2^54 (above 1e16), random significands and signs:
+  // where the text is fixed (0.000ddd, dd.ddd, ddd000) and where it switches to exponents
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<uint64_t> biased_exponent(1023 - 14, 1023 + 54);
+  Comparison c;
+  for (int k = 0; k < 2000000; ++k) {
+    const uint64_t sign_and_significand = rng() & (((uint64_t{1} << 52) - 1) | (uint64_t{1} << 63));
+    c.Check(FromBits(sign_and_significand | (biased_exponent(rng) << 52)));
+  }
+  EXPECT_EQ(c.mismatches(), 0) << "of " << c.checked();
+}
+
 TEST(CsvText, RandomValuesOfARun) {
   // positions, velocities, forces and gains: uniform in ranges, every sign
   std::mt19937_64 rng(7);
