@@ -113,6 +113,7 @@ ControllerData MakeControllerData(const ControllerModel& model) {
   data.region_potential.assign(n, 0.0);
   data.collision_potential.assign(n, 0.0);
   data.max_row.assign(n, 0.0);
+  data.region_distance.assign(n, 0.0);
   data.nearest_q.assign(n, 0.0);
   data.nearest_j.assign(n, -1);
   data.too_close.assign(n, 0);
@@ -186,9 +187,10 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
       // region force dxi and its rate H_P Tdot
       const RegionPotentialEval region =
           EvaluateRegionPotential(model.region, potential_kind, g.k_g, data.T[i],
-                                  model.region_smoothing, model.region_smoothing_width);
+                                  model.region_smoothing, model.region_smoothing_width, &fr.A);
       data.dxi[i] = region.force;
       data.max_row[i] = region.max_row;
+      data.region_distance[i] = region.world_distance;
       data.region_potential[i] = g.alpha * region.potential;
 
       // collision force drho and its rate

@@ -131,6 +131,9 @@ struct ControllerData {
   std::vector<double> region_potential;     ///< alpha_i P_G^i
   std::vector<double> collision_potential;  ///< U_R^i
   std::vector<double> max_row;              ///< max_l f_l(T_i - c_l): <= 0 inside
+  /// RegionWorldDistance(region, frame, x_i) (core/region_metrics.h), m: 0 inside; from the
+  /// region force's own row evaluations, bit for bit
+  std::vector<double> region_distance;
   NeighborList neighbors;
 
   // control input at the current step: commanded tau and applied sat(tau)

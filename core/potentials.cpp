@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/region_metrics.h"
+
 namespace rt {
 
 double LogCosh(double x) {
@@ -14,26 +16,7 @@ double LogCosh(double x) {
 
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
                                             double k_g, const Vec3& T) {
-  RegionPotentialEval out;
-  out.max_row = -std::numeric_limits<double>::infinity();
-  for (const RegionRow& row : region.rows) {
-    const double value = RowValue(row, T, region.dim);
-    out.max_row = std::max(out.max_row, value);
-    if (!(value > 0.0)) continue;  // only violated rows contribute
-    const RowEval f = EvaluateRow(row, T, region.dim);
-    if (kind == RegionPotentialKind::kLnCosh) {
-      const double th = std::tanh(f.value);
-      const double sech2 = 1.0 - th * th;
-      out.potential += k_g * LogCosh(f.value);
-      out.force += k_g * th * f.gradient;
-      out.hessian += k_g * (sech2 * f.gradient * f.gradient.transpose() + th * f.hessian);
-    } else {
-      out.potential += 0.5 * k_g * f.value * f.value;
-      out.force += k_g * f.value * f.gradient;
-      out.hessian += k_g * (f.gradient * f.gradient.transpose() + f.value * f.hessian);
-    }
-  }
-  return out;
+  return EvaluateRegionPotential(region, kind, k_g, T, RegionSmoothing::kPaper, 0.1);
 }
 
 std::string RegionSmoothingName(RegionSmoothing smoothing) {
@@ -65,15 +48,31 @@ SmoothRamp EvaluateSmoothRamp(double f, double width) {
 
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
                                             double k_g, const Vec3& T, RegionSmoothing smoothing,
-                                            double width) {
-  if (smoothing == RegionSmoothing::kPaper) return EvaluateRegionPotential(region, kind, k_g, T);
+                                            double width, const Mat3* distance_A) {
   RegionPotentialEval out;
   out.max_row = -std::numeric_limits<double>::infinity();
+  RowEval f;
   for (const RegionRow& row : region.rows) {
-    const double value = RowValue(row, T, region.dim);
-    out.max_row = std::max(out.max_row, value);
-    if (!(value > 0.0)) continue;
-    const RowEval f = EvaluateRow(row, T, region.dim);
+    // one evaluation of the row: its value, and its derivatives only when it is violated
+    const bool violated = EvaluateRowIfViolated(row, T, region.dim, f);
+    out.max_row = std::max(out.max_row, f.value);
+    if (!violated) continue;  // only violated rows contribute
+    if (distance_A)
+      out.world_distance = std::max(out.world_distance, RowWorldDistance(*distance_A, f));
+    if (smoothing == RegionSmoothing::kPaper) {
+      if (kind == RegionPotentialKind::kLnCosh) {
+        const double th = std::tanh(f.value);
+        const double sech2 = 1.0 - th * th;
+        out.potential += k_g * LogCosh(f.value);
+        out.force += k_g * th * f.gradient;
+        out.hessian += k_g * (sech2 * f.gradient * f.gradient.transpose() + th * f.hessian);
+      } else {
+        out.potential += 0.5 * k_g * f.value * f.value;
+        out.force += k_g * f.value * f.gradient;
+        out.hessian += k_g * (f.gradient * f.gradient.transpose() + f.value * f.hessian);
+      }
+      continue;
+    }
     const SmoothRamp h = EvaluateSmoothRamp(f.value, width);
     // G(h), G'(h), G''(h)
     double G = 0.0, dG = 0.0, ddG = 0.0;

@@ -39,6 +39,9 @@ struct RegionPotentialEval {
   Vec3 force = Vec3::Zero();    ///< dxi_i (paper's Delta xi_i)
   Mat3 hessian = Mat3::Zero();  ///< d dxi_i / dT
   double max_row = 0.0;         ///< max_l f_l(T - c_l): <= 0 inside
+  /// RegionWorldDistance (core/region_metrics.h) at this point, m, when the evaluation was
+  /// given the transform A; 0 inside (and when not asked for)
+  double world_distance = 0.0;
 };
 
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
@@ -62,10 +65,11 @@ struct SmoothRamp {
 SmoothRamp EvaluateSmoothRamp(double f, double width);
 
 /// As above with a selectable smoothing; kPaper is bit-identical to the overload above.
-/// `width` (units of f, > 0) is used by kCubicBlend only.
+/// `width` (units of f, > 0) is used by kCubicBlend only. With `distance_A` (A = Abar^-1 of the
+/// frame T was taken in) it also fills world_distance from the same row evaluations.
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
                                             double k_g, const Vec3& T, RegionSmoothing smoothing,
-                                            double width);
+                                            double width, const Mat3* distance_A = nullptr);
 
 /// ln cosh(x), accurate for large |x| (no overflow).
 double LogCosh(double x);

@@ -46,6 +46,11 @@ struct Region {
 
 /// f_l(T - c_l) with gradient and Hessian; z parts are zero in 2D.
 RowEval EvaluateRow(const RegionRow& row, const Vec3& T, int dim);
+/// f_l(T - c_l) into out.value and, only when f_l > 0 (the row is violated), its gradient and
+/// Hessian (zero otherwise); returns f_l > 0. The same arithmetic as RowValue and EvaluateRow
+/// (bit for bit) from one evaluation of the norm: what the potentials and the region distance
+/// use, since only violated rows enter them.
+bool EvaluateRowIfViolated(const RegionRow& row, const Vec3& T, int dim, RowEval& out);
 /// f_l(T - c_l) only (cheaper; used for inside tests and rendering).
 double RowValue(const RegionRow& row, const Vec3& T, int dim);
 /// max_l f_l(T - c_l): <= 0 inside.

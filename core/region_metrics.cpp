@@ -9,13 +9,10 @@ namespace rt {
 double RegionWorldDistance(const Region& region, const RegionFrame& frame, const Vec3& x) {
   const Vec3 T = frame.A * (x - frame.origin);
   double distance = 0.0;
-  for (const RegionRow& row : region.rows) {
-    if (!(RowValue(row, T, region.dim) > 0.0)) continue;
-    const RowEval f = EvaluateRow(row, T, region.dim);
-    const double slope = (frame.A.transpose() * f.gradient).norm();
-    distance =
-        std::max(distance, slope > 0.0 ? f.value / slope : std::numeric_limits<double>::infinity());
-  }
+  RowEval f;
+  for (const RegionRow& row : region.rows)
+    if (EvaluateRowIfViolated(row, T, region.dim, f))
+      distance = std::max(distance, RowWorldDistance(frame.A, f));
   return distance;
 }
 

@@ -559,9 +559,8 @@ void Simulation::UpdateMetrics() {
       tau_norm_[i] = tau_applied_[i].norm();
       tau_saturated_norm_[i] = tau_saturated_[i].norm();
       tau_jump_[i] = has_previous_input_ ? (tau_applied_[i] - tau_previous_[i]).norm() : 0.0;
-      violation_[i] = ctrl_.max_row[i] > 0.0
-                          ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
-                          : 0.0;
+      // RegionWorldDistance(region, frame, x_i), which the controller took from its own rows
+      violation_[i] = ctrl_.max_row[i] > 0.0 ? ctrl_.region_distance[i] : 0.0;
       adaptation_ratio_[i] = scene_.controller.gains[i].k_theta *
                              Regressor(scene_.controller, ctrl_, i).squaredNorm() * dt * dt /
                              scene_.robots[i].mass;
