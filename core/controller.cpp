@@ -34,9 +34,7 @@ SaturationMode ParseSaturationMode(const std::string& name) {
 }
 
 Vec3 SaturateInput(const Vec3& tau, double max_force) {
-  const double norm = tau.norm();
-  if (!(norm > max_force)) return tau;
-  return (max_force / norm) * tau;
+  return SaturateInput(tau, max_force, tau.norm());
 }
 
 void ValidateControllerModel(const ControllerModel& model) {
@@ -108,6 +106,7 @@ ControllerData MakeControllerData(const ControllerModel& model) {
        {&data.dx, &data.T, &data.T_dot, &data.dxi, &data.drho, &data.dzeta, &data.dzeta_dot,
         &data.xdot_r, &data.xddot_r, &data.s, &data.v_robust, &data.tau, &data.tau_applied})
     v->assign(n, Vec3::Zero());
+  data.s_norm.assign(n, 0.0);
   data.saturated.assign(n, 0);
   data.adaptation_frozen.assign(n, 0);
   data.region_potential.assign(n, 0.0);
@@ -213,12 +212,11 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
           too_close = 1;
           continue;
         }
-        const double phi = CollisionPhi(cg, q);
-        const double phi_prime = CollisionPhiDerivative(cg, q);
+        const CollisionTerms c = EvaluateCollisionTerms(cg, q);
         const Vec3 du = data.T_dot[i] - data.T_dot[j];
-        drho += phi * u;
-        drho_dot += phi * du + (2.0 * phi_prime * u.dot(du)) * u;  // Hess_u U (Tdot_i - Tdot_j)
-        collision += CollisionPotential(cg, q);
+        drho += c.phi * u;
+        drho_dot += c.phi * du + (2.0 * c.phi_prime * u.dot(du)) * u;  // Hess_u U (Tdot_i - Tdot_j)
+        collision += c.potential;
       }
       data.drho[i] = drho;
       data.collision_potential[i] = collision;
@@ -237,6 +235,7 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
       data.xddot_r[i] =
           fr.origin_ddot - B_dot * data.dx[i] - B * rel_v + C * dzeta - A_inv * dzeta_dot;
       data.s[i] = v[i] - data.xdot_r[i];
+      data.s_norm[i] = data.s[i].norm();
     }
   });
 
@@ -257,23 +256,14 @@ void ComputeTrackingTerms(const ControllerModel& model, double t, std::span<cons
   if (has_obstacles) data.obstacles.Reduce();
 }
 
-Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,
-                                      int i) {
-  Eigen::Matrix<double, 3, 2> Y;
-  Y.col(0) = data.xddot_r[i];
-  Y(2, 0) += model.gravity;
-  Y.col(1) = data.xdot_r[i];
-  return Y;
-}
-
 namespace {
 
 /// tau_i = -k_s s - A^T dzeta + Y theta_hat + v_robust for the given estimates; the robust
 /// term is written to `v_robust`.
-Vec3 ControlLaw(const RobotGains& g, const Mat3& A_T, const Vec3& s, const Vec3& dzeta,
-                const Eigen::Matrix<double, 3, 2>& Y, const Vec2& theta_hat, double beta_hat,
-                double delta, Vec3& v_robust) {
-  const double denominator = beta_hat * s.norm() + delta;
+Vec3 ControlLaw(const RobotGains& g, const Mat3& A_T, const Vec3& s, double s_norm,
+                const Vec3& dzeta, const Eigen::Matrix<double, 3, 2>& Y, const Vec2& theta_hat,
+                double beta_hat, double delta, Vec3& v_robust) {
+  const double denominator = beta_hat * s_norm + delta;
   v_robust = denominator > 0.0 ? Vec3(-(beta_hat * beta_hat / denominator) * s) : Vec3::Zero();
   return -g.k_s * s - A_T * dzeta + Y * theta_hat + v_robust;
 }
@@ -286,17 +276,24 @@ void IntegrateAdaptiveLaws(const ControllerModel& model, double dt, ControllerDa
   const bool freeze = model.saturation == SaturationMode::kFreezeAdaptation;
   const Mat3 A_T = data.frame.A.transpose();
   parallel(n, [&](int begin, int end) {
+    // exp(-k_delta dt) once per distinct k_delta (the robots usually share one)
+    double decay_exponent = std::numeric_limits<double>::quiet_NaN(), decay = 1.0;
     for (int i = begin; i < end; ++i) {
       const RobotGains& g = model.gains[i];
       const Eigen::Matrix<double, 3, 2> Y = Regressor(model, data, i);
-      data.delta[i] *= std::exp(-g.k_delta * dt);
+      const double exponent = -g.k_delta * dt;
+      if (!(exponent == decay_exponent)) {
+        decay_exponent = exponent;
+        decay = std::exp(exponent);
+      }
+      data.delta[i] *= decay;
       const Vec2 theta_next = data.theta_hat[i] - dt * g.k_theta * (Y.transpose() * data.s[i]);
-      const double beta_next = data.beta_hat[i] + dt * g.k_beta * data.s[i].norm();
+      const double beta_next = data.beta_hat[i] + dt * g.k_beta * data.s_norm[i];
       if (freeze) {
         // conditional integration: skip the step if the input it yields exceeds the limit
         Vec3 v_robust;
-        const Vec3 tau = ControlLaw(g, A_T, data.s[i], data.dzeta[i], Y, theta_next, beta_next,
-                                    data.delta[i], v_robust);
+        const Vec3 tau = ControlLaw(g, A_T, data.s[i], data.s_norm[i], data.dzeta[i], Y, theta_next,
+                                    beta_next, data.delta[i], v_robust);
         data.adaptation_frozen[i] = tau.norm() > g.max_force ? 1 : 0;
         if (data.adaptation_frozen[i]) continue;
       }
@@ -314,10 +311,11 @@ void ComputeControlInput(const ControllerModel& model, ControllerData& data,
     for (int i = begin; i < end; ++i) {
       const RobotGains& g = model.gains[i];
       data.tau[i] =
-          ControlLaw(g, A_T, data.s[i], data.dzeta[i], Regressor(model, data, i), data.theta_hat[i],
-                     data.beta_hat[i], data.delta[i], data.v_robust[i]);
-      data.tau_applied[i] = SaturateInput(data.tau[i], g.max_force);
-      data.saturated[i] = data.tau[i].norm() > g.max_force ? 1 : 0;
+          ControlLaw(g, A_T, data.s[i], data.s_norm[i], data.dzeta[i], Regressor(model, data, i),
+                     data.theta_hat[i], data.beta_hat[i], data.delta[i], data.v_robust[i]);
+      const double tau_norm = data.tau[i].norm();
+      data.tau_applied[i] = SaturateInput(data.tau[i], g.max_force, tau_norm);
+      data.saturated[i] = tau_norm > g.max_force ? 1 : 0;
     }
   });
 }

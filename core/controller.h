@@ -80,6 +80,11 @@ SaturationMode ParseSaturationMode(const std::string& name);
 
 /// sat(tau) = tau min(1, max_force / |tau|) (N); tau itself, bit for bit, when |tau| <= max_force.
 Vec3 SaturateInput(const Vec3& tau, double max_force);
+/// The same with |tau| already known (tau_norm = tau.norm()), bit for bit.
+inline Vec3 SaturateInput(const Vec3& tau, double max_force, double tau_norm) {
+  if (!(tau_norm > max_force)) return tau;
+  return (max_force / tau_norm) * tau;
+}
 
 /// Gains and initial estimates of one robot's controller.
 struct RobotGains {
@@ -128,6 +133,7 @@ struct ControllerData {
   // tracking terms at the current step
   RegionFrame frame;
   std::vector<Vec3> dx, T, T_dot, dxi, drho, dzeta, dzeta_dot, xdot_r, xddot_r, s;
+  std::vector<double> s_norm;  ///< |s_i| (m/s), shared by the adaptive laws, input and metrics
   std::vector<double> region_potential;     ///< alpha_i P_G^i
   std::vector<double> collision_potential;  ///< U_R^i
   std::vector<double> max_row;              ///< max_l f_l(T_i - c_l): <= 0 inside
@@ -174,8 +180,14 @@ void ComputeControlInput(const ControllerModel& model, ControllerData& data,
                          const ParallelFor& parallel = SerialFor);
 
 /// Regressor Y_i = [xddot_r + g e_z, xdot_r] (n x 2) from the stage-1 terms.
-Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model, const ControllerData& data,
-                                      int i);
+inline Eigen::Matrix<double, 3, 2> Regressor(const ControllerModel& model,
+                                             const ControllerData& data, int i) {
+  Eigen::Matrix<double, 3, 2> Y;
+  Y.col(0) = data.xddot_r[i];
+  Y(2, 0) += model.gravity;
+  Y.col(1) = data.xdot_r[i];
+  return Y;
+}
 
 /// The Lyapunov function of docs/controller.md ("8. Lyapunov function") for known true
 /// parameters (mass, damping, disturbance bound per robot): sum_i 1/2 M s^2 + alpha P_G

@@ -138,19 +138,52 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
 
 void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, int dim,
                                   NeighborList& out) {
-  // every pair i < j once, with the grid's distance test: d2 summed over k in order of
-  // (p_j - p_i)^2, whose value does not depend on the pair's order (negation is exact)
+  // the pairs within the radius with the grid's distance test: d2 summed over k in order of
+  // (p_j - p_i)^2, whose value does not depend on the pair's order (negation is exact).
+  // Sweep along x: with the points sorted by x, a point is checked against the following ones
+  // until (x_t - x_s)^2 > radius^2; every later point has a gap at least as large (rounding is
+  // monotone) and d2 >= its dx^2 (the other terms are >= 0), so no pair within the radius is
+  // skipped. Points with a NaN x have no neighbours (their d2 is NaN) and are left out.
   const int n = static_cast<int>(points.size());
   if (pairs_.capacity() < static_cast<size_t>(n) * (n - 1) / 2)
     pairs_.reserve(static_cast<size_t>(n) * (n - 1) / 2);  // once: no allocation later
   pairs_.clear();
   counts_.assign(n, 0);
+
+  // the order of the last call, insertion-sorted by (x, index): O(n) when the points moved
+  // little; the result is the one sorted order whatever the start
+  if (sweep_order_.size() != static_cast<size_t>(n)) {
+    sweep_order_.resize(n);
+    for (int i = 0; i < n; ++i) sweep_order_[i] = i;
+  }
+  int* order = sweep_order_.data();
+  auto before = [&](int a, int b) {
+    const double xa = points[a][0], xb = points[b][0];
+    return xa < xb || (xa == xb && a < b);
+  };
+  int valid = 0;  // points with a NaN x go to the end, in index order
+  for (int k = 0; k < n; ++k)
+    if (!std::isnan(points[order[k]][0])) order[valid++] = order[k];
+  for (int i = 0, k = valid; i < n; ++i)
+    if (std::isnan(points[i][0])) order[k++] = i;
+  for (int k = 1; k < valid; ++k) {
+    const int moving = order[k];
+    int m = k;
+    for (; m > 0 && before(moving, order[m - 1]); --m) order[m] = order[m - 1];
+    order[m] = moving;
+  }
+
   // 0.0 + a == a for a >= 0, so dx^2 + dy^2 [+ dz^2] is the grid's sum bit for bit
-  auto scan = [&](auto squared_distance) {
-    for (int i = 0; i < n; ++i) {
-      const Vec3& p = points[i];
-      for (int j = i + 1; j < n; ++j) {
-        if (squared_distance(points[j], p) <= radius2) {
+  auto sweep = [&](auto squared_distance) {
+    for (int s = 0; s < valid; ++s) {
+      const int a = order[s];
+      const double xa = points[a][0];
+      for (int t = s + 1; t < valid; ++t) {
+        const int b = order[t];
+        const double gap = points[b][0] - xa;
+        if (gap * gap > radius2) break;
+        const int i = std::min(a, b), j = std::max(a, b);
+        if (squared_distance(points[j], points[i]) <= radius2) {
           pairs_.emplace_back(i, j);
           ++counts_[i];
           ++counts_[j];
@@ -159,12 +192,12 @@ void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, 
     }
   };
   if (dim == 2) {
-    scan([](const Vec3& a, const Vec3& b) {
+    sweep([](const Vec3& a, const Vec3& b) {
       const double dx = a[0] - b[0], dy = a[1] - b[1];
       return dx * dx + dy * dy;
     });
   } else {
-    scan([dim](const Vec3& a, const Vec3& b) {
+    sweep([dim](const Vec3& a, const Vec3& b) {
       double d2 = 0.0;
       for (int k = 0; k < dim; ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
       return d2;
@@ -172,12 +205,21 @@ void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, 
   }
   for (int i = 0; i < n; ++i) out.offsets[i + 1] = out.offsets[i] + counts_[i];
   out.indices.resize(out.offsets[n]);
-  // in (i, j) order each row is filled ascending: row m gets its i < m (pairs (i, m), i
-  // ascending) before its j > m (pairs (m, j), j ascending)
   std::copy(out.offsets.begin(), out.offsets.end() - 1, counts_.begin());  // next free entry
   for (const auto& [i, j] : pairs_) {
     out.indices[counts_[i]++] = j;
     out.indices[counts_[j]++] = i;
+  }
+  // each row ascending (the sweep finds the pairs in x order; rows are short)
+  for (int i = 0; i < n; ++i) {
+    int* row = out.indices.data() + out.offsets[i];
+    const int size = out.offsets[i + 1] - out.offsets[i];
+    for (int k = 1; k < size; ++k) {
+      const int moving = row[k];
+      int m = k;
+      for (; m > 0 && moving < row[m - 1]; --m) row[m] = row[m - 1];
+      row[m] = moving;
+    }
   }
 }
 

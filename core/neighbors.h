@@ -44,8 +44,10 @@ class NeighborGrid {
 
   /// Fills `out` for `points` (only the first `dim` components are used). radius > 0.
   /// `parallel` may scan chunks of points on several threads; the lists are the same.
-  /// Up to brute_force_max_points() points every pair is checked instead (serially): the same
-  /// distance test on the same arithmetic, so the same lists, without the grid's set-up.
+  /// Up to brute_force_max_points() points the pairs are checked directly instead (serially): a
+  /// sweep along x (the points sorted by x, each checked against the next ones until their x
+  /// gap alone exceeds the radius), the same distance test on the same arithmetic, so the same
+  /// lists, without the grid's set-up.
   void Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
             const ParallelFor& parallel = SerialFor);
 
@@ -60,6 +62,7 @@ class NeighborGrid {
   void FindBruteForce(std::span<const Vec3> points, double radius2, int dim, NeighborList& out);
   int brute_force_max_points_ = kBruteForceMaxPoints;
   std::vector<std::pair<int, int>> pairs_;  // brute force: the pairs i < j within the radius
+  std::vector<int> sweep_order_;  // brute force: the points by x (kept: nearly sorted next call)
   struct Slot {
     uint64_t key = 0;
     int begin = -1;  ///< first entry of the cell in sorted_, -1 when empty

@@ -107,35 +107,19 @@ CollisionPotentialKind ParseCollisionPotential(const std::string& name) {
 }
 
 double CollisionPotential(const CollisionGains& g, double q) {
-  const double R2 = g.R * g.R, r2 = g.r * g.r;
-  if (q >= R2) return 0.0;
-  if (q <= r2) return std::numeric_limits<double>::infinity();
-  if (g.kind == CollisionPotentialKind::kSmooth) {
-    const double w = R2 - q, d = q - r2;
-    return g.k_p * w * w * w / ((R2 - r2) * d * d);
-  }
-  const double w = (q - R2) / (q - r2);
-  return g.k_p * w * w;
+  if (q >= g.R * g.R) return 0.0;
+  if (q <= g.r * g.r) return std::numeric_limits<double>::infinity();
+  return EvaluateCollisionTerms(g, q).potential;
 }
 
 double CollisionPhi(const CollisionGains& g, double q) {
-  const double R2 = g.R * g.R, r2 = g.r * g.r;
-  if (q >= R2 || q <= r2) return 0.0;
-  const double d = q - r2;
-  if (g.kind == CollisionPotentialKind::kSmooth) {
-    const double w = R2 - q;
-    return -2.0 * g.k_p * w * w * (3.0 * d + 2.0 * w) / ((R2 - r2) * d * d * d);
-  }
-  return 4.0 * g.k_p * (R2 - r2) * (q - R2) / (d * d * d);
+  if (q >= g.R * g.R || q <= g.r * g.r) return 0.0;
+  return EvaluateCollisionTerms(g, q).phi;
 }
 
 double CollisionPhiDerivative(const CollisionGains& g, double q) {
-  const double R2 = g.R * g.R, r2 = g.r * g.r;
-  if (q >= R2 || q <= r2) return 0.0;
-  const double d = q - r2;
-  if (g.kind == CollisionPotentialKind::kSmooth)
-    return 12.0 * g.k_p * (R2 - r2) * (R2 - q) / (d * d * d * d);
-  return 4.0 * g.k_p * (R2 - r2) * (3.0 * R2 - 2.0 * q - r2) / (d * d * d * d);
+  if (q >= g.R * g.R || q <= g.r * g.r) return 0.0;
+  return EvaluateCollisionTerms(g, q).phi_prime;
 }
 
 }  // namespace rt

@@ -92,6 +92,32 @@ struct CollisionGains {
   CollisionPotentialKind kind = CollisionPotentialKind::kPaper;
 };
 
+/// U, phi and phi' of one pair inside the domain r^2 < q < R^2, in one evaluation: the
+/// arithmetic of the three functions below, which use it (so the controller's per-pair loop
+/// computes R^2, r^2 and q - r^2 once).
+struct CollisionTerms {
+  double potential = 0.0;  ///< U_ij(q)
+  double phi = 0.0;        ///< phi(q) = 2 dU/dq
+  double phi_prime = 0.0;  ///< phi'(q)
+};
+inline CollisionTerms EvaluateCollisionTerms(const CollisionGains& g, double q) {
+  const double R2 = g.R * g.R, r2 = g.r * g.r;
+  const double d = q - r2;
+  CollisionTerms out;
+  if (g.kind == CollisionPotentialKind::kSmooth) {
+    const double w = R2 - q;
+    out.potential = g.k_p * w * w * w / ((R2 - r2) * d * d);
+    out.phi = -2.0 * g.k_p * w * w * (3.0 * d + 2.0 * w) / ((R2 - r2) * d * d * d);
+    out.phi_prime = 12.0 * g.k_p * (R2 - r2) * (R2 - q) / (d * d * d * d);
+    return out;
+  }
+  const double w = (q - R2) / (q - r2);
+  out.potential = g.k_p * w * w;
+  out.phi = 4.0 * g.k_p * (R2 - r2) * (q - R2) / (d * d * d);
+  out.phi_prime = 4.0 * g.k_p * (R2 - r2) * (3.0 * R2 - 2.0 * q - r2) / (d * d * d * d);
+  return out;
+}
+
 /// U_ij(q); zero for q >= R^2; +infinity for q <= r^2 (outside the domain).
 double CollisionPotential(const CollisionGains& gains, double q);
 /// phi(q) = 2 dU/dq on (r^2, R^2), else 0. Paper: 4 k_p (R^2 - r^2)(q - R^2)/(q - r^2)^3;

@@ -396,9 +396,12 @@ void Simulation::ApplyForces(double t) {
     for (int i = begin; i < end; ++i) {
       if (!given) tau_d_[i] = disturbance_[i].Eval(t);
       // the plant receives sat(tau) (tau itself when the robot has no max_force)
+      // |tau| once: for sat(tau), the saturation flag and the metrics' max_tau / mean_tau
       const double max_force = scene_.controller.gains[i].max_force;
-      tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force);
-      saturated_[i] = tau_applied_[i].norm() > max_force ? 1 : 0;
+      const double tau_norm = tau_applied_[i].norm();
+      tau_norm_[i] = tau_norm;
+      tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force, tau_norm);
+      saturated_[i] = tau_norm > max_force ? 1 : 0;
       force_[i] = tau_saturated_[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
     }
   });
@@ -556,8 +559,8 @@ void Simulation::UpdateMetrics() {
   parallel_(n, [&](int begin, int end) {
     const double dt = scene_.dt;
     for (int i = begin; i < end; ++i) {
-      tau_norm_[i] = tau_applied_[i].norm();
-      tau_saturated_norm_[i] = tau_saturated_[i].norm();
+      // tau_norm_ is filled by ApplyForces; sat(tau) is tau itself (bit for bit) unless saturated
+      tau_saturated_norm_[i] = saturated_[i] ? tau_saturated_[i].norm() : tau_norm_[i];
       tau_jump_[i] = has_previous_input_ ? (tau_applied_[i] - tau_previous_[i]).norm() : 0.0;
       // RegionWorldDistance(region, frame, x_i), which the controller took from its own rows
       violation_[i] = ctrl_.max_row[i] > 0.0 ? ctrl_.region_distance[i] : 0.0;
@@ -577,7 +580,7 @@ void Simulation::UpdateMetrics() {
     m.max_violation = std::max(m.max_violation, violation_[i]);
     m.n_inside += violation_[i] <= scene_.inside_tolerance;
     m.n_inside_strict += ctrl_.max_row[i] <= 0.0;
-    m.max_s = std::max(m.max_s, ctrl_.s[i].norm());
+    m.max_s = std::max(m.max_s, ctrl_.s_norm[i]);
     m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
     m.adaptation_step_ratio = std::max(m.adaptation_step_ratio, adaptation_ratio_[i]);
     m.max_tau_applied = std::max(m.max_tau_applied, tau_saturated_norm_[i]);
