@@ -173,35 +173,39 @@ void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, 
     order[m] = moving;
   }
 
-  // 0.0 + a == a for a >= 0, so dx^2 + dy^2 [+ dz^2] is the grid's sum bit for bit
-  auto sweep = [&](auto squared_distance) {
-    for (int s = 0; s < valid; ++s) {
-      const int a = order[s];
-      const double xa = points[a][0];
-      for (int t = s + 1; t < valid; ++t) {
-        const int b = order[t];
-        const double gap = points[b][0] - xa;
-        if (gap * gap > radius2) break;
+  // the coordinates in sweep order, contiguous; d2 from them is the grid's sum bit for bit:
+  // (p_j - p_i)_k^2 = (p_b - p_a)_k^2 (negation is exact), and 0.0 + a == a for a >= 0
+  sweep_x_.resize(valid);
+  sweep_y_.resize(valid);
+  sweep_z_.resize(dim == 3 ? valid : 0);
+  for (int k = 0; k < valid; ++k) {
+    sweep_x_[k] = points[order[k]][0];
+    sweep_y_[k] = points[order[k]][1];
+    if (dim == 3) sweep_z_[k] = points[order[k]][2];
+  }
+  const double* xs = sweep_x_.data();
+  const double* ys = sweep_y_.data();
+  const double* zs = sweep_z_.data();
+  for (int s = 0; s < valid; ++s) {
+    const double xa = xs[s], ya = ys[s];
+    for (int t = s + 1; t < valid; ++t) {
+      const double gap = xs[t] - xa;
+      const double gap2 = gap * gap;
+      if (gap2 > radius2) break;
+      const double dy = ys[t] - ya;
+      double d2 = gap2 + dy * dy;
+      if (dim == 3) {
+        const double dz = zs[t] - zs[s];
+        d2 += dz * dz;
+      }
+      if (d2 <= radius2) {
+        const int a = order[s], b = order[t];
         const int i = std::min(a, b), j = std::max(a, b);
-        if (squared_distance(points[j], points[i]) <= radius2) {
-          pairs_.emplace_back(i, j);
-          ++counts_[i];
-          ++counts_[j];
-        }
+        pairs_.emplace_back(i, j);
+        ++counts_[i];
+        ++counts_[j];
       }
     }
-  };
-  if (dim == 2) {
-    sweep([](const Vec3& a, const Vec3& b) {
-      const double dx = a[0] - b[0], dy = a[1] - b[1];
-      return dx * dx + dy * dy;
-    });
-  } else {
-    sweep([dim](const Vec3& a, const Vec3& b) {
-      double d2 = 0.0;
-      for (int k = 0; k < dim; ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
-      return d2;
-    });
   }
   for (int i = 0; i < n; ++i) out.offsets[i + 1] = out.offsets[i] + counts_[i];
   out.indices.resize(out.offsets[n]);

@@ -63,6 +63,7 @@ class NeighborGrid {
   int brute_force_max_points_ = kBruteForceMaxPoints;
   std::vector<std::pair<int, int>> pairs_;  // brute force: the pairs i < j within the radius
   std::vector<int> sweep_order_;  // brute force: the points by x (kept: nearly sorted next call)
+  std::vector<double> sweep_x_, sweep_y_, sweep_z_;  // their coordinates in that order
   struct Slot {
     uint64_t key = 0;
     int begin = -1;  ///< first entry of the cell in sorted_, -1 when empty

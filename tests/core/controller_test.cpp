@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "core/disturbance.h"
+#include "core/region_metrics.h"
 #include "tests/core/test_util.h"
 
 namespace rt {
@@ -268,6 +269,35 @@ TEST(Controller, ChunkedStagesAreBitIdenticalToSerial) {
       EXPECT_EQ(serial.theta_hat[i], chunked.theta_hat[i]) << i;
       EXPECT_EQ(serial.beta_hat[i], chunked.beta_hat[i]) << i;
     }
+  }
+}
+
+TEST(Controller, SharedFiguresAreTheOnesTheyReplace) {
+  // what stage 1 computes once for the later stages and the metrics: the world distance to the
+  // region (RegionWorldDistance) and |s|; and delta's decay with robots of different k_delta
+  SplitMix64 rng(5);
+  for (const int dim : {2, 3}) {
+    ControllerModel model = MakeModel(dim, ControllerKind::kProposed, 6, Vec3(1.5, 1.2, 1.1));
+    for (int i = 0; i < 6; ++i) model.gains[i].k_delta = i % 3 == 0 ? 0.3 : 0.1;
+    const Trajectory traj = MakeTrajectory(model, 0.7, rng);
+    const std::vector<Vec3> x = traj.X(0.7), v = traj.V(0.7);
+    ControllerData d = MakeControllerData(model);
+    ComputeTrackingTerms(model, 0.7, x, v, d);
+    int outside = 0;
+    for (int i = 0; i < 6; ++i) {
+      const double distance = RegionWorldDistance(model.region, d.frame, x[i]);
+      EXPECT_EQ(d.region_distance[i], distance) << i;
+      EXPECT_EQ(d.region_distance[i] > 0.0, d.max_row[i] > 0.0) << i;
+      outside += distance > 0.0;
+      EXPECT_EQ(d.s_norm[i], d.s[i].norm()) << i;
+    }
+    EXPECT_GT(outside, 0);
+    EXPECT_LT(outside, 6);
+    const double dt = 1e-3;
+    const ControllerData before = d;
+    IntegrateAdaptiveLaws(model, dt, d);
+    for (int i = 0; i < 6; ++i)
+      EXPECT_EQ(d.delta[i], before.delta[i] * std::exp(-model.gains[i].k_delta * dt)) << i;
   }
 }
 
@@ -919,6 +949,8 @@ TEST(Saturation, SaturateInput) {
   EXPECT_NEAR(clipped.norm(), 2.0, 1e-15);
   EXPECT_LT((clipped - 0.4 * tau).norm(), 1e-15);  // same direction
   EXPECT_EQ(SaturateInput(Vec3::Zero(), 1.0), Vec3::Zero());
+  for (const double limit : {1.0, 2.0, 5.0, 7.0})  // with |tau| given: the same, bit for bit
+    EXPECT_EQ(SaturateInput(tau, limit, tau.norm()), SaturateInput(tau, limit));
   for (const SaturationMode mode : {SaturationMode::kNone, SaturationMode::kFreezeAdaptation})
     EXPECT_EQ(ParseSaturationMode(SaturationModeName(mode)), mode);
   EXPECT_THROW(ParseSaturationMode("freeze"), std::invalid_argument);

@@ -270,5 +270,25 @@ TEST(NeighborGrid, ReusedGridShrinksAndGrows) {
   }
 }
 
+TEST(NeighborGrid, SweepFollowsMovingPointsAcrossCalls) {
+  // the small-set path keeps its x order between calls: points that move (and overtake each
+  // other), share an x, turn NaN, and a set that grows and shrinks, all with one grid
+  SplitMix64 rng(31);
+  for (const int dim : {2, 3}) {
+    NeighborGrid grid;
+    std::vector<Vec3> points = RandomPoints(rng, 40, Vec3::Zero(), 4.0, dim);
+    for (int call = 0; call < 80; ++call) {
+      SCOPED_TRACE(::testing::Message() << "dim " << dim << " call " << call);
+      for (Vec3& p : points) p += testing::RandomVec(rng, -0.3, 0.3, dim);
+      if (call % 7 == 0) points[3][0] = points[5][0] = points[9][0];  // a column of equal x
+      if (call % 11 == 0) points[12][0] = std::nan("");
+      if (call % 11 == 1 && std::isnan(points[12][0])) points[12][0] = 1.0;
+      if (call % 13 == 0) points.push_back(testing::RandomVec(rng, 0.0, 4.0, dim));
+      if (call % 17 == 0) points.pop_back();
+      ExpectMatchesBruteForce(grid, points, 0.6, dim);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rt

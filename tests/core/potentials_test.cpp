@@ -8,13 +8,17 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/region_metrics.h"
+#include "core/region_motion.h"
 #include "tests/core/test_util.h"
 
 namespace rt {
@@ -221,6 +225,69 @@ double U_of_u(const CollisionGains& g, const Vec3& u) {
 }
 Vec3 Grad_of_u(const CollisionGains& g, const Vec3& u) {
   return CollisionPhi(g, u.squaredNorm()) * u;
+}
+
+TEST(RegionPotential, WorldDistanceIsRegionWorldDistanceBitForBit) {
+  // the distance the controller takes from its own row evaluations against the metric's
+  // function, in a rotated, stretched and sheared frame, for both kinds and both smoothings
+  SplitMix64 rng(77);
+  for (const NamedRegion& nr : Regions()) {
+    SCOPED_TRACE(nr.name);
+    const int dim = nr.region.dim;
+    RegionMotion motion;
+    motion.dim = dim;
+    motion.rotation_angle = TimeFunction::Ramp(0.3, 0.2);
+    if (dim == 3) motion.rotation_axis = Vec3(1.0, 2.0, 2.0) / 3.0;
+    motion.scale = {TimeFunction::Constant(1.4), TimeFunction::Constant(0.7),
+                    TimeFunction::Constant(1.1)};
+    motion.shear[0] = TimeFunction::Constant(0.25);
+    motion.origin[0] = TimeFunction::Ramp(0.5, 0.1);
+    const RegionFrame frame = EvaluateMotion(motion, 1.3);
+    int outside = 0;
+    for (int k = 0; k < 300; ++k) {
+      const Vec3 x = RandomVec(rng, -5.0, 5.0, dim);
+      const Vec3 dx = x - frame.origin;
+      const Vec3 T = frame.A * dx;
+      const double want = RegionWorldDistance(nr.region, frame, x);
+      outside += want > 0.0;
+      for (const RegionPotentialKind kind :
+           {RegionPotentialKind::kLnCosh, RegionPotentialKind::kQuadratic})
+        for (const RegionSmoothing smoothing :
+             {RegionSmoothing::kPaper, RegionSmoothing::kCubicBlend}) {
+          const RegionPotentialEval e =
+              EvaluateRegionPotential(nr.region, kind, 2.0, T, smoothing, 0.1, &frame.A);
+          EXPECT_EQ(std::bit_cast<uint64_t>(e.world_distance), std::bit_cast<uint64_t>(want));
+          // without the transform the rest is the same, and no distance
+          const RegionPotentialEval plain =
+              EvaluateRegionPotential(nr.region, kind, 2.0, T, smoothing, 0.1);
+          EXPECT_EQ(plain.world_distance, 0.0);
+          EXPECT_EQ(plain.potential, e.potential);
+          EXPECT_EQ(plain.force, e.force);
+          EXPECT_EQ(plain.hessian, e.hessian);
+          EXPECT_EQ(plain.max_row, e.max_row);
+        }
+    }
+    EXPECT_GT(outside, 20);
+  }
+}
+
+TEST(CollisionPotential, OneEvaluationGivesTheThreeFunctions) {
+  // EvaluateCollisionTerms (the controller's per-pair call) against U, phi and phi', and phi
+  // against central differences of U (phi = 2 dU/dq), for both kinds across (r^2, R^2)
+  for (const CollisionPotentialKind kind :
+       {CollisionPotentialKind::kPaper, CollisionPotentialKind::kSmooth}) {
+    const CollisionGains g{0.7, 1.2, 0.4, kind};
+    for (int k = 1; k < 200; ++k) {
+      const double q = g.r * g.r + (g.R * g.R - g.r * g.r) * k / 200.0;
+      const CollisionTerms c = EvaluateCollisionTerms(g, q);
+      EXPECT_EQ(c.potential, CollisionPotential(g, q));
+      EXPECT_EQ(c.phi, CollisionPhi(g, q));
+      EXPECT_EQ(c.phi_prime, CollisionPhiDerivative(g, q));
+      const double h = 1e-7;
+      const double dU = (CollisionPotential(g, q + h) - CollisionPotential(g, q - h)) / (2.0 * h);
+      EXPECT_LT(RelErr(c.phi, 2.0 * dU), 1e-5) << q;
+    }
+  }
 }
 
 TEST(CollisionPotential, PhiIsGradientOverU) {

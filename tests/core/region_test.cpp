@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -92,6 +94,104 @@ TEST(Region, RowDerivativesMatchFiniteDifferences) {
         EXPECT_EQ(e.hessian.col(2).cwiseAbs().maxCoeff(), 0.0);
       }
     }
+  }
+}
+
+/// The rows' arithmetic as written before the single-evaluation rewrite: Eigen's 2-norm of a
+/// 16-byte aligned z.head(dim) (where the compiler had placed it), the Hessian from Eigen's outer
+/// product; kept here to pin the rewrite's results bit for bit.
+/// Eigen's norm of z.head(dim), out of line as it was (GCC's -Warray-bounds misreads it inlined).
+[[gnu::noinline]] double HeadNorm(const Vec3& z, int dim) { return z.head(dim).norm(); }
+
+RowEval PreviousRowArithmetic(const RegionRow& row, const Vec3& T, int dim) {
+  Vec3 y = T - row.centre;
+  ProjectToDim(dim, y);
+  RowEval out;
+  if (row.shape == RowShape::kHalfSpace) {
+    Vec3 n = row.normal;
+    ProjectToDim(dim, n);
+    out.value = n.dot(y) - row.offset;
+    out.gradient = n;
+    return out;
+  }
+  const Vec3& a = row.semi_axes;
+  const double p = row.exponent;
+  alignas(16) Vec3 z = Vec3::Zero();
+  for (int k = 0; k < dim; ++k) z[k] = y[k] / a[k];
+  double largest = 0.0, rho = 0.0;
+  for (int k = 0; k < dim; ++k) largest = std::max(largest, std::abs(z[k]));
+  if (largest != 0.0) {
+    if (p == 2.0 && largest > 1e-150 && largest < 1e150) {
+      rho = HeadNorm(z, dim);  // z is 16-byte aligned
+    } else {
+      double sum = 0.0;
+      for (int k = 0; k < dim; ++k) sum += std::pow(std::abs(z[k]) / largest, p);
+      rho = largest * std::pow(sum, 1.0 / p);
+    }
+  }
+  out.value = rho;
+  if (rho != 0.0) {
+    Vec3 g = Vec3::Zero(), diag = Vec3::Zero();
+    for (int k = 0; k < dim; ++k) {
+      const double w = std::abs(z[k]) / rho;
+      const double w_pm2 = p == 2.0 ? 1.0 : std::pow(w, p - 2.0);
+      diag[k] = w_pm2;
+      g[k] = std::copysign(w_pm2 * w, z[k]);
+    }
+    Mat3 hz = Mat3::Zero();
+    hz.diagonal() = diag;
+    hz -= g * g.transpose();
+    hz *= (p - 1.0) / rho;
+    for (int k = 0; k < dim; ++k) {
+      out.gradient[k] = g[k] / a[k];
+      for (int m = 0; m < dim; ++m) out.hessian(k, m) = hz(k, m) / (a[k] * a[m]);
+    }
+  }
+  if (row.outside) {
+    out.value = 1.0 - out.value;
+    out.gradient = -out.gradient;
+    out.hessian = -out.hessian;
+  } else {
+    out.value -= 1.0;
+  }
+  return out;
+}
+
+uint64_t Bits(double x) { return std::bit_cast<uint64_t>(x); }
+
+void ExpectSameBits(const RowEval& got, const RowEval& want, bool derivatives) {
+  EXPECT_EQ(Bits(got.value), Bits(want.value)) << got.value << " " << want.value;
+  if (!derivatives) return;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(Bits(got.gradient[k]), Bits(want.gradient[k])) << "gradient " << k;
+    for (int m = 0; m < 3; ++m)
+      EXPECT_EQ(Bits(got.hessian(k, m)), Bits(want.hessian(k, m))) << "hessian " << k << m;
+  }
+}
+
+TEST(Region, OneEvaluationPerRowIsBitIdenticalToThePreviousArithmetic) {
+  // EvaluateRow, RowValue and EvaluateRowIfViolated against the previous formulation, inside
+  // and outside every row, at its centre and at huge and tiny offsets (the scaled p-norm)
+  SplitMix64 rng(2024);
+  for (const NamedRow& nr : AllRows()) {
+    SCOPED_TRACE(nr.name);
+    std::vector<Vec3> points = {nr.row.centre, nr.row.centre + Vec3(1e200, -3e199, 2e199),
+                                nr.row.centre + Vec3(1e-200, 2e-201, -1e-200)};
+    for (int k = 0; k < 400; ++k)
+      points.push_back(nr.row.centre + RandomVec(rng, -1.6, 1.6, 3).cwiseProduct(nr.row.semi_axes));
+    int violated = 0;
+    for (const Vec3& T : points) {
+      const RowEval want = PreviousRowArithmetic(nr.row, T, nr.dim);
+      ExpectSameBits(EvaluateRow(nr.row, T, nr.dim), want, true);
+      EXPECT_EQ(Bits(RowValue(nr.row, T, nr.dim)), Bits(want.value));
+      RowEval f;
+      const bool v = EvaluateRowIfViolated(nr.row, T, nr.dim, f);
+      EXPECT_EQ(v, want.value > 0.0);
+      ExpectSameBits(f, want, v);
+      violated += v;
+    }
+    EXPECT_GT(violated, 10);  // both branches are exercised
+    EXPECT_LT(violated, static_cast<int>(points.size()) - 10);
   }
 }
 
