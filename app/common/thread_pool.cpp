@@ -25,12 +25,17 @@ void EventCounter::Set(uint32_t v) {
   }
 }
 
-uint32_t EventCounter::AwaitChange(uint32_t old) {
-  for (int k = 0; k < kSpinIterations; ++k) {
-    const uint32_t now = value.load(std::memory_order_acquire);
-    if (now != old) return now;
-    Pause();
-  }
+uint32_t EventCounter::AwaitChange(uint32_t old, std::chrono::nanoseconds spin) {
+  // spin in rounds of kRound pauses (about 0.6 us here), reading the clock between rounds
+  constexpr int kRound = 32;
+  const auto until = std::chrono::steady_clock::now() + spin;
+  do {
+    for (int k = 0; k < kRound; ++k) {
+      const uint32_t now = value.load(std::memory_order_acquire);
+      if (now != old) return now;
+      Pause();
+    }
+  } while (std::chrono::steady_clock::now() < until);
   std::unique_lock<std::mutex> lock(mutex);
   sleepers.fetch_add(1, std::memory_order_seq_cst);
   uint32_t now;
@@ -39,7 +44,8 @@ uint32_t EventCounter::AwaitChange(uint32_t old) {
   return now;
 }
 
-ThreadPool::ThreadPool(int threads) : workers_(threads > 1 ? threads - 1 : 0) {
+ThreadPool::ThreadPool(int threads, std::chrono::nanoseconds spin)
+    : spin_(spin), workers_(threads > 1 ? threads - 1 : 0) {
   for (int i = 0; i < static_cast<int>(workers_.size()); ++i)
     workers_[i].thread = std::thread([this, i] { Loop(i); });
 }
@@ -59,7 +65,7 @@ void ThreadPool::Loop(int index) {
   Worker& w = workers_[index];
   uint32_t seen = 0;
   for (;;) {
-    seen = w.started.AwaitChange(seen);
+    seen = w.started.AwaitChange(seen, spin_);
     if (stop_.load(std::memory_order_relaxed)) return;  // published by the release bump
     std::exception_ptr error;
     try {
@@ -82,7 +88,8 @@ void ThreadPool::Start(int worker, TaskRef task) {
 void ThreadPool::Wait(int worker) {
   Worker& w = workers_[worker];
   const uint32_t started = w.started.Load();
-  for (uint32_t done = w.finished.Load(); done != started;) done = w.finished.AwaitChange(done);
+  for (uint32_t done = w.finished.Load(); done != started;)
+    done = w.finished.AwaitChange(done, spin_);
   std::exception_ptr error;
   std::swap(error, w.error);
   if (error) std::rethrow_exception(error);

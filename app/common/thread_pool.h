@@ -12,11 +12,16 @@
 /// std::terminate).
 ///
 /// Hand-off: a worker and the caller meet on two counters per worker (jobs started, jobs
-/// finished). Each side first spins briefly (kSpinIterations pauses, about 5 us on this
-/// machine's EPYC), then sleeps in std::atomic wait (a futex), so a step's hand-off costs a few
-/// atomic operations when the other side is close, and an idle worker sleeps instead of burning its
-/// core. Waking is a plain store-and-check when nobody sleeps (the mutex is taken only then).
+/// finished). Each side first spins (pauses for at most the pool's spin time), then sleeps on a
+/// condition variable, so a step's hand-off costs a few atomic operations when the other side is
+/// close, and an idle worker sleeps instead of burning its core. Waking is a plain
+/// store-and-check when nobody sleeps (the mutex is taken only then). The default spin (5 us)
+/// suits loops that post work back to back; a pool that posts one task per simulation step
+/// (about 50 us apart) needs a spin longer than the step, or its worker sleeps between every
+/// two steps and each hand-off pays a futex wake on the caller plus the sleeper's wake-up
+/// (README "Speed, session 4: monitors").
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -55,10 +60,11 @@ class EventCounter {
  public:
   uint32_t Load() const { return value.load(std::memory_order_acquire); }
   void Set(uint32_t v);
-  /// Waits until the value differs from `old`; returns the new value.
-  uint32_t AwaitChange(uint32_t old);
-  /// Pauses spent spinning before sleeping (about 5 us on this machine's EPYC).
-  static constexpr int kSpinIterations = 256;
+  /// Waits until the value differs from `old`, spinning for at most `spin` before sleeping;
+  /// returns the new value.
+  uint32_t AwaitChange(uint32_t old, std::chrono::nanoseconds spin = kDefaultSpin);
+  /// Spin before sleeping by default (256 pauses on this machine's EPYC, 20 ns each).
+  static constexpr std::chrono::nanoseconds kDefaultSpin{5'000};
 
  private:
   std::atomic<uint32_t> value{0};
@@ -69,8 +75,9 @@ class EventCounter {
 
 class ThreadPool {
  public:
-  /// `threads` >= 1 threads in all: the caller plus threads - 1 workers.
-  explicit ThreadPool(int threads);
+  /// `threads` >= 1 threads in all: the caller plus threads - 1 workers. `spin`: how long an
+  /// idle worker, and the caller waiting for a worker, spin before they sleep.
+  explicit ThreadPool(int threads, std::chrono::nanoseconds spin = EventCounter::kDefaultSpin);
   /// Waits for every started task (their exceptions are dropped), then joins the workers.
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
@@ -86,7 +93,7 @@ class ThreadPool {
   /// A ParallelFor bound to this pool (For), for core/.
   ParallelFor AsParallelFor();
 
-  static constexpr int kSpinIterations = EventCounter::kSpinIterations;
+  std::chrono::nanoseconds spin() const { return spin_; }
 
   /// Starts `task` on worker `worker` (0 <= worker < workers()), which must be idle.
   void Start(int worker, TaskRef task);
@@ -112,6 +119,7 @@ class ThreadPool {
   };
   void Loop(int index);
 
+  std::chrono::nanoseconds spin_;
   std::vector<Worker> workers_;  // sized once (atomics do not move)
   std::atomic<bool> stop_{false};
 };

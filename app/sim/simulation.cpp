@@ -133,7 +133,13 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   // runs keep one thread
   const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots &&
                        scene.controller.obstacles.empty();
-  if (split_loops || overlap) pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
+  // the overlap's worker spins across a whole step (about 50 us at 49 robots), so it is awake
+  // when the next step posts its task; with the default 5 us spin it slept between every two
+  // steps (README "Speed, session 4: monitors")
+  if (split_loops)
+    pool_ = std::make_unique<ThreadPool>(threads);
+  else if (overlap)
+    pool_ = std::make_unique<ThreadPool>(2, kOverlapSpin);
   if (split_loops) parallel_ = pool_->AsParallelFor();
   loops_on_pool_ = split_loops;
   std::vector<PhysicsRobot> bodies(n);

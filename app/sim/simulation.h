@@ -14,6 +14,7 @@
 /// disturbances, monitors, metrics), and Step() is Step(ComputeControl()) bit for bit.
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -266,6 +267,7 @@ class Simulation {
   double job_time_ = 0.0;                                 // s, its step's start time
   // the worker kept this thread waiting in overlap_late_ of the overlap_window_ steps so far;
   // parts run in place until step overlap_paused_until_
+  static constexpr std::chrono::microseconds kOverlapSpin{250};  // of the overlap's worker
   static constexpr int kOverlapWindow = 256;
   static constexpr long kOverlapPause = 4096;
   int overlap_window_ = 0, overlap_late_ = 0;
