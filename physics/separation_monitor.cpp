@@ -27,6 +27,25 @@ using Object = fcl::CollisionObject<double>;
 // Extra candidates cost only a clearance evaluation each: the exact filter is clearance < margin.
 constexpr double kInflationSlack = 1.0 + 1e-6;
 
+// Leaves FCL's incremental rebalance reinserts per rebalance (FCL's default per update()).
+constexpr int kRebalancePasses = 10;
+
+// A broadphase sphere at identity rotation. MoveTo sets what setTranslation + computeAABB set
+// (the translation, and the local box [-r, r]^3 translated, the same additions FCL makes),
+// without computeAABB's fuzzy isIdentity() test of the rotation, which is most of its cost
+// (measured: tests/physics/broadphase_benchmark.cpp, BM_MoveObjects*).
+class SphereObject final : public Object {
+ public:
+  explicit SphereObject(double radius)
+      : Object(std::make_shared<fcl::Sphere<double>>(radius), fcl::Transform3<double>::Identity()) {
+  }
+  void MoveTo(const Vec3& centre) {
+    t.translation() = centre;
+    aabb.min_ = cgeom->aabb_local.min_ + centre;
+    aabb.max_ = cgeom->aabb_local.max_ + centre;
+  }
+};
+
 int IndexOf(const Object* object) {
   return static_cast<int>(reinterpret_cast<std::intptr_t>(object->getUserData()));
 }
@@ -85,6 +104,25 @@ bool CollectPair(Object* a, Object* b, void* data) {
 // 23 ms, interval tree 1.9 s. Objects stay at identity rotation: FCL gives a rotated sphere a
 // loose bounding box.
 //
+// Small N (session 4, tests/physics/broadphase_benchmark.cpp, CPU time per Check at load 8 to
+// 11; "sparse" is paper2d's world monitor, "dense" has every grid neighbour a candidate):
+//   N = 49:    tree 2.8 / 8.8 us (sparse / dense), tree without rebalance 2.6 / 7.7, tree
+//              array 3.4 / 9.5, naive 9.5 / 12.4, SaP 2.7 / 4.3, SSaP 6.3 / 15.1;
+//   N = 2,025: tree 127 / 665 us, without rebalance 150 / 635, array 145 / 591, naive 17 ms,
+//              SaP 0.65 / 0.78 ms, SSaP 1.2 / 2.9 ms.
+// SpatialHashing is out: it reports pairs whose boxes do not overlap (54 k candidates for 0
+// pairs at N = 2,025), and SaP, the fastest at 49 dense, allocates a list node whenever two
+// boxes begin to overlap (a step must not allocate). So the tree at every N, and per N only
+// how often it is rebalanced: FCL's update() reinserts 10 leaves (balanceIncremental) on every
+// call, 28 % of a Check at N = 49 (callgrind, paper2d 2 s). Instructions of both monitors per
+// step (callgrind, paper2d with robots.layout.counts=[n, n]), rebalanced every check against
+// every 8th: N = 49, 20 s: 89.4 k against 73.4 k (the traversal, collide(), is the same
+// 50.6 k against 50.8 k: the tree does not degrade); 0.5 s runs: N = 100: 74.8 k against
+// 62.2 k, N = 144: 96.3 k against 81.0 k, N = 225: 145.4 k against 149.4 k, N = 729: 466 k
+// against 571 k; N = 2,025, 0.2 s: 1.70 M against 1.85 M (there the traversal grows by 19 %).
+// So up to kRarelyRebalancedMaxSpheres = 192 (between 144 and 225) every 8th check, above it
+// every check.
+//
 // Radius 0 (points, the T-space check): the broadphase spheres always have radius
 // r_i + margin/2 > 0, so FCL never sees a degenerate radius-0 sphere in Check, and clearances
 // are computed here in closed form, |c_i - c_j| - r_i - r_j, which is exact for points too (and
@@ -92,7 +130,9 @@ bool CollectPair(Object* a, Object* b, void* data) {
 struct SeparationMonitor::Impl {
   std::vector<double> radii;
   double margin = 0.0;
-  std::vector<std::unique_ptr<Object>> objects;  // inflated spheres, user data = index
+  std::vector<std::unique_ptr<SphereObject>> objects;  // inflated spheres, user data = index
+  int rebalance_every = 1;  // checks per incremental rebalance of the tree
+  long checks = 0;
   fcl::DynamicAABBTreeCollisionManager<double> manager;
   bool registered = false;
 
@@ -107,8 +147,7 @@ struct SeparationMonitor::Impl {
         throw std::domain_error("SeparationMonitor::Check: centre of sphere " + std::to_string(i) +
                                 " is not finite");
       }
-      objects[i]->setTranslation(centres[i]);
-      objects[i]->computeAABB();
+      objects[i]->MoveTo(centres[i]);
     }
     if (!registered) {
       // first call: one bulk build of the tree, in index order
@@ -119,16 +158,23 @@ struct SeparationMonitor::Impl {
       manager.setup();
       registered = true;
     } else {
-      manager.update();  // refit all leaves, then rebalance
+      // refit all leaves, then (every rebalance_every-th check) FCL's incremental rebalance;
+      // balanceIncremental(0) does nothing
+      manager.tree_incremental_balance_pass =
+          ++checks % rebalance_every == 0 ? kRebalancePasses : 0;
+      manager.update();
     }
   }
 };
 
-SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margin)
+SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margin,
+                                     int rebalance_every)
     : impl_(std::make_unique<Impl>()) {
   if (!(margin > 0.0) || !std::isfinite(margin)) {
     throw std::invalid_argument("SeparationMonitor: margin must be positive and finite");
   }
+  if (rebalance_every < 0)
+    throw std::invalid_argument("SeparationMonitor: rebalance_every must be >= 0");
   for (size_t i = 0; i < radii.size(); ++i) {
     if (!(radii[i] >= 0.0) || !std::isfinite(radii[i])) {
       throw std::invalid_argument("SeparationMonitor: radius must be >= 0 and finite (sphere " +
@@ -138,11 +184,12 @@ SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margi
   Impl& m = *impl_;
   m.radii.assign(radii.begin(), radii.end());
   m.margin = margin;
+  m.rebalance_every =
+      rebalance_every > 0 ? rebalance_every : RebalanceEveryForSize(static_cast<int>(radii.size()));
   m.objects.reserve(radii.size());
   const double inflation = 0.5 * margin * kInflationSlack;
   for (size_t i = 0; i < radii.size(); ++i) {
-    auto sphere = std::make_shared<fcl::Sphere<double>>(radii[i] + inflation);
-    auto object = std::make_unique<Object>(sphere, fcl::Transform3<double>::Identity());
+    auto object = std::make_unique<SphereObject>(radii[i] + inflation);
     object->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
     m.objects.push_back(std::move(object));
   }
@@ -190,6 +237,10 @@ FclCrossCheck SeparationMonitor::CrossCheckWithFclDistance(std::span<const Vec3>
     check.max_difference = std::max(check.max_difference, std::abs(d - c));
   }
   return check;
+}
+
+int SeparationMonitor::RebalanceEveryForSize(int n) {
+  return n <= kRarelyRebalancedMaxSpheres ? kRarelyRebalancedEvery : 1;
 }
 
 int SeparationMonitor::size() const { return static_cast<int>(impl_->radii.size()); }

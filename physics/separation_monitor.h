@@ -45,8 +45,19 @@ struct FclCrossCheck {
 class SeparationMonitor {
  public:
   /// radii (m, >= 0; 0 for points) fix N; margin > 0 (m) is the clearance below which pairs are
-  /// measured exactly. Throws std::invalid_argument on a negative or non-finite radius or margin.
-  SeparationMonitor(std::span<const double> radii, double margin);
+  /// measured exactly. Throws std::invalid_argument on a negative or non-finite radius or margin,
+  /// or a negative rebalance_every.
+  /// The broadphase tree is refitted on every Check and gets FCL's incremental rebalance on
+  /// every rebalance_every-th one (0: RebalanceEveryForSize(N), the measured choice). Reports
+  /// never depend on it, only the time does.
+  SeparationMonitor(std::span<const double> radii, double margin, int rebalance_every = 0);
+  /// Checks per rebalance chosen for N spheres (physics/separation_monitor.cpp has the
+  /// measurement).
+  static int RebalanceEveryForSize(int n);
+  /// Up to this many spheres the tree is rebalanced every kRarelyRebalancedEvery-th check,
+  /// above it on every check.
+  static constexpr int kRarelyRebalancedMaxSpheres = 192;
+  static constexpr int kRarelyRebalancedEvery = 8;
   ~SeparationMonitor();
   SeparationMonitor(const SeparationMonitor&) = delete;
   SeparationMonitor& operator=(const SeparationMonitor&) = delete;

@@ -12,3 +12,11 @@ if(REGIONTRACK_BUILD_BENCHMARKS)
                                                     regiontrack_options)
   endif()
 endif()
+
+# FCL's broadphase managers on the separation monitor's query, to choose one per N:
+# build-*/tests/physics/broadphase_benchmark (not registered with ctest)
+if(REGIONTRACK_BUILD_BENCHMARKS AND benchmark_FOUND)
+  add_executable(broadphase_benchmark broadphase_benchmark.cpp)
+  target_link_libraries(broadphase_benchmark PRIVATE fcl Eigen3::Eigen benchmark::benchmark
+                                                      regiontrack_options)
+endif()

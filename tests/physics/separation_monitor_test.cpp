@@ -197,6 +197,59 @@ TEST(SeparationMonitorTest, RepeatedChecksAreIdentical) {
   ExpectSame(b.Check(s.centres), first);
 }
 
+// The two broadphase paths (tree rebalanced on every check, or on every
+// kRarelyRebalancedEvery-th) and the choice by N give the brute-force report, field for field,
+// at every check of moving random and grid sets of N spheres around the size threshold; the grid
+// puts neighbours at exactly the margin (not counted), just below it and just touching.
+TEST(SeparationMonitorTest, BothRebalancePathsGiveIdenticalReportsAroundTheThreshold) {
+  const int threshold = SeparationMonitor::kRarelyRebalancedMaxSpheres;
+  EXPECT_EQ(SeparationMonitor::RebalanceEveryForSize(threshold),
+            SeparationMonitor::kRarelyRebalancedEvery);
+  EXPECT_EQ(SeparationMonitor::RebalanceEveryForSize(threshold + 1), 1);
+  std::mt19937 rng(2026);
+  int exact_seen = 0, penetrating_seen = 0, inexact_seen = 0;
+  for (int n : {threshold - 1, threshold, threshold + 1}) {
+    for (bool grid : {false, true}) {
+      SCOPED_TRACE(testing::Message() << "n " << n << (grid ? " grid" : " random"));
+      Spheres s;
+      double margin;
+      if (grid) {
+        // radius 0.5 on a 1.5 m grid: neighbours' clearance is 0.5 = margin
+        const int columns = static_cast<int>(std::ceil(std::sqrt(n)));
+        for (int i = 0; i < n; ++i) {
+          s.radii.push_back(0.5);
+          s.centres.emplace_back(1.5 * (i % columns), 1.5 * (i / columns), 0.0);
+        }
+        margin = 0.5;
+      } else {
+        s = RandomSpheres(rng, 3, n, 1.6 * std::cbrt(n), 0.1, 0.5);
+        margin = 0.3;
+      }
+      SeparationMonitor every(s.radii, margin, 1);
+      SeparationMonitor rarely(s.radii, margin, SeparationMonitor::kRarelyRebalancedEvery);
+      SeparationMonitor chosen(s.radii, margin);
+      std::normal_distribution<double> step(0.0, grid ? 1e-9 : 0.05);
+      for (int check = 0; check < 20; ++check) {
+        SCOPED_TRACE(testing::Message() << "check " << check);
+        const SeparationReport want = BruteForce(s.radii, s.centres, margin);
+        ExpectSame(every.Check(s.centres), want);
+        ExpectSame(rarely.Check(s.centres), want);
+        ExpectSame(chosen.Check(s.centres), want);
+        exact_seen += want.exact;
+        inexact_seen += !want.exact;
+        penetrating_seen += want.penetrating_pairs;
+        // the grid stays exactly at the margin on the first check, then drifts by 1e-9 m;
+        // every fifth check one grid pair touches
+        for (Vec3& c : s.centres) c += Vec3(step(rng), step(rng), grid ? 0.0 : step(rng));
+        if (grid && check % 5 == 3) s.centres[1] = s.centres[0] + Vec3(0.999999999, 0.0, 0.0);
+      }
+    }
+  }
+  EXPECT_GT(exact_seen, 60);
+  EXPECT_GT(penetrating_seen, 20);
+  EXPECT_GT(inexact_seen, 0);  // the grid's first check: every pair at the margin exactly
+}
+
 TEST(SeparationMonitorTest, FewerThanTwoSpheres) {
   SeparationMonitor none(std::vector<double>{}, 0.5);
   const SeparationReport r0 = none.Check(std::vector<Vec3>{});
@@ -212,6 +265,7 @@ TEST(SeparationMonitorTest, RejectsBadInput) {
   EXPECT_THROW(SeparationMonitor(std::vector<double>{1.0}, 0.0), std::invalid_argument);
   EXPECT_THROW(SeparationMonitor(std::vector<double>{1.0}, NAN), std::invalid_argument);
   EXPECT_THROW(SeparationMonitor(std::vector<double>{-1.0}, 1.0), std::invalid_argument);
+  EXPECT_THROW(SeparationMonitor(std::vector<double>{1.0}, 1.0, -1), std::invalid_argument);
   SeparationMonitor monitor(std::vector<double>{1.0, 1.0}, 0.5);
   EXPECT_THROW(monitor.Check(std::vector<Vec3>{Vec3::Zero(), Vec3(NAN, 0, 0)}), std::domain_error);
 }
