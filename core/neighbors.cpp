@@ -138,46 +138,92 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
 
 void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, int dim,
                                   NeighborList& out) {
-  // every pair i < j once, with the grid's distance test: d2 summed over k in order of
-  // (p_j - p_i)^2, whose value does not depend on the pair's order (negation is exact)
+  // the pairs within the radius with the grid's distance test: d2 summed over k in order of
+  // (p_j - p_i)^2, whose value does not depend on the pair's order (negation is exact).
+  // Sweep along x: with the points sorted by x, a point is checked against the following ones
+  // until (x_t - x_s)^2 > radius^2; every later point has a gap at least as large (rounding is
+  // monotone) and d2 >= its dx^2 (the other terms are >= 0), so no pair within the radius is
+  // skipped. Points with a NaN x have no neighbours (their d2 is NaN) and are left out.
   const int n = static_cast<int>(points.size());
   if (pairs_.capacity() < static_cast<size_t>(n) * (n - 1) / 2)
     pairs_.reserve(static_cast<size_t>(n) * (n - 1) / 2);  // once: no allocation later
   pairs_.clear();
   counts_.assign(n, 0);
-  // 0.0 + a == a for a >= 0, so dx^2 + dy^2 [+ dz^2] is the grid's sum bit for bit
-  auto scan = [&](auto squared_distance) {
-    for (int i = 0; i < n; ++i) {
-      const Vec3& p = points[i];
-      for (int j = i + 1; j < n; ++j) {
-        if (squared_distance(points[j], p) <= radius2) {
-          pairs_.emplace_back(i, j);
-          ++counts_[i];
-          ++counts_[j];
-        }
+
+  // the order of the last call, insertion-sorted by (x, index): O(n) when the points moved
+  // little; the result is the one sorted order whatever the start
+  if (sweep_order_.size() != static_cast<size_t>(n)) {
+    sweep_order_.resize(n);
+    for (int i = 0; i < n; ++i) sweep_order_[i] = i;
+  }
+  int* order = sweep_order_.data();
+  auto before = [&](int a, int b) {
+    const double xa = points[a][0], xb = points[b][0];
+    return xa < xb || (xa == xb && a < b);
+  };
+  int valid = 0;  // points with a NaN x go to the end, in index order
+  for (int k = 0; k < n; ++k)
+    if (!std::isnan(points[order[k]][0])) order[valid++] = order[k];
+  for (int i = 0, k = valid; i < n; ++i)
+    if (std::isnan(points[i][0])) order[k++] = i;
+  for (int k = 1; k < valid; ++k) {
+    const int moving = order[k];
+    int m = k;
+    for (; m > 0 && before(moving, order[m - 1]); --m) order[m] = order[m - 1];
+    order[m] = moving;
+  }
+
+  // the coordinates in sweep order, contiguous; d2 from them is the grid's sum bit for bit:
+  // (p_j - p_i)_k^2 = (p_b - p_a)_k^2 (negation is exact), and 0.0 + a == a for a >= 0
+  sweep_x_.resize(valid);
+  sweep_y_.resize(valid);
+  sweep_z_.resize(dim == 3 ? valid : 0);
+  for (int k = 0; k < valid; ++k) {
+    sweep_x_[k] = points[order[k]][0];
+    sweep_y_[k] = points[order[k]][1];
+    if (dim == 3) sweep_z_[k] = points[order[k]][2];
+  }
+  const double* xs = sweep_x_.data();
+  const double* ys = sweep_y_.data();
+  const double* zs = sweep_z_.data();
+  for (int s = 0; s < valid; ++s) {
+    const double xa = xs[s], ya = ys[s];
+    for (int t = s + 1; t < valid; ++t) {
+      const double gap = xs[t] - xa;
+      const double gap2 = gap * gap;
+      if (gap2 > radius2) break;
+      const double dy = ys[t] - ya;
+      double d2 = gap2 + dy * dy;
+      if (dim == 3) {
+        const double dz = zs[t] - zs[s];
+        d2 += dz * dz;
+      }
+      if (d2 <= radius2) {
+        const int a = order[s], b = order[t];
+        const int i = std::min(a, b), j = std::max(a, b);
+        pairs_.emplace_back(i, j);
+        ++counts_[i];
+        ++counts_[j];
       }
     }
-  };
-  if (dim == 2) {
-    scan([](const Vec3& a, const Vec3& b) {
-      const double dx = a[0] - b[0], dy = a[1] - b[1];
-      return dx * dx + dy * dy;
-    });
-  } else {
-    scan([dim](const Vec3& a, const Vec3& b) {
-      double d2 = 0.0;
-      for (int k = 0; k < dim; ++k) d2 += (a[k] - b[k]) * (a[k] - b[k]);
-      return d2;
-    });
   }
   for (int i = 0; i < n; ++i) out.offsets[i + 1] = out.offsets[i] + counts_[i];
   out.indices.resize(out.offsets[n]);
-  // in (i, j) order each row is filled ascending: row m gets its i < m (pairs (i, m), i
-  // ascending) before its j > m (pairs (m, j), j ascending)
   std::copy(out.offsets.begin(), out.offsets.end() - 1, counts_.begin());  // next free entry
   for (const auto& [i, j] : pairs_) {
     out.indices[counts_[i]++] = j;
     out.indices[counts_[j]++] = i;
+  }
+  // each row ascending (the sweep finds the pairs in x order; rows are short)
+  for (int i = 0; i < n; ++i) {
+    int* row = out.indices.data() + out.offsets[i];
+    const int size = out.offsets[i + 1] - out.offsets[i];
+    for (int k = 1; k < size; ++k) {
+      const int moving = row[k];
+      int m = k;
+      for (; m > 0 && moving < row[m - 1]; --m) row[m] = row[m - 1];
+      row[m] = moving;
+    }
   }
 }
 

@@ -39,6 +39,9 @@ struct RegionPotentialEval {
   Vec3 force = Vec3::Zero();    ///< dxi_i (paper's Delta xi_i)
   Mat3 hessian = Mat3::Zero();  ///< d dxi_i / dT
   double max_row = 0.0;         ///< max_l f_l(T - c_l): <= 0 inside
+  /// RegionWorldDistance (core/region_metrics.h) at this point, m, when the evaluation was
+  /// given the transform A; 0 inside (and when not asked for)
+  double world_distance = 0.0;
 };
 
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
@@ -62,10 +65,11 @@ struct SmoothRamp {
 SmoothRamp EvaluateSmoothRamp(double f, double width);
 
 /// As above with a selectable smoothing; kPaper is bit-identical to the overload above.
-/// `width` (units of f, > 0) is used by kCubicBlend only.
+/// `width` (units of f, > 0) is used by kCubicBlend only. With `distance_A` (A = Abar^-1 of the
+/// frame T was taken in) it also fills world_distance from the same row evaluations.
 RegionPotentialEval EvaluateRegionPotential(const Region& region, RegionPotentialKind kind,
                                             double k_g, const Vec3& T, RegionSmoothing smoothing,
-                                            double width);
+                                            double width, const Mat3* distance_A = nullptr);
 
 /// ln cosh(x), accurate for large |x| (no overflow).
 double LogCosh(double x);
@@ -87,6 +91,32 @@ struct CollisionGains {
   double r = 0.5;    ///< safe distance r > 0
   CollisionPotentialKind kind = CollisionPotentialKind::kPaper;
 };
+
+/// U, phi and phi' of one pair inside the domain r^2 < q < R^2, in one evaluation: the
+/// arithmetic of the three functions below, which use it (so the controller's per-pair loop
+/// computes R^2, r^2 and q - r^2 once).
+struct CollisionTerms {
+  double potential = 0.0;  ///< U_ij(q)
+  double phi = 0.0;        ///< phi(q) = 2 dU/dq
+  double phi_prime = 0.0;  ///< phi'(q)
+};
+inline CollisionTerms EvaluateCollisionTerms(const CollisionGains& g, double q) {
+  const double R2 = g.R * g.R, r2 = g.r * g.r;
+  const double d = q - r2;
+  CollisionTerms out;
+  if (g.kind == CollisionPotentialKind::kSmooth) {
+    const double w = R2 - q;
+    out.potential = g.k_p * w * w * w / ((R2 - r2) * d * d);
+    out.phi = -2.0 * g.k_p * w * w * (3.0 * d + 2.0 * w) / ((R2 - r2) * d * d * d);
+    out.phi_prime = 12.0 * g.k_p * (R2 - r2) * (R2 - q) / (d * d * d * d);
+    return out;
+  }
+  const double w = (q - R2) / (q - r2);
+  out.potential = g.k_p * w * w;
+  out.phi = 4.0 * g.k_p * (R2 - r2) * (q - R2) / (d * d * d);
+  out.phi_prime = 4.0 * g.k_p * (R2 - r2) * (3.0 * R2 - 2.0 * q - r2) / (d * d * d * d);
+  return out;
+}
 
 /// U_ij(q); zero for q >= R^2; +infinity for q <= r^2 (outside the domain).
 double CollisionPotential(const CollisionGains& gains, double q);

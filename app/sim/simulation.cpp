@@ -133,7 +133,13 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   // runs keep one thread
   const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots &&
                        scene.controller.obstacles.empty();
-  if (split_loops || overlap) pool_ = std::make_unique<ThreadPool>(split_loops ? threads : 2);
+  // the overlap's worker spins across a whole step (about 50 us at 49 robots), so it is awake
+  // when the next step posts its task; with the default 5 us spin it slept between every two
+  // steps (README "Speed, session 4: monitors")
+  if (split_loops)
+    pool_ = std::make_unique<ThreadPool>(threads);
+  else if (overlap)
+    pool_ = std::make_unique<ThreadPool>(2, kOverlapSpin);
   if (split_loops) parallel_ = pool_->AsParallelFor();
   loops_on_pool_ = split_loops;
   std::vector<PhysicsRobot> bodies(n);
@@ -396,9 +402,12 @@ void Simulation::ApplyForces(double t) {
     for (int i = begin; i < end; ++i) {
       if (!given) tau_d_[i] = disturbance_[i].Eval(t);
       // the plant receives sat(tau) (tau itself when the robot has no max_force)
+      // |tau| once: for sat(tau), the saturation flag and the metrics' max_tau / mean_tau
       const double max_force = scene_.controller.gains[i].max_force;
-      tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force);
-      saturated_[i] = tau_applied_[i].norm() > max_force ? 1 : 0;
+      const double tau_norm = tau_applied_[i].norm();
+      tau_norm_[i] = tau_norm;
+      tau_saturated_[i] = SaturateInput(tau_applied_[i], max_force, tau_norm);
+      saturated_[i] = tau_norm > max_force ? 1 : 0;
       force_[i] = tau_saturated_[i] - scene_.robots[i].damping * v_[i] - tau_d_[i];
     }
   });
@@ -556,12 +565,11 @@ void Simulation::UpdateMetrics() {
   parallel_(n, [&](int begin, int end) {
     const double dt = scene_.dt;
     for (int i = begin; i < end; ++i) {
-      tau_norm_[i] = tau_applied_[i].norm();
-      tau_saturated_norm_[i] = tau_saturated_[i].norm();
+      // tau_norm_ is filled by ApplyForces; sat(tau) is tau itself (bit for bit) unless saturated
+      tau_saturated_norm_[i] = saturated_[i] ? tau_saturated_[i].norm() : tau_norm_[i];
       tau_jump_[i] = has_previous_input_ ? (tau_applied_[i] - tau_previous_[i]).norm() : 0.0;
-      violation_[i] = ctrl_.max_row[i] > 0.0
-                          ? RegionWorldDistance(scene_.controller.region, ctrl_.frame, x_[i])
-                          : 0.0;
+      // RegionWorldDistance(region, frame, x_i), which the controller took from its own rows
+      violation_[i] = ctrl_.max_row[i] > 0.0 ? ctrl_.region_distance[i] : 0.0;
       adaptation_ratio_[i] = scene_.controller.gains[i].k_theta *
                              Regressor(scene_.controller, ctrl_, i).squaredNorm() * dt * dt /
                              scene_.robots[i].mass;
@@ -578,7 +586,7 @@ void Simulation::UpdateMetrics() {
     m.max_violation = std::max(m.max_violation, violation_[i]);
     m.n_inside += violation_[i] <= scene_.inside_tolerance;
     m.n_inside_strict += ctrl_.max_row[i] <= 0.0;
-    m.max_s = std::max(m.max_s, ctrl_.s[i].norm());
+    m.max_s = std::max(m.max_s, ctrl_.s_norm[i]);
     m.max_dzeta = std::max(m.max_dzeta, ctrl_.dzeta[i].norm());
     m.adaptation_step_ratio = std::max(m.adaptation_step_ratio, adaptation_ratio_[i]);
     m.max_tau_applied = std::max(m.max_tau_applied, tau_saturated_norm_[i]);
