@@ -30,8 +30,14 @@ report=()
 
 current=""  # the stage running now: the EXIT trap names it when it fails
 stage_start=0
-trap 'status=$?; rm -f "$times_file"; [ -n "$current" ] && echo "test.sh: stage $current FAILED (status $status)" \
+times_file=""
+trap 'status=$?; rm -f "${times_file:-}"; [ -n "$current" ] && echo "test.sh: stage $current FAILED (status $status)" \
   "after $(($(date +%s) - stage_start)) s; passed before it: ${report[*]:-none}" >&2' EXIT
+# a signal (a CI timeout, ^C) exits with 128 + its number, so the EXIT trap reports that status
+# rather than the last finished command's
+trap 'exit 129' HUP
+trap 'exit 130' INT
+trap 'exit 143' TERM
 
 # children_cpu VAR: CPU seconds (user + system) of every finished child process so far into VAR
 # (bash's `times`, second line; run in this shell, not in a subshell, whose `times` are its own):
@@ -61,7 +67,7 @@ stage() {  # stage NAME COMMAND...: runs and times one stage; a failure stops th
 
 release() {
   tools/setup.sh --no-run
-  ctest --test-dir build --output-on-failure -j "$jobs" "$@"
+  ctest --test-dir build --no-tests=error --output-on-failure -j "$jobs" "$@"
 }
 
 # sanitizer_logs DIR: a fresh, empty report directory
@@ -92,7 +98,7 @@ asan() {
   ASAN_OPTIONS=detect_leaks=1:log_path=$logs/asan \
     LSAN_OPTIONS=suppressions=$supp/lsan.supp:print_suppressions=0 \
     UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan \
-    ctest --test-dir build-asan-ci --output-on-failure -j "$jobs" || status=$?
+    ctest --test-dir build-asan-ci --no-tests=error --output-on-failure -j "$jobs" || status=$?
   check_sanitizer_logs "$logs" || status=1
   return $status
 }
@@ -113,7 +119,7 @@ tsan() {
   local runner=()
   command -v setarch >/dev/null 2>&1 && runner=(setarch "$(uname -m)" -R)
   TSAN_OPTIONS=halt_on_error=1:log_path=$logs/tsan:suppressions=$supp/tsan.supp \
-    "${runner[@]}" ctest --test-dir build-tsan --output-on-failure -j "$jobs" -R "$tsan_tests" \
+    "${runner[@]}" ctest --test-dir build-tsan --no-tests=error --output-on-failure -j "$jobs" -R "$tsan_tests" \
     -E Mpirun || status=$?
   check_sanitizer_logs "$logs" || status=1
   return $status
