@@ -94,7 +94,8 @@ install(TARGETS regiontrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 foreach(dir core physics scenes render app/common app/sim app/output app/study)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir})
     install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${dir}
-            FILES_MATCHING PATTERN "*.h")
+            FILES_MATCHING PATTERN "*.h"
+            PATTERN "fcl_sphere_object.h" EXCLUDE)  # internal to physics/: includes FCL
   endif()
 endforeach()
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/regiontrack/scenes

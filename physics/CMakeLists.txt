@@ -1,7 +1,7 @@
 # physics/: the robots' true dynamics (Bullet, double precision) and the independent separation
 # check (FCL). Bullet and FCL are private: the headers expose plain Eigen types only, and exactly
-# one source file per component includes them (bullet_world.cpp Bullet; separation_monitor.cpp and
-# obstacle_monitor.cpp FCL).
+# one source file per component includes them (bullet_world.cpp Bullet; separation_monitor.cpp, with
+# its internal fcl_sphere_object.h that the install leaves out, and obstacle_monitor.cpp FCL).
 find_package(PkgConfig REQUIRED)
 # bullet-float64 is Debian's double-precision Bullet; its Cflags carry -DBT_USE_DOUBLE_PRECISION.
 # (BulletConfig-float64.cmake lists relative include and library paths, so pkg-config is used.)

@@ -1,6 +1,6 @@
 #include "physics/separation_monitor.h"
 
-// The one file of regiontrack that includes FCL.
+// FCL is included here, in obstacle_monitor.cpp and in the internal fcl_sphere_object.h only.
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision_object.h>
@@ -16,6 +16,8 @@
 #include <utility>
 #include <vector>
 
+#include "physics/fcl_sphere_object.h"
+
 namespace rt {
 namespace {
 
@@ -30,21 +32,7 @@ constexpr double kInflationSlack = 1.0 + 1e-6;
 // Leaves FCL's incremental rebalance reinserts per rebalance (FCL's default per update()).
 constexpr int kRebalancePasses = 10;
 
-// A broadphase sphere at identity rotation. MoveTo sets what setTranslation + computeAABB set
-// (the translation, and the local box [-r, r]^3 translated, the same additions FCL makes),
-// without computeAABB's fuzzy isIdentity() test of the rotation, which is most of its cost
-// (measured: tests/physics/broadphase_benchmark.cpp, BM_MoveObjects*).
-class SphereObject final : public Object {
- public:
-  explicit SphereObject(double radius)
-      : Object(std::make_shared<fcl::Sphere<double>>(radius), fcl::Transform3<double>::Identity()) {
-  }
-  void MoveTo(const Vec3& centre) {
-    t.translation() = centre;
-    aabb.min_ = cgeom->aabb_local.min_ + centre;
-    aabb.max_ = cgeom->aabb_local.max_ + centre;
-  }
-};
+using SphereObject = FclSphereObject;  // physics/fcl_sphere_object.h
 
 int IndexOf(const Object* object) {
   return static_cast<int>(reinterpret_cast<std::intptr_t>(object->getUserData()));

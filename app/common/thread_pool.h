@@ -93,8 +93,6 @@ class ThreadPool {
   /// A ParallelFor bound to this pool (For), for core/.
   ParallelFor AsParallelFor();
 
-  std::chrono::nanoseconds spin() const { return spin_; }
-
   /// Starts `task` on worker `worker` (0 <= worker < workers()), which must be idle.
   void Start(int worker, TaskRef task);
   /// Waits for worker `worker`'s task and rethrows its exception, if any.

@@ -12,7 +12,6 @@
 
 #include "app/sim/figures.h"
 #include "core/random.h"
-#include "core/region_metrics.h"
 
 namespace rt {
 

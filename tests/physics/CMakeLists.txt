@@ -17,6 +17,6 @@ endif()
 # build-*/tests/physics/broadphase_benchmark (not registered with ctest)
 if(REGIONTRACK_BUILD_BENCHMARKS AND benchmark_FOUND)
   add_executable(broadphase_benchmark broadphase_benchmark.cpp)
-  target_link_libraries(broadphase_benchmark PRIVATE fcl Eigen3::Eigen benchmark::benchmark
-                                                      regiontrack_options)
+  target_link_libraries(broadphase_benchmark PRIVATE regiontrack_physics fcl Eigen3::Eigen
+                                                      benchmark::benchmark regiontrack_options)
 endif()

@@ -24,6 +24,8 @@
 #include <random>
 #include <vector>
 
+#include "physics/fcl_sphere_object.h"
+
 namespace {
 
 using Object = fcl::CollisionObject<double>;
@@ -62,17 +64,8 @@ bool Accumulate(Object* a, Object* b, void* data) {
   return false;
 }
 
-// A sphere at identity rotation whose box is set directly: what setTranslation + computeAABB
-// compute (the local box translated), without computeAABB's fuzzy isIdentity() test
-class Sphere final : public Object {
- public:
-  using Object::Object;
-  void MoveTo(const Vec3& c) {
-    t.translation() = c;
-    aabb.min_ = cgeom->aabb_local.min_ + c;
-    aabb.max_ = cgeom->aabb_local.max_ + c;
-  }
-};
+// the monitor's own sphere, whose MoveTo sets the box directly (physics/fcl_sphere_object.h)
+using Sphere = rt::FclSphereObject;
 
 bool g_direct = false;  // Move by Sphere::MoveTo instead of setTranslation + computeAABB
 
@@ -81,8 +74,7 @@ struct Objects {
   std::vector<Object*> raw;
   Objects(int n, double inflated_radius, const std::vector<Vec3>& at) {
     for (int i = 0; i < n; ++i) {
-      auto object = std::make_unique<Sphere>(std::make_shared<fcl::Sphere<double>>(inflated_radius),
-                                             fcl::Transform3<double>::Identity());
+      auto object = std::make_unique<Sphere>(inflated_radius);
       object->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
       object->setTranslation(at[i]);
       object->computeAABB();
