@@ -392,8 +392,12 @@ void Simulation::ApplyForces(double t) {
     if (!disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
       EvaluateDisturbances(t);
     } else {
-      if (disturbance_ready_.Load() == disturbance_round_) ++overlap_late_;
-      disturbance_ready_.AwaitChange(disturbance_round_);
+      // the worker began them: wait for it (timed only when it really waits)
+      if (disturbance_ready_.Load() == disturbance_round_) {
+        const Clock::time_point wait = Clock::now();
+        disturbance_ready_.AwaitChange(disturbance_round_);
+        overlap_governor_.Waited(std::chrono::duration<double>(Clock::now() - wait).count());
+      }
     }
     tau_d_.swap(tau_d_next_);
   }
@@ -429,21 +433,14 @@ void Simulation::StartMonitors(double t) {
     monitor_started_ = true;
   }
   if (!pool_ || (!check && loops_on_pool_)) return;
-  if (!loops_on_pool_) {
-    // a loaded machine: when the worker keeps this thread waiting (it has not come back, or a
-    // part it began is not done when needed) in more than 1 of 8 steps of a window, every
-    // part runs in place for a while (the results are the same either way)
-    if (++overlap_window_ == kOverlapWindow) {
-      if (overlap_late_ * 8 > kOverlapWindow) overlap_paused_until_ = step_ + kOverlapPause;
-      overlap_window_ = overlap_late_ = 0;
-    }
-    if (step_ < overlap_paused_until_) return;
-  }
+  // a loaded machine: after a window of steps in which the overlap cost more than it saved,
+  // every part runs in place for a while (the results are the same either way)
+  if (!loops_on_pool_ && overlap_governor_.InPlace(step_)) return;
   if (async_outstanding_) {
     // the worker has not yet come back from a task this thread took over (a loaded machine):
     // this step's parts run in place
     if (!pool_->AsyncDone()) {
-      ++overlap_late_;
+      overlap_governor_.Absent();
       return;
     }
     pool_->WaitAsync();  // returns at once
@@ -497,10 +494,17 @@ void Simulation::FinishMonitors(bool use) {
   monitor_started_ = false;
   bool ran = false;
   if (monitor_posted_ && monitor_claimed_.exchange(true, std::memory_order_acq_rel)) {
-    if (!pool_->AsyncDone()) ++overlap_late_;
-    pool_->WaitAsync();  // the worker claimed it: wait for its result
+    // the worker claimed it: wait for its result (timed only when it really waits)
+    if (pool_->AsyncDone()) {
+      pool_->WaitAsync();  // returns at once
+    } else {
+      const Clock::time_point wait = Clock::now();
+      pool_->WaitAsync();
+      overlap_governor_.Waited(std::chrono::duration<double>(Clock::now() - wait).count());
+    }
     async_outstanding_ = false;
     ran = true;
+    overlap_governor_.Saved(monitor_seconds_);  // the worker's own time for both monitors
   } else if (use) {
     RunMonitors();  // no worker, or it has not begun (it will find the task claimed)
     ran = true;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "app/common/thread_pool.h"
+#include "app/sim/overlap_governor.h"
 #include "core/controller.h"
 #include "core/disturbance.h"
 #include "physics/bullet_world.h"
@@ -263,16 +264,11 @@ class Simulation {
   std::atomic<bool> disturbance_claimed_{false};
   EventCounter disturbance_ready_;  // bumped by the worker when its tau_d_next_ is written
   uint32_t disturbance_round_ = 0;  // its value when the task was posted
-  bool job_monitors_ = false, job_disturbances_ = false;  // the posted task's parts
-  double job_time_ = 0.0;                                 // s, its step's start time
-  // the worker kept this thread waiting in overlap_late_ of the overlap_window_ steps so far;
-  // parts run in place until step overlap_paused_until_
+  bool job_monitors_ = false, job_disturbances_ = false;         // the posted task's parts
+  double job_time_ = 0.0;                                        // s, its step's start time
   static constexpr std::chrono::microseconds kOverlapSpin{250};  // of the overlap's worker
-  static constexpr int kOverlapWindow = 256;
-  static constexpr long kOverlapPause = 4096;
-  int overlap_window_ = 0, overlap_late_ = 0;
-  long overlap_paused_until_ = 0;
-  std::vector<Vec3> tau_d_next_;  // tau_d(t) as the worker evaluates it, swapped into tau_d_
+  OverlapGovernor overlap_governor_;  // when the parts run in place for a while (below the pool)
+  std::vector<Vec3> tau_d_next_;      // tau_d(t) as the worker evaluates it, swapped into tau_d_
   Separation separation_, pending_separation_;  // pending: the task's result, until taken
   std::optional<std::string> monitor_reason_, pending_reason_;
   std::optional<std::string> stop_reason_;

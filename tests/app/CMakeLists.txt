@@ -22,6 +22,7 @@ regiontrack_add_test(step_allocation_test SOURCES step_allocation_test.cpp LIBS 
 # gtest's `new TestClass` into our operator delete and warns falsely of a mismatched pair
 target_compile_options(step_allocation_test PRIVATE -Wno-mismatched-new-delete)
 regiontrack_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS regiontrack_common)
+regiontrack_add_test(overlap_governor_test SOURCES overlap_governor_test.cpp LIBS regiontrack_sim)
 regiontrack_add_test(task_queue_test SOURCES task_queue_test.cpp LIBS regiontrack_common)
 regiontrack_add_test(progress_line_test SOURCES progress_line_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(lifetime_test SOURCES lifetime_test.cpp LIBS regiontrack_output)
