@@ -1,6 +1,7 @@
 #include "core/neighbors.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace rt {
@@ -40,17 +41,166 @@ int NeighborGrid::Lookup(uint64_t key) const {
 void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
                         const ParallelFor& parallel) {
   const int n = static_cast<int>(points.size());
+  const bool sweep = n <= brute_force_max_points_;
+  // The skin s = skin_fraction * radius. The build keeps every pair whose computed d2 is
+  // <= (radius + s)^2; a later call reuses these candidates while every point's computed
+  // squared displacement since the build is <= (0.495 s)^2. A pair left out at the build was
+  // more than radius + s apart, so it is now more than radius + s - 2 * 0.495 s = radius +
+  // 0.01 s apart: the 1% margin covers the relative rounding (a few 1e-16) of the differences,
+  // squares and sums, which are all relative as long as no square is subnormal, so no pair
+  // whose computed d2 is <= radius^2 is missing from the candidates, and the filter's test is
+  // the search's own test. The conditions below keep the squares far from underflow and
+  // (radius + s)^2 finite, and the margin far above the rounding; outside them, no lists are
+  // kept. NaN or infinite coordinates give a NaN or infinite displacement: a build.
+  const double skin = skin_fraction_ * radius;
+  const double search_radius = radius + skin;
+  const double bound = 0.5 * 0.99 * skin;
+  const double smallest = std::min(radius, bound);
+  const bool use_skin = n > 1 && skin_fraction_ >= 1e-6 && smallest * smallest >= 1e-270 &&
+                        std::isfinite(search_radius * search_radius);
+  if (!use_skin) {
+    kept_valid_ = false;
+    ++builds_;
+    Search(points, radius, dim, out, parallel);
+    return;
+  }
+  const double radius2 = radius * radius;
+  if (kept_valid_ && kept_points_.size() == static_cast<size_t>(n) && dim == kept_dim_ &&
+      radius == kept_radius_) {
+    if (Filter(points, radius2, dim, /*check=*/true, out, parallel)) {
+      ++reuses_;
+      return;
+    }
+  }
+  ++builds_;
+  Search(points, search_radius, dim, candidates_, parallel);
+  // room for the candidates to grow (the swarm contracting) without allocating at each build:
+  // twice the count when it comes within 4/5 of the capacity, all pairs for a sweep's few points
+  const size_t count = candidates_.indices.size();
+  if (count + count / 4 > candidates_.indices.capacity()) {
+    const size_t all = static_cast<size_t>(n) * static_cast<size_t>(n - 1);
+    candidates_.indices.reserve(sweep ? all : 2 * count + static_cast<size_t>(n));
+  }
+  staged_.reserve(candidates_.indices.capacity());
+  staged_.resize(count);
+  out.indices.reserve(candidates_.indices.capacity());  // the kept lists fit in it too
+  kept_points_.assign(points.begin(), points.end());
+  kept_dim_ = dim;
+  kept_radius_ = radius;
+  kept_bound2_ = bound * bound;
+  kept_valid_ = true;
+  Filter(points, radius2, dim, /*check=*/false, out, parallel);
+}
+
+bool NeighborGrid::Filter(std::span<const Vec3> points, double radius2, int dim, bool check,
+                          NeighborList& out, const ParallelFor& parallel) {
+  const int n = static_cast<int>(points.size());
+  out.offsets.assign(n + 1, 0);
+  int* counts = out.offsets.data() + 1;  // counts first, offsets after the prefix sum
+  const Vec3* p = points.data();
+  const Vec3* p0 = kept_points_.data();
+  const int* cand_offsets = candidates_.offsets.data();
+  const int* cand = candidates_.indices.data();
+  int* staged = staged_.data();
+  const double bound2 = kept_bound2_;
+  std::atomic<bool> moved{false};
+  // whether points [begin, end) all moved less than the bound since the build
+  auto within_bound = [&]<int kDim>(int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      double d2 = 0.0;
+      for (int k = 0; k < kDim; ++k) {
+        const double d = p[i][k] - p0[i][k];
+        d2 += d * d;
+      }
+      if (!(d2 <= bound2)) return false;
+    }
+    return true;
+  };
+  // the distance test is the search's, term by term (dim fixed at compile time), into staged_
+  // at the candidates' offsets. On one thread each pair is tested once, j > i, and entered in
+  // both rows: (p_j - p_i)_k^2 == (p_i - p_j)_k^2 bit for bit, the candidate rows are
+  // symmetric, and row j receives its i < j in ascending order before its own j' > j. In
+  // chunks, each chunk checks its own points, then tests its rows in full.
+  auto serial = [&]<int kDim>() {
+    if (check && !within_bound.template operator()<kDim>(0, n)) return false;
+    for (int i = 0; i < n; ++i) {
+      const Vec3& a = p[i];
+      const int* row_end = cand + cand_offsets[i + 1];
+      for (const int* e = std::upper_bound(cand + cand_offsets[i], row_end, i); e < row_end; ++e) {
+        const int j = *e;
+        double d2 = 0.0;
+        for (int k = 0; k < kDim; ++k) d2 += (p[j][k] - a[k]) * (p[j][k] - a[k]);
+        if (d2 <= radius2) {
+          staged[cand_offsets[i] + counts[i]++] = j;
+          staged[cand_offsets[j] + counts[j]++] = i;
+        }
+      }
+    }
+    return true;
+  };
+  auto chunk = [&]<int kDim>(int begin, int end) {
+    if (check) {
+      if (!within_bound.template operator()<kDim>(begin, end))
+        moved.store(true, std::memory_order_relaxed);
+      if (moved.load(std::memory_order_relaxed)) return;
+    }
+    for (int i = begin; i < end; ++i) {
+      const Vec3& a = p[i];
+      int w = cand_offsets[i];
+      for (int e = cand_offsets[i]; e < cand_offsets[i + 1]; ++e) {
+        const int j = cand[e];
+        double d2 = 0.0;
+        for (int k = 0; k < kDim; ++k) d2 += (p[j][k] - a[k]) * (p[j][k] - a[k]);
+        if (d2 <= radius2) staged[w++] = j;
+      }
+      counts[i] = w - cand_offsets[i];
+    }
+  };
+  if (parallel.run == nullptr) {
+    if (!(dim == 3 ? serial.template operator()<3>() : serial.template operator()<2>()))
+      return false;
+  } else {
+    if (dim == 3)
+      parallel(n, [&](int begin, int end) { chunk.template operator()<3>(begin, end); });
+    else
+      parallel(n, [&](int begin, int end) { chunk.template operator()<2>(begin, end); });
+    if (moved.load(std::memory_order_relaxed)) return false;
+  }
+
+  for (int i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
+  out.indices.resize(out.offsets[n]);
+  int* indices = out.indices.data();
+  const int* offsets = out.offsets.data();
+  parallel(n, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const int* from = staged + cand_offsets[i];
+      int* to = indices + offsets[i];
+      for (int k = 0, size = offsets[i + 1] - offsets[i]; k < size; ++k) to[k] = from[k];
+    }
+  });
+  return true;
+}
+
+void NeighborGrid::Search(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
+                          const ParallelFor& parallel) {
+  const int n = static_cast<int>(points.size());
   out.offsets.assign(n + 1, 0);
   if (n == 0) {
     out.indices.clear();
     return;
   }
-  const double inv_cell = 1.0 / radius;
-  const double radius2 = radius * radius;
   if (n <= brute_force_max_points_) {
-    FindBruteForce(points, radius2, dim, out);
+    FindBruteForce(points, radius * radius, dim, out);
     return;
   }
+  FindGrid(points, radius, dim, out, parallel);
+}
+
+void NeighborGrid::FindGrid(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
+                            const ParallelFor& parallel) {
+  const int n = static_cast<int>(points.size());
+  const double inv_cell = 1.0 / radius;
+  const double radius2 = radius * radius;
 
   // cell of every point, then the points sorted by cell (ties by index: deterministic)
   point_key_.resize(n);

@@ -2,6 +2,8 @@
 // sets in 2D and 3D (sparse to dense, negative, huge and far-apart coordinates, duplicates,
 // points exactly at the radius, cells that alias modulo 2^21, empty and single-point sets),
 // with each list sorted ascending, symmetric and without self; storage is reused across calls.
+// Lists kept across calls (the skin): moving sets over many calls equal brute force and a
+// fresh grid at every call, and motions at the edge of the displacement bound.
 #include "core/neighbors.h"
 
 #include <gtest/gtest.h>
@@ -287,6 +289,173 @@ TEST(NeighborGrid, SweepFollowsMovingPointsAcrossCalls) {
       if (call % 17 == 0) points.pop_back();
       ExpectMatchesBruteForce(grid, points, 0.6, dim);
     }
+  }
+}
+
+/// Find with `grid` (which may reuse its kept lists) equals brute force, the other path and a
+/// fresh grid of the same path (which searches afresh).
+void ExpectKeptListsMatch(NeighborGrid& grid, const std::vector<Vec3>& points, double radius,
+                          int dim, const ParallelFor& parallel = SerialFor) {
+  ExpectMatchesBruteForce(grid, points, radius, dim);
+  NeighborList kept, fresh;
+  grid.Find(points, radius, dim, kept, parallel);  // a second call on the same points: a reuse
+  NeighborGrid fresh_grid;
+  fresh_grid.set_brute_force_max_points(grid.brute_force_max_points());
+  fresh_grid.set_skin_fraction(0.0);
+  fresh_grid.Find(points, radius, dim, fresh);
+  EXPECT_EQ(kept.offsets, fresh.offsets);
+  EXPECT_EQ(kept.indices, fresh.indices);
+}
+
+TEST(NeighborGridSkin, MovingSetsEqualBruteForceAtEveryCall) {
+  // small random steps (most calls reuse the kept lists), a point jumping far now and then, a
+  // point turning NaN and back, the set growing and shrinking, the radius changing; the sweep
+  // sizes and the grid sizes, 2D and 3D, serial and in chunks
+  SplitMix64 rng(77);
+  for (const int dim : {2, 3})
+    for (const int n : {40, 400}) {
+      for (const int chunks : {1, 5}) {
+        SCOPED_TRACE(::testing::Message() << "dim " << dim << " n " << n << " chunks " << chunks);
+        const ParallelFor parallel = chunks == 1 ? SerialFor : test::ChunkedFor(chunks);
+        NeighborGrid grid;
+        ASSERT_GT(grid.skin_fraction(), 0.0);
+        const double side = dim == 2 ? 0.3 * std::sqrt(n) : 0.3 * std::cbrt(n);
+        std::vector<Vec3> points = RandomPoints(rng, n, Vec3::Zero(), side, dim);
+        double radius = 0.5;
+        for (int call = 0; call < 120; ++call) {
+          SCOPED_TRACE(::testing::Message() << "call " << call);
+          // steps up to 0.4% of the radius: several calls between builds
+          for (Vec3& p : points) p += testing::RandomVec(rng, -0.002, 0.002, dim);
+          if (call % 9 == 4) points[7] += testing::RandomVec(rng, -0.5, 0.5, dim);  // a jump
+          if (call % 23 == 10) points[11][dim - 1] = std::nan("");
+          if (call % 23 == 12) points[11][dim - 1] = 0.5 * side;
+          if (call % 31 == 15) points.push_back(testing::RandomVec(rng, 0.0, side, dim));
+          if (call % 31 == 25) points.pop_back();
+          if (call == 60) radius = 0.45;
+          if (call == 90) radius = 0.5;
+          ExpectKeptListsMatch(grid, points, radius, dim, parallel);
+        }
+        // both kinds of call happened
+        EXPECT_GT(grid.reuses(), 120);
+        EXPECT_GT(grid.builds(), 12);
+      }
+    }
+}
+
+TEST(NeighborGridSkin, PointsMovedOntoTheRadius) {
+  // pairs (2m, 2m + 1) at 0.25 + 2^-7 apart, then the second moved to exactly 0.25 apart
+  // (d2 == radius^2, included): a displacement of 2^-7 within the bound (0.495 * 0.025), so the
+  // second call filters the kept candidates
+  for (const int dim : {2, 3})
+    for (const int pairs : {20, 200}) {
+      SCOPED_TRACE(::testing::Message() << "dim " << dim << " pairs " << pairs);
+      std::vector<Vec3> points;
+      for (int m = 0; m < pairs; ++m) {
+        const Vec3 base(m % 10, m / 10, dim == 3 ? 1.0 : 0.0);
+        points.push_back(base);
+        points.push_back(base + Vec3(0.25 + 0.0078125, 0.0, 0.0));
+      }
+      NeighborGrid grid;
+      NeighborList list;
+      grid.Find(points, 0.25, dim, list);
+      EXPECT_EQ(list.indices.size(), 0u);
+      for (int m = 0; m < pairs; ++m) points[2 * m + 1][0] -= 0.0078125;
+      const long reuses = grid.reuses();
+      ExpectMatchesBruteForce(grid, points, 0.25, dim);
+      EXPECT_EQ(grid.reuses(), reuses + 1);
+      grid.Find(points, 0.25, dim, list);
+      ASSERT_EQ(list.indices.size(), 2u * pairs);
+      EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1}));
+      // and away again, beyond the radius by one ulp
+      for (int m = 0; m < pairs; ++m)
+        points[2 * m + 1][0] = std::nextafter(points[2 * m + 1][0], 100.0);
+      ExpectMatchesBruteForce(grid, points, 0.25, dim);
+      grid.Find(points, 0.25, dim, list);
+      EXPECT_EQ(list.indices.size(), 0u);
+    }
+}
+
+TEST(NeighborGridSkin, MotionsAtTheEdgeOfTheBound) {
+  // pairs 0.5 + 1.05 s apart (s = the skin: not even candidates), moved towards each other.
+  // Each by 0.6 s: each moved less than the skin but more than half of it, and the pair is now
+  // within the radius: only a build finds it (a bound of s instead of s / 2, or none, would
+  // reuse the lists and miss it). Each by 0.49 s (within the bound): the lists are reused and
+  // the pair stays out (0.5 + 0.07 s apart). One point by 1.2 s: a build again.
+  const double radius = 0.5;
+  for (const int dim : {2, 3})
+    for (const int pairs : {30, 150}) {
+      SCOPED_TRACE(::testing::Message() << "dim " << dim << " pairs " << pairs);
+      NeighborGrid grid;
+      const double s = grid.skin_fraction() * radius;
+      auto place = [&](double each_a, double each_b) {
+        std::vector<Vec3> points;
+        for (int m = 0; m < pairs; ++m) {
+          const Vec3 base(3.0 * (m % 12), 3.0 * (m / 12), dim == 3 ? -2.0 : 0.0);
+          points.push_back(base + Vec3(each_a, 0.0, 0.0));
+          points.push_back(base + Vec3(radius + 1.05 * s - each_b, 0.0, 0.0));
+        }
+        return points;
+      };
+      NeighborList list;
+      grid.Find(place(0.0, 0.0), radius, dim, list);
+      EXPECT_EQ(list.indices.size(), 0u);
+      long builds = grid.builds(), reuses = grid.reuses();
+      grid.Find(place(0.6 * s, 0.6 * s), radius, dim, list);
+      EXPECT_EQ(grid.builds(), builds + 1);
+      EXPECT_EQ(list.indices.size(), 2u * pairs);
+      ExpectMatchesBruteForce(grid, place(0.6 * s, 0.6 * s), radius, dim);
+
+      NeighborGrid edge;
+      edge.Find(place(0.0, 0.0), radius, dim, list);
+      builds = edge.builds();
+      reuses = edge.reuses();
+      edge.Find(place(0.49 * s, 0.49 * s), radius, dim, list);
+      EXPECT_EQ(edge.reuses(), reuses + 1);
+      EXPECT_EQ(edge.builds(), builds);
+      EXPECT_EQ(list.indices.size(), 0u);
+      ExpectMatchesBruteForce(edge, place(0.49 * s, 0.49 * s), radius, dim);
+      edge.Find(place(0.49 * s, 1.2 * s), radius, dim, list);
+      EXPECT_EQ(edge.builds(), builds + 1);
+      EXPECT_EQ(list.indices.size(), 2u * pairs);
+    }
+}
+
+TEST(NeighborGridSkin, ZeroSkinSearchesEveryCall) {
+  SplitMix64 rng(3);
+  for (const int n : {50, 500}) {
+    NeighborGrid grid;
+    grid.set_skin_fraction(0.0);
+    auto points = RandomPoints(rng, n, Vec3::Zero(), 5.0, 2);
+    for (int call = 0; call < 5; ++call) ExpectMatchesBruteForce(grid, points, 0.5, 2);
+    EXPECT_EQ(grid.reuses(), 0);
+    // a copy keeps the setting but none of the lists
+    NeighborGrid copy = grid;
+    EXPECT_EQ(copy.skin_fraction(), 0.0);
+    NeighborGrid with_skin;
+    NeighborList list;
+    with_skin.Find(points, 0.5, 2, list);
+    NeighborGrid copied = with_skin;
+    copied.Find(points, 0.5, 2, list);
+    EXPECT_EQ(copied.reuses(), 0);
+    with_skin.Find(points, 0.5, 2, list);
+    EXPECT_EQ(with_skin.reuses(), 1);
+  }
+}
+
+TEST(NeighborGridSkin, NoListsKeptWhereTheBoundCouldUnderflow) {
+  // a radius so small that the squared bound would be subnormal or zero (a displacement of
+  // 1e-170 would square to 0): no lists are kept, every call searches
+  for (const int n : {50, 300}) {
+    NeighborGrid grid;
+    std::vector<Vec3> points(n, Vec3::Zero());
+    // pairs 1.5e-300 apart (their d2 underflows to 0: neighbours), the pairs 1e-150 apart
+    for (int k = 0; k < n; ++k) points[k] = Vec3(1e-150 * (k / 2) + 1.5e-300 * (k % 2), 0.0, 0.0);
+    for (int call = 0; call < 3; ++call) {
+      ExpectMatchesBruteForce(grid, points, 2e-300, 2);
+      for (Vec3& p : points) p.x() += 1e-170;
+    }
+    EXPECT_EQ(grid.reuses(), 0);
+    EXPECT_EQ(grid.builds(), 3);
   }
 }
 
