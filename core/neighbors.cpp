@@ -56,7 +56,8 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
   const double search_radius = radius + skin;
   const double bound = 0.5 * 0.99 * skin;
   const double smallest = std::min(radius, bound);
-  const bool use_skin = n > 1 && skin_fraction_ >= 1e-6 && smallest * smallest >= 1e-270 &&
+  const bool use_skin = n > 1 && (dim == 2 || dim == 3) && skin_fraction_ >= 1e-6 &&
+                        smallest * smallest >= 1e-270 &&
                         std::isfinite(search_radius * search_radius);
   if (!use_skin) {
     kept_valid_ = false;
@@ -76,10 +77,12 @@ void NeighborGrid::Find(std::span<const Vec3> points, double radius, int dim, Ne
   Search(points, search_radius, dim, candidates_, parallel);
   // room for the candidates to grow (the swarm contracting) without allocating at each build:
   // twice the count when it comes within 4/5 of the capacity, all pairs for a sweep's few points
+  // (at most kBruteForceMaxPoints: 36,672 entries)
   const size_t count = candidates_.indices.size();
   if (count + count / 4 > candidates_.indices.capacity()) {
     const size_t all = static_cast<size_t>(n) * static_cast<size_t>(n - 1);
-    candidates_.indices.reserve(sweep ? all : 2 * count + static_cast<size_t>(n));
+    candidates_.indices.reserve(
+        sweep && n <= kBruteForceMaxPoints ? all : 2 * count + static_cast<size_t>(n));
   }
   staged_.reserve(candidates_.indices.capacity());
   staged_.resize(count);

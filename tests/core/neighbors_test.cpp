@@ -459,5 +459,21 @@ TEST(NeighborGridSkin, NoListsKeptWhereTheBoundCouldUnderflow) {
   }
 }
 
+TEST(NeighborGridSkin, NoListsKeptInOneDimension) {
+  // the filter tests 2 or 3 components: with dim 1 (the grid path) every call searches
+  SplitMix64 rng(12);
+  NeighborGrid grid;
+  auto points = RandomPoints(rng, 300, Vec3::Zero(), 30.0, 2);  // y differs, ignored in 1D
+  NeighborList list;
+  for (int call = 0; call < 3; ++call) {
+    grid.Find(points, 0.5, 1, list);
+    const auto expected = BruteForce(points, 0.5, 1);
+    for (int i = 0; i < 300; ++i)
+      EXPECT_EQ(std::vector<int>(list.Of(i).begin(), list.Of(i).end()), expected[i]);
+    for (Vec3& p : points) p.x() += 1e-4;
+  }
+  EXPECT_EQ(grid.reuses(), 0);
+}
+
 }  // namespace
 }  // namespace rt
