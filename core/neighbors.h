@@ -9,6 +9,7 @@
 /// than about half the skin since then, a later call with the same size, dimension and radius
 /// only filters the candidates by the exact distance test (no grid, no sort), else it builds
 /// again. The lists are the same either way, entry for entry.
+///
 /// Why not nanoflann (the Debian library the brief names for this): core/ links Eigen only,
 /// and for a fixed radius with points at least r apart a grid visits O(1) candidates per
 /// point, with no O(N log N) tree build.
@@ -73,7 +74,7 @@ class NeighborGrid {
   static constexpr int kBruteForceMaxPoints = 192;
 
   /// The skin as a fraction of the radius (kSkinFraction by default; below 1e-6: no lists are
-  /// kept, every call searches afresh, as before the skin), on both paths.
+  /// kept, every call searches afresh, as before the skin), on both paths, in 2D and 3D.
   void set_skin_fraction(double fraction) {
     skin_fraction_ = fraction;
     kept_valid_ = false;
@@ -90,14 +91,14 @@ class NeighborGrid {
   long reuses() const { return reuses_; }
 
  private:
-  /// Today's search of every pair within `radius`: the sweep or the grid.
+  /// The search of every pair within `radius` (without a skin): the sweep or the grid.
   void Search(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
               const ParallelFor& parallel);
   void FindGrid(std::span<const Vec3> points, double radius, int dim, NeighborList& out,
                 const ParallelFor& parallel);
   void FindBruteForce(std::span<const Vec3> points, double radius2, int dim, NeighborList& out);
   /// Filters candidates_ by the exact test into `out`; with `check`, first of all gives up
-  /// (returns false, `out` unspecified) if a point moved beyond the skin since the build.
+  /// (returns false, `out` unspecified) if a point moved beyond the bound since the build.
   bool Filter(std::span<const Vec3> points, double radius2, int dim, bool check, NeighborList& out,
               const ParallelFor& parallel);
 
