@@ -24,7 +24,8 @@
 /// paused for 4,096 steps after 1 late step in 8 of a 256-step window. On a quiet machine the
 /// worker is absent in bursts of a few milliseconds (another process takes its core), so such
 /// windows came one to five times a run, each pausing for 4,096 steps although the waits
-/// themselves were a few milliseconds in all (README "Speed, session 5: the hand-off").
+/// themselves were a few milliseconds in all (README "Speed, session 5: the hand-off's load
+/// fallback").
 #include <algorithm>
 
 namespace rt {
