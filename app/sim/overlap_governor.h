@@ -14,11 +14,14 @@
 ///
 /// Each window of kWindow steps is judged on what it measured: it was bad when the worker was
 /// absent at more than half of its step starts, or when the main thread waited for it longer
-/// than half the time the worker's parts took it (the overlap saved less than it cost). After a
-/// bad window every part runs in place for a pause, then the worker is tried for another
-/// window. The pause doubles with each bad window in a row, from kFirstPause to kLongestPause
-/// steps, and starts again from kFirstPause after a good window: a brief disturbance costs
-/// little, and a machine that stays loaded is probed for 1 window in about 100.
+/// than half the time the worker's parts took it (the waits cost more than half of what the
+/// overlap saved). The worker's time is wall time: a worker descheduled inside a part counts
+/// the lost slice as saved, which only makes the rule slower to pause when the main thread did
+/// not wait for that part. After a bad window every part runs in place for a pause, then the
+/// worker is tried for another window. The pause doubles with each bad window in a row, from
+/// kFirstPause to kLongestPause steps, and starts again from kFirstPause after a good window: a
+/// brief disturbance costs little, and a machine that stays loaded is probed for 1 window in
+/// 129 (256 steps in 256 + 32,768).
 ///
 /// An earlier rule counted a step as "late" when the worker was absent or was waited for, and
 /// paused for 4,096 steps after 1 late step in 8 of a 256-step window. On a quiet machine the
@@ -36,10 +39,10 @@ class OverlapGovernor {
   static constexpr long kFirstPause = 2048;     ///< steps in place after a bad window
   static constexpr long kLongestPause = 32768;  ///< the most, after bad windows in a row
 
-  /// At the start of step `step` (called once per step, in order): true when this step's parts
+  /// Called at the start of step `step` (once per step, in order): true when this step's parts
   /// run in place. A window is the kWindow steps that did not run in place; it is judged when
   /// it is full, at the start of the step after it.
-  bool InPlace(long step) {
+  bool BeginStep(long step) {
     if (step < paused_until_) return true;
     if (steps_ == kWindow) {
       const bool absent_mostly = 2 * absent_ > steps_;
@@ -62,7 +65,8 @@ class OverlapGovernor {
   void Absent() { ++absent_; }
   /// The main thread waited `seconds` for a part the worker had claimed.
   void Waited(double seconds) { waited_seconds_ += seconds; }
-  /// The worker ran a part that took it `seconds` (time the main thread did not spend).
+  /// The worker ran a part that took it `seconds` of wall time (time the main thread did not
+  /// spend: the monitors, the disturbances).
   void Saved(double seconds) { saved_seconds_ += seconds; }
 
   /// How many windows were bad so far (tests, diagnostics).

@@ -398,6 +398,9 @@ void Simulation::ApplyForces(double t) {
         disturbance_ready_.AwaitChange(disturbance_round_);
         overlap_governor_.Waited(std::chrono::duration<double>(Clock::now() - wait).count());
       }
+      // written by the worker before it bumped disturbance_ready_ (release), read after the
+      // acquiring load above
+      overlap_governor_.Saved(disturbance_seconds_);
     }
     tau_d_.swap(tau_d_next_);
   }
@@ -433,9 +436,10 @@ void Simulation::StartMonitors(double t) {
     monitor_started_ = true;
   }
   if (!pool_ || (!check && loops_on_pool_)) return;
-  // a loaded machine: after a window of steps in which the overlap cost more than it saved,
-  // every part runs in place for a while (the results are the same either way)
-  if (!loops_on_pool_ && overlap_governor_.InPlace(step_)) return;
+  // a loaded machine: after a window of steps in which the worker was mostly absent, or the
+  // waits for it cost more than half of what it saved, every part runs in place for a while
+  // (the results are the same either way)
+  if (!loops_on_pool_ && overlap_governor_.BeginStep(step_)) return;
   if (async_outstanding_) {
     // the worker has not yet come back from a task this thread took over (a loaded machine):
     // this step's parts run in place
@@ -459,7 +463,9 @@ void Simulation::StartMonitors(double t) {
         auto& sim = *static_cast<Simulation*>(self);
         if (sim.job_disturbances_ &&
             !sim.disturbance_claimed_.exchange(true, std::memory_order_acq_rel)) {
+          const Clock::time_point start = Clock::now();
           sim.EvaluateDisturbances(sim.job_time_);
+          sim.disturbance_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
           sim.disturbance_ready_.Set(sim.disturbance_round_ + 1);
         }
         if (sim.job_monitors_ && !sim.monitor_claimed_.exchange(true, std::memory_order_acq_rel))

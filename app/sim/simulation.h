@@ -267,8 +267,10 @@ class Simulation {
   bool job_monitors_ = false, job_disturbances_ = false;         // the posted task's parts
   double job_time_ = 0.0;                                        // s, its step's start time
   static constexpr std::chrono::microseconds kOverlapSpin{250};  // of the overlap's worker
-  OverlapGovernor overlap_governor_;  // when the parts run in place for a while (below the pool)
-  std::vector<Vec3> tau_d_next_;      // tau_d(t) as the worker evaluates it, swapped into tau_d_
+  double disturbance_seconds_ = 0.0;  // the worker's time for tau_d (read after the ready bump)
+  // when the parts run in place for a while (runs below parallel_min_robots)
+  OverlapGovernor overlap_governor_;
+  std::vector<Vec3> tau_d_next_;  // tau_d(t) as the worker evaluates it, swapped into tau_d_
   Separation separation_, pending_separation_;  // pending: the task's result, until taken
   std::optional<std::string> monitor_reason_, pending_reason_;
   std::optional<std::string> stop_reason_;

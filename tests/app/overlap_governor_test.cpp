@@ -23,7 +23,7 @@ int StepWindow(OverlapGovernor& g, long first,
                const std::function<void(OverlapGovernor&, int)>& event) {
   int in_place = 0;
   for (int k = 0; k < kWindow; ++k) {
-    if (g.InPlace(first + k)) {
+    if (g.BeginStep(first + k)) {
       ++in_place;
     } else {
       event(g, k);
@@ -63,11 +63,11 @@ TEST(OverlapGovernor, AWorkerAbsentMostOfAWindowPausesTheOverlap) {
   });
   EXPECT_EQ(g.pauses(), 0);  // judged when the window closes, at the next window's first step
   long step = kWindow;
-  EXPECT_TRUE(g.InPlace(step));
+  EXPECT_TRUE(g.BeginStep(step));
   EXPECT_EQ(g.pauses(), 1);
   // in place for kFirstPause steps from there, then the worker is tried again
-  for (++step; step < kWindow + kFirstPause; ++step) ASSERT_TRUE(g.InPlace(step)) << step;
-  EXPECT_FALSE(g.InPlace(step));
+  for (++step; step < kWindow + kFirstPause; ++step) ASSERT_TRUE(g.BeginStep(step)) << step;
+  EXPECT_FALSE(g.BeginStep(step));
   EXPECT_EQ(g.pauses(), 1);
 }
 
@@ -81,13 +81,19 @@ TEST(OverlapGovernor, WaitsLongerThanHalfTheSavedTimePause) {
     gov.Saved(saved_per_step);
     if (k == 100) gov.Waited(0.49 * saved);
   });
-  EXPECT_FALSE(g.InPlace(kWindow));
+  // the next window's first step judges the first window: not bad
+  long step = kWindow;
+  ASSERT_FALSE(g.BeginStep(step));
   EXPECT_EQ(g.pauses(), 0);
-  StepWindow(g, kWindow + 1, [&](OverlapGovernor& gov, int k) {
-    gov.Saved(saved_per_step);
-    if (k == 100) gov.Waited(0.51 * saved);
-  });
-  EXPECT_TRUE(g.InPlace(2 * kWindow + 1));
+  // the rest of the second window, its waits just over half of its saved time
+  g.Saved(saved_per_step);
+  for (int k = 1; k < kWindow; ++k) {
+    ASSERT_FALSE(g.BeginStep(++step));
+    g.Saved(saved_per_step);
+    if (k == 100) g.Waited(0.51 * saved);
+  }
+  EXPECT_EQ(g.pauses(), 0);  // judged only when the window is full, at the next step
+  EXPECT_TRUE(g.BeginStep(++step));
   EXPECT_EQ(g.pauses(), 1);
 }
 
@@ -96,7 +102,7 @@ TEST(OverlapGovernor, AnyWaitWithNothingSavedPauses) {
   StepWindow(g, 0, [](OverlapGovernor& gov, int k) {
     if (k == 0) gov.Waited(1e-9);
   });
-  EXPECT_TRUE(g.InPlace(kWindow));
+  EXPECT_TRUE(g.BeginStep(kWindow));
   EXPECT_EQ(g.pauses(), 1);
 }
 
@@ -107,7 +113,7 @@ TEST(OverlapGovernor, EachWindowIsJudgedOnItsOwnEvents) {
     StepWindow(g, static_cast<long>(w) * kWindow, [](OverlapGovernor& gov, int k) {
       if (k % 2 == 0) gov.Absent();  // exactly half
     });
-  EXPECT_FALSE(g.InPlace(2L * kWindow));
+  EXPECT_FALSE(g.BeginStep(2L * kWindow));
   EXPECT_EQ(g.pauses(), 0);
 }
 
@@ -118,7 +124,7 @@ std::vector<long> Runs(OverlapGovernor& g, long& step, long steps, bool absent) 
   std::vector<long> runs{0};
   bool in_place = false;
   for (long end = step + steps; step < end; ++step) {
-    const bool now = g.InPlace(step);
+    const bool now = g.BeginStep(step);
     if (now != in_place) runs.push_back(0);
     in_place = now;
     ++runs.back();

@@ -34,9 +34,9 @@ std::vector<std::vector<int>> BruteForce(const std::vector<Vec3>& p, double radi
 
 /// Finds with `grid` and compares with brute force; returns the number of neighbour entries.
 size_t ExpectMatchesBruteForce(NeighborGrid& grid, const std::vector<Vec3>& points, double radius,
-                               int dim) {
+                               int dim, const ParallelFor& parallel = SerialFor) {
   NeighborList list;
-  grid.Find(points, radius, dim, list);
+  grid.Find(points, radius, dim, list, parallel);
   const auto expected = BruteForce(points, radius, dim);
   const int n = static_cast<int>(points.size());
   EXPECT_EQ(list.size(), n);
@@ -296,7 +296,8 @@ TEST(NeighborGrid, SweepFollowsMovingPointsAcrossCalls) {
 /// fresh grid of the same path (which searches afresh).
 void ExpectKeptListsMatch(NeighborGrid& grid, const std::vector<Vec3>& points, double radius,
                           int dim, const ParallelFor& parallel = SerialFor) {
-  ExpectMatchesBruteForce(grid, points, radius, dim);
+  ExpectMatchesBruteForce(grid, points, radius, dim,
+                          parallel);  // the moved points: the path tested
   NeighborList kept, fresh;
   grid.Find(points, radius, dim, kept, parallel);  // a second call on the same points: a reuse
   NeighborGrid fresh_grid;
@@ -335,8 +336,9 @@ TEST(NeighborGridSkin, MovingSetsEqualBruteForceAtEveryCall) {
           if (call == 90) radius = 0.5;
           ExpectKeptListsMatch(grid, points, radius, dim, parallel);
         }
-        // both kinds of call happened
-        EXPECT_GT(grid.reuses(), 120);
+        // both kinds of call happened: beyond the 120 second calls (always reuses), most of the
+        // first calls on moved points reused the lists too
+        EXPECT_GT(grid.reuses(), 120 + 60);
         EXPECT_GT(grid.builds(), 12);
       }
     }
@@ -344,35 +346,38 @@ TEST(NeighborGridSkin, MovingSetsEqualBruteForceAtEveryCall) {
 
 TEST(NeighborGridSkin, PointsMovedOntoTheRadius) {
   // pairs (2m, 2m + 1) at 0.25 + 2^-7 apart, then the second moved to exactly 0.25 apart
-  // (d2 == radius^2, included): a displacement of 2^-7 within the bound (0.495 * 0.025), so the
-  // second call filters the kept candidates
+  // (d2 == radius^2, included): a displacement of 2^-7 within the bound (0.495 s, s = 0.2 x 0.25
+  // = 0.05), so the second call filters the kept candidates; serial and in chunks
   for (const int dim : {2, 3})
-    for (const int pairs : {20, 200}) {
-      SCOPED_TRACE(::testing::Message() << "dim " << dim << " pairs " << pairs);
-      std::vector<Vec3> points;
-      for (int m = 0; m < pairs; ++m) {
-        const Vec3 base(m % 10, m / 10, dim == 3 ? 1.0 : 0.0);
-        points.push_back(base);
-        points.push_back(base + Vec3(0.25 + 0.0078125, 0.0, 0.0));
+    for (const int pairs : {20, 200})
+      for (const int chunks : {1, 5}) {
+        SCOPED_TRACE(::testing::Message()
+                     << "dim " << dim << " pairs " << pairs << " chunks " << chunks);
+        const ParallelFor parallel = chunks == 1 ? SerialFor : test::ChunkedFor(chunks);
+        std::vector<Vec3> points;
+        for (int m = 0; m < pairs; ++m) {
+          const Vec3 base(m % 10, m / 10, dim == 3 ? 1.0 : 0.0);
+          points.push_back(base);
+          points.push_back(base + Vec3(0.25 + 0.0078125, 0.0, 0.0));
+        }
+        NeighborGrid grid;
+        NeighborList list;
+        grid.Find(points, 0.25, dim, list, parallel);
+        EXPECT_EQ(list.indices.size(), 0u);
+        for (int m = 0; m < pairs; ++m) points[2 * m + 1][0] -= 0.0078125;
+        const long reuses = grid.reuses();
+        ExpectMatchesBruteForce(grid, points, 0.25, dim, parallel);
+        EXPECT_EQ(grid.reuses(), reuses + 1);
+        grid.Find(points, 0.25, dim, list, parallel);
+        ASSERT_EQ(list.indices.size(), 2u * pairs);
+        EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1}));
+        // and away again, beyond the radius by one ulp
+        for (int m = 0; m < pairs; ++m)
+          points[2 * m + 1][0] = std::nextafter(points[2 * m + 1][0], 100.0);
+        ExpectMatchesBruteForce(grid, points, 0.25, dim, parallel);
+        grid.Find(points, 0.25, dim, list, parallel);
+        EXPECT_EQ(list.indices.size(), 0u);
       }
-      NeighborGrid grid;
-      NeighborList list;
-      grid.Find(points, 0.25, dim, list);
-      EXPECT_EQ(list.indices.size(), 0u);
-      for (int m = 0; m < pairs; ++m) points[2 * m + 1][0] -= 0.0078125;
-      const long reuses = grid.reuses();
-      ExpectMatchesBruteForce(grid, points, 0.25, dim);
-      EXPECT_EQ(grid.reuses(), reuses + 1);
-      grid.Find(points, 0.25, dim, list);
-      ASSERT_EQ(list.indices.size(), 2u * pairs);
-      EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1}));
-      // and away again, beyond the radius by one ulp
-      for (int m = 0; m < pairs; ++m)
-        points[2 * m + 1][0] = std::nextafter(points[2 * m + 1][0], 100.0);
-      ExpectMatchesBruteForce(grid, points, 0.25, dim);
-      grid.Find(points, 0.25, dim, list);
-      EXPECT_EQ(list.indices.size(), 0u);
-    }
 }
 
 TEST(NeighborGridSkin, MotionsAtTheEdgeOfTheBound) {
@@ -383,41 +388,44 @@ TEST(NeighborGridSkin, MotionsAtTheEdgeOfTheBound) {
   // the pair stays out (0.5 + 0.07 s apart). One point by 1.2 s: a build again.
   const double radius = 0.5;
   for (const int dim : {2, 3})
-    for (const int pairs : {30, 150}) {
-      SCOPED_TRACE(::testing::Message() << "dim " << dim << " pairs " << pairs);
-      NeighborGrid grid;
-      const double s = grid.skin_fraction() * radius;
-      auto place = [&](double each_a, double each_b) {
-        std::vector<Vec3> points;
-        for (int m = 0; m < pairs; ++m) {
-          const Vec3 base(3.0 * (m % 12), 3.0 * (m / 12), dim == 3 ? -2.0 : 0.0);
-          points.push_back(base + Vec3(each_a, 0.0, 0.0));
-          points.push_back(base + Vec3(radius + 1.05 * s - each_b, 0.0, 0.0));
-        }
-        return points;
-      };
-      NeighborList list;
-      grid.Find(place(0.0, 0.0), radius, dim, list);
-      EXPECT_EQ(list.indices.size(), 0u);
-      long builds = grid.builds(), reuses = grid.reuses();
-      grid.Find(place(0.6 * s, 0.6 * s), radius, dim, list);
-      EXPECT_EQ(grid.builds(), builds + 1);
-      EXPECT_EQ(list.indices.size(), 2u * pairs);
-      ExpectMatchesBruteForce(grid, place(0.6 * s, 0.6 * s), radius, dim);
+    for (const int pairs : {30, 150})
+      for (const int chunks : {1, 5}) {
+        SCOPED_TRACE(::testing::Message()
+                     << "dim " << dim << " pairs " << pairs << " chunks " << chunks);
+        const ParallelFor parallel = chunks == 1 ? SerialFor : test::ChunkedFor(chunks);
+        NeighborGrid grid;
+        const double s = grid.skin_fraction() * radius;
+        auto place = [&](double each_a, double each_b) {
+          std::vector<Vec3> points;
+          for (int m = 0; m < pairs; ++m) {
+            const Vec3 base(3.0 * (m % 12), 3.0 * (m / 12), dim == 3 ? -2.0 : 0.0);
+            points.push_back(base + Vec3(each_a, 0.0, 0.0));
+            points.push_back(base + Vec3(radius + 1.05 * s - each_b, 0.0, 0.0));
+          }
+          return points;
+        };
+        NeighborList list;
+        grid.Find(place(0.0, 0.0), radius, dim, list, parallel);
+        EXPECT_EQ(list.indices.size(), 0u);
+        long builds = grid.builds(), reuses = grid.reuses();
+        grid.Find(place(0.6 * s, 0.6 * s), radius, dim, list, parallel);
+        EXPECT_EQ(grid.builds(), builds + 1);
+        EXPECT_EQ(list.indices.size(), 2u * pairs);
+        ExpectMatchesBruteForce(grid, place(0.6 * s, 0.6 * s), radius, dim, parallel);
 
-      NeighborGrid edge;
-      edge.Find(place(0.0, 0.0), radius, dim, list);
-      builds = edge.builds();
-      reuses = edge.reuses();
-      edge.Find(place(0.49 * s, 0.49 * s), radius, dim, list);
-      EXPECT_EQ(edge.reuses(), reuses + 1);
-      EXPECT_EQ(edge.builds(), builds);
-      EXPECT_EQ(list.indices.size(), 0u);
-      ExpectMatchesBruteForce(edge, place(0.49 * s, 0.49 * s), radius, dim);
-      edge.Find(place(0.49 * s, 1.2 * s), radius, dim, list);
-      EXPECT_EQ(edge.builds(), builds + 1);
-      EXPECT_EQ(list.indices.size(), 2u * pairs);
-    }
+        NeighborGrid edge;
+        edge.Find(place(0.0, 0.0), radius, dim, list, parallel);
+        builds = edge.builds();
+        reuses = edge.reuses();
+        edge.Find(place(0.49 * s, 0.49 * s), radius, dim, list, parallel);
+        EXPECT_EQ(edge.reuses(), reuses + 1);
+        EXPECT_EQ(edge.builds(), builds);
+        EXPECT_EQ(list.indices.size(), 0u);
+        ExpectMatchesBruteForce(edge, place(0.49 * s, 0.49 * s), radius, dim, parallel);
+        edge.Find(place(0.49 * s, 1.2 * s), radius, dim, list, parallel);
+        EXPECT_EQ(edge.builds(), builds + 1);
+        EXPECT_EQ(list.indices.size(), 2u * pairs);
+      }
 }
 
 TEST(NeighborGridSkin, ZeroSkinSearchesEveryCall) {
