@@ -3,9 +3,9 @@
 # then hits both alike): N rounds of
 #   regiontrack run --duration 20 --no-robots-csv --quiet        (paper2d, the whole process)
 #   bullet_only_benchmark scenes/paper2d.yaml 20                 (the same 49 Bullet bodies)
-# and the medians of both wall times (whole processes) and their ratio. With REF=BINARY a third
-# program joins each round (another build's regiontrack, e.g. main's: before/after on the same
-# load).
+# and the medians of both wall times (whole processes), their ratio, and the median of each
+# round's own ratio. With REF=BINARY a third program joins each round (another build's
+# regiontrack, e.g. main's: before/after on the same load).
 #   [REF=path/to/regiontrack] tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
 set -eu
 build=${1:-build}
@@ -42,8 +42,15 @@ printf 'regiontrack run (paper2d, 20 s, --no-robots-csv --quiet): median %.3f s 
 printf 'bullet_only_benchmark (49 bodies, 20000 steps):             median %.3f s of %s: %s\n' \
   "$bullet" "$rounds" "$(tr '\n' ' ' < "$out/bullet")"
 printf 'ratio: %.2f\n' "$(echo "$run / $bullet" | bc -l)"
+# each round's own ratio (its two runs seconds apart): on a VM whose speed drifts within the
+# run, their median follows the drift less than the ratio of the two medians
+paste "$out/run" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/ratios"
+printf 'median of the rounds'"'"' ratios: %.2f (%s)\n' "$(median "$out/ratios")" \
+  "$(sort -g "$out/ratios" | awk '{printf "%.2f ", $1}')"
 if [ -n "$ref" ]; then
   refrun=$(median "$out/ref")
   printf 'REF %s: median %.3f s of %s: %s\n' "$ref" "$refrun" "$rounds" "$(tr '\n' ' ' < "$out/ref")"
   printf 'REF ratio: %.2f\n' "$(echo "$refrun / $bullet" | bc -l)"
+  paste "$out/ref" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/refratios"
+  printf 'REF median of the rounds'"'"' ratios: %.2f\n' "$(median "$out/refratios")"
 fi

@@ -352,8 +352,6 @@ bool Simulation::Step(std::span<const Vec3> tau) {
 
 bool Simulation::Advance() {
   const double t = time_;
-  x_step_ = x_;
-  v_step_ = v_;
   const bool checked = step_ % scene_.monitor.check_every == 0;
   ApplyForces(t);
   UpdateMetrics();
@@ -361,6 +359,8 @@ bool Simulation::Advance() {
   // input): stop with the reason rather than write inf or NaN
   if (std::optional<std::string> what = NonFiniteValue(metrics_, ctrl_, violation_)) {
     SettleWorker();
+    x_step_ = x_;  // positions() is the state at the step's start, as after a physics step
+    v_step_ = v_;
     stop_reason_ = "non-finite " + *what + " at t = " + Format(t) + " s";
     return false;
   }
@@ -548,6 +548,10 @@ bool Simulation::StepPhysics() {
   ++step_;
   time_ = static_cast<double>(step_) * scene_.dt;
   control_ready_ = false;
+  // x(t) becomes positions() by swapping buffers (no copy); ReadState writes every entry of
+  // the other buffer
+  x_step_.swap(x_);
+  v_step_.swap(v_);
   ReadState();
   bool ok = true;
   for (int i = 0; i < n && ok; ++i) {
