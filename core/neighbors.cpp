@@ -27,6 +27,15 @@ uint64_t Hash(uint64_t key) {
   return key;
 }
 
+/// The search's distance test: sum over k < kDim of (b_k - a_k)^2 in order of k, from 0.0
+/// (the same value for (a, b) and (b, a): negation is exact).
+template <int kDim>
+double Distance2(const Vec3& a, const Vec3& b) {
+  double d2 = 0.0;
+  for (int k = 0; k < kDim; ++k) d2 += (b[k] - a[k]) * (b[k] - a[k]);
+  return d2;
+}
+
 }  // namespace
 
 int NeighborGrid::Lookup(uint64_t key) const {
@@ -131,9 +140,7 @@ bool NeighborGrid::Filter(std::span<const Vec3> points, double radius2, int dim,
       const int* row_end = cand + cand_offsets[i + 1];
       for (const int* e = std::upper_bound(cand + cand_offsets[i], row_end, i); e < row_end; ++e) {
         const int j = *e;
-        double d2 = 0.0;
-        for (int k = 0; k < kDim; ++k) d2 += (p[j][k] - a[k]) * (p[j][k] - a[k]);
-        if (d2 <= radius2) {
+        if (Distance2<kDim>(a, p[j]) <= radius2) {
           staged[cand_offsets[i] + counts[i]++] = j;
           staged[cand_offsets[j] + counts[j]++] = i;
         }
@@ -152,9 +159,7 @@ bool NeighborGrid::Filter(std::span<const Vec3> points, double radius2, int dim,
       int w = cand_offsets[i];
       for (int e = cand_offsets[i]; e < cand_offsets[i + 1]; ++e) {
         const int j = cand[e];
-        double d2 = 0.0;
-        for (int k = 0; k < kDim; ++k) d2 += (p[j][k] - a[k]) * (p[j][k] - a[k]);
-        if (d2 <= radius2) staged[w++] = j;
+        if (Distance2<kDim>(a, p[j]) <= radius2) staged[w++] = j;
       }
       counts[i] = w - cand_offsets[i];
     }

@@ -24,11 +24,11 @@
 /// 129 (256 steps in 256 + 32,768).
 ///
 /// An earlier rule counted a step as "late" when the worker was absent or was waited for, and
-/// paused for 4,096 steps after 1 late step in 8 of a 256-step window. On a quiet machine the
-/// worker is absent in bursts of a few milliseconds (another process takes its core), so such
-/// windows came one to five times a run, each pausing for 4,096 steps although the waits
-/// themselves were a few milliseconds in all (README "Speed, session 5: the hand-off's load
-/// fallback").
+/// paused for 4,096 steps after 1 late step in 8 of a 256-step window. The worker is absent in
+/// bursts of a few milliseconds (another process takes its core), so such windows came 0 to 5
+/// times a 20 s paper2d run at load 1.3 and 5 times at load 5, each pausing for 4,096 steps
+/// although the waits themselves were 8 ms at most per run (README "Speed, session 5: the
+/// hand-off's load fallback").
 #include <algorithm>
 
 namespace rt {

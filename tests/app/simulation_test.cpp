@@ -121,6 +121,36 @@ TEST(Simulation, StepsAdvanceTimeExactlyAndMetricsDescribeTheStepStart) {
   EXPECT_EQ(sim.metrics().max_tau, max_tau);
 }
 
+// positions() and velocities() are the state the step started from (what its controller
+// saw), current_positions() the state after it; a step stopped before the physics (a
+// non-finite input norm) leaves both at the step's start.
+TEST(Simulation, PositionsAreTheStepStartAlsoWhenAStepStopsEarly) {
+  const Scene scene = Smoke({"duration=0.05"});
+  Simulation sim(scene);
+  std::vector<Vec3> before = sim.current_positions(), velocities = sim.current_velocities();
+  for (int k = 0; k < 5; ++k) {
+    ASSERT_TRUE(sim.Step());
+    for (int i = 0; i < scene.n_robots(); ++i) {
+      ASSERT_TRUE(sim.positions()[i] == before[i]) << "step " << k << " robot " << i;
+      ASSERT_TRUE(sim.velocities()[i] == velocities[i]) << "step " << k << " robot " << i;
+    }
+    EXPECT_FALSE(sim.current_positions()[0] == before[0]);  // the robots move
+    before = sim.current_positions();
+    velocities = sim.current_velocities();
+  }
+  // finite entries whose norm overflows: the metrics' non-finite stop, before the physics
+  std::vector<Vec3> tau(scene.n_robots(), Vec3::Zero());
+  tau[1] = Vec3(1e308, 1e308, 0.0);
+  EXPECT_FALSE(sim.Step(tau));
+  ASSERT_TRUE(sim.stop_reason().has_value());
+  EXPECT_NE(sim.stop_reason()->find("non-finite"), std::string::npos) << *sim.stop_reason();
+  for (int i = 0; i < scene.n_robots(); ++i) {
+    EXPECT_TRUE(sim.positions()[i] == before[i]) << i;
+    EXPECT_TRUE(sim.current_positions()[i] == before[i]) << i;
+    EXPECT_TRUE(sim.velocities()[i] == velocities[i]) << i;
+  }
+}
+
 Scene Paper2d(const std::vector<std::string>& overrides = {}) {
   return LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml", overrides);
 }

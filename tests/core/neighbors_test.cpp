@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <vector>
 
@@ -344,40 +345,48 @@ TEST(NeighborGridSkin, MovingSetsEqualBruteForceAtEveryCall) {
     }
 }
 
+/// Calls check(dim, pairs, parallel) in 2D and 3D, for each count of point pairs, serially and
+/// in 5 chunks, each under a trace naming the case.
+template <class Check>
+void ForEachPairCase(std::initializer_list<int> pair_counts, Check check) {
+  for (const int dim : {2, 3})
+    for (const int pairs : pair_counts)
+      for (const int chunks : {1, 5}) {
+        SCOPED_TRACE(::testing::Message()
+                     << "dim " << dim << " pairs " << pairs << " chunks " << chunks);
+        check(dim, pairs, chunks == 1 ? SerialFor : test::ChunkedFor(chunks));
+      }
+}
+
 TEST(NeighborGridSkin, PointsMovedOntoTheRadius) {
   // pairs (2m, 2m + 1) at 0.25 + 2^-7 apart, then the second moved to exactly 0.25 apart
   // (d2 == radius^2, included): a displacement of 2^-7 within the bound (0.495 s, s = 0.2 x 0.25
   // = 0.05), so the second call filters the kept candidates; serial and in chunks
-  for (const int dim : {2, 3})
-    for (const int pairs : {20, 200})
-      for (const int chunks : {1, 5}) {
-        SCOPED_TRACE(::testing::Message()
-                     << "dim " << dim << " pairs " << pairs << " chunks " << chunks);
-        const ParallelFor parallel = chunks == 1 ? SerialFor : test::ChunkedFor(chunks);
-        std::vector<Vec3> points;
-        for (int m = 0; m < pairs; ++m) {
-          const Vec3 base(m % 10, m / 10, dim == 3 ? 1.0 : 0.0);
-          points.push_back(base);
-          points.push_back(base + Vec3(0.25 + 0.0078125, 0.0, 0.0));
-        }
-        NeighborGrid grid;
-        NeighborList list;
-        grid.Find(points, 0.25, dim, list, parallel);
-        EXPECT_EQ(list.indices.size(), 0u);
-        for (int m = 0; m < pairs; ++m) points[2 * m + 1][0] -= 0.0078125;
-        const long reuses = grid.reuses();
-        ExpectMatchesBruteForce(grid, points, 0.25, dim, parallel);
-        EXPECT_EQ(grid.reuses(), reuses + 1);
-        grid.Find(points, 0.25, dim, list, parallel);
-        ASSERT_EQ(list.indices.size(), 2u * pairs);
-        EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1}));
-        // and away again, beyond the radius by one ulp
-        for (int m = 0; m < pairs; ++m)
-          points[2 * m + 1][0] = std::nextafter(points[2 * m + 1][0], 100.0);
-        ExpectMatchesBruteForce(grid, points, 0.25, dim, parallel);
-        grid.Find(points, 0.25, dim, list, parallel);
-        EXPECT_EQ(list.indices.size(), 0u);
-      }
+  ForEachPairCase({20, 200}, [](int dim, int pairs, const ParallelFor& parallel) {
+    std::vector<Vec3> points;
+    for (int m = 0; m < pairs; ++m) {
+      const Vec3 base(m % 10, m / 10, dim == 3 ? 1.0 : 0.0);
+      points.push_back(base);
+      points.push_back(base + Vec3(0.25 + 0.0078125, 0.0, 0.0));
+    }
+    NeighborGrid grid;
+    NeighborList list;
+    grid.Find(points, 0.25, dim, list, parallel);
+    EXPECT_EQ(list.indices.size(), 0u);
+    for (int m = 0; m < pairs; ++m) points[2 * m + 1][0] -= 0.0078125;
+    const long reuses = grid.reuses();
+    ExpectMatchesBruteForce(grid, points, 0.25, dim, parallel);
+    EXPECT_EQ(grid.reuses(), reuses + 1);
+    grid.Find(points, 0.25, dim, list, parallel);
+    ASSERT_EQ(list.indices.size(), 2u * pairs);
+    EXPECT_EQ(std::vector<int>(list.Of(0).begin(), list.Of(0).end()), (std::vector<int>{1}));
+    // and away again, beyond the radius by one ulp
+    for (int m = 0; m < pairs; ++m)
+      points[2 * m + 1][0] = std::nextafter(points[2 * m + 1][0], 100.0);
+    ExpectMatchesBruteForce(grid, points, 0.25, dim, parallel);
+    grid.Find(points, 0.25, dim, list, parallel);
+    EXPECT_EQ(list.indices.size(), 0u);
+  });
 }
 
 TEST(NeighborGridSkin, MotionsAtTheEdgeOfTheBound) {
@@ -387,45 +396,40 @@ TEST(NeighborGridSkin, MotionsAtTheEdgeOfTheBound) {
   // reuse the lists and miss it). Each by 0.49 s (within the bound): the lists are reused and
   // the pair stays out (0.5 + 0.07 s apart). One point by 1.2 s: a build again.
   const double radius = 0.5;
-  for (const int dim : {2, 3})
-    for (const int pairs : {30, 150})
-      for (const int chunks : {1, 5}) {
-        SCOPED_TRACE(::testing::Message()
-                     << "dim " << dim << " pairs " << pairs << " chunks " << chunks);
-        const ParallelFor parallel = chunks == 1 ? SerialFor : test::ChunkedFor(chunks);
-        NeighborGrid grid;
-        const double s = grid.skin_fraction() * radius;
-        auto place = [&](double each_a, double each_b) {
-          std::vector<Vec3> points;
-          for (int m = 0; m < pairs; ++m) {
-            const Vec3 base(3.0 * (m % 12), 3.0 * (m / 12), dim == 3 ? -2.0 : 0.0);
-            points.push_back(base + Vec3(each_a, 0.0, 0.0));
-            points.push_back(base + Vec3(radius + 1.05 * s - each_b, 0.0, 0.0));
-          }
-          return points;
-        };
-        NeighborList list;
-        grid.Find(place(0.0, 0.0), radius, dim, list, parallel);
-        EXPECT_EQ(list.indices.size(), 0u);
-        long builds = grid.builds(), reuses = grid.reuses();
-        grid.Find(place(0.6 * s, 0.6 * s), radius, dim, list, parallel);
-        EXPECT_EQ(grid.builds(), builds + 1);
-        EXPECT_EQ(list.indices.size(), 2u * pairs);
-        ExpectMatchesBruteForce(grid, place(0.6 * s, 0.6 * s), radius, dim, parallel);
-
-        NeighborGrid edge;
-        edge.Find(place(0.0, 0.0), radius, dim, list, parallel);
-        builds = edge.builds();
-        reuses = edge.reuses();
-        edge.Find(place(0.49 * s, 0.49 * s), radius, dim, list, parallel);
-        EXPECT_EQ(edge.reuses(), reuses + 1);
-        EXPECT_EQ(edge.builds(), builds);
-        EXPECT_EQ(list.indices.size(), 0u);
-        ExpectMatchesBruteForce(edge, place(0.49 * s, 0.49 * s), radius, dim, parallel);
-        edge.Find(place(0.49 * s, 1.2 * s), radius, dim, list, parallel);
-        EXPECT_EQ(edge.builds(), builds + 1);
-        EXPECT_EQ(list.indices.size(), 2u * pairs);
+  ForEachPairCase({30, 150}, [radius](int dim, int pairs, const ParallelFor& parallel) {
+    NeighborGrid grid;
+    const double s = grid.skin_fraction() * radius;
+    auto place = [&](double each_a, double each_b) {
+      std::vector<Vec3> points;
+      for (int m = 0; m < pairs; ++m) {
+        const Vec3 base(3.0 * (m % 12), 3.0 * (m / 12), dim == 3 ? -2.0 : 0.0);
+        points.push_back(base + Vec3(each_a, 0.0, 0.0));
+        points.push_back(base + Vec3(radius + 1.05 * s - each_b, 0.0, 0.0));
       }
+      return points;
+    };
+    NeighborList list;
+    grid.Find(place(0.0, 0.0), radius, dim, list, parallel);
+    EXPECT_EQ(list.indices.size(), 0u);
+    long builds = grid.builds(), reuses = grid.reuses();
+    grid.Find(place(0.6 * s, 0.6 * s), radius, dim, list, parallel);
+    EXPECT_EQ(grid.builds(), builds + 1);
+    EXPECT_EQ(list.indices.size(), 2u * pairs);
+    ExpectMatchesBruteForce(grid, place(0.6 * s, 0.6 * s), radius, dim, parallel);
+
+    NeighborGrid edge;
+    edge.Find(place(0.0, 0.0), radius, dim, list, parallel);
+    builds = edge.builds();
+    reuses = edge.reuses();
+    edge.Find(place(0.49 * s, 0.49 * s), radius, dim, list, parallel);
+    EXPECT_EQ(edge.reuses(), reuses + 1);
+    EXPECT_EQ(edge.builds(), builds);
+    EXPECT_EQ(list.indices.size(), 0u);
+    ExpectMatchesBruteForce(edge, place(0.49 * s, 0.49 * s), radius, dim, parallel);
+    edge.Find(place(0.49 * s, 1.2 * s), radius, dim, list, parallel);
+    EXPECT_EQ(edge.builds(), builds + 1);
+    EXPECT_EQ(list.indices.size(), 2u * pairs);
+  });
 }
 
 TEST(NeighborGridSkin, ZeroSkinSearchesEveryCall) {
