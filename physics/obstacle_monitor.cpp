@@ -124,10 +124,13 @@ FclNearestTriangle::~FclNearestTriangle() = default;
 
 double FclNearestTriangle::SurfaceDistance(const Vec3& y, int& face) const {
   const Impl& m = *impl_;
-  // the probe: a point at y. Its shape is the calling thread's own (FCL's object constructor
-  // rewrites the shape's local bounds), made once per thread.
-  thread_local const std::shared_ptr<fcl::Sphere<double>> point =
-      std::make_shared<fcl::Sphere<double>>(0.0);
+  // the probe: a point at y. Its shape is this call's own, on the stack (FCL's object
+  // constructor rewrites the shape's local bounds, so concurrent calls cannot share one), held
+  // by a non-owning shared_ptr (the aliasing constructor with no owner: no control block, no
+  // allocation); the probe and its shape both end with this call. Before, a thread_local shape
+  // allocated on a thread's first call, which could fall in a run's later steps.
+  fcl::Sphere<double> point_shape(0.0);
+  const std::shared_ptr<fcl::Sphere<double>> point(std::shared_ptr<void>(), &point_shape);
   Object probe(point, MakeTransform(Mat3::Identity(), y));
   probe.setUserData(Tag(-1));
   NearestSearch search;

@@ -127,11 +127,9 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
                           ? sim_options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const bool split_loops = threads > 1 && n >= sim_options.parallel_min_robots;
-  // not yet with obstacles: with the obstacle monitor on the worker one operator new showed
-  // up in StepAllocation.Obstacle3dStepsWithMeshesAllocateNothing (not yet traced), so those
-  // runs keep one thread
-  const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots &&
-                       scene.controller.obstacles.empty();
+  // with obstacles too (since session 6: the one operator new that kept them on one thread was
+  // the mesh query's per-thread probe shape, made on the worker's first call)
+  const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots;
   // the overlap's worker spins across a whole step (about 50 us at 49 robots), so it is awake
   // when the next step posts its task; with the default 5 us spin it slept between every two
   // steps (README "Speed, session 4: monitors")

@@ -9,7 +9,8 @@
 //  - gate3d: a tumbling rock (OBJ mesh) crosses the region's path; robots give way, no robot
 //    within obstacle.r of it, all back inside after it has passed;
 //  - an obstacle too fast for the barrier stops the run naming robot and obstacle;
-//  - obstacles keep a run bit-identical across thread counts;
+//  - obstacles (meshes too) keep a run bit-identical across thread counts, also with the
+//    monitors on the second core;
 //  - SceneWarnings warns of a stiff barrier (robots starting deep in it) and not for the
 //    shipped obstacle scenes.
 #include <gtest/gtest.h>
@@ -126,15 +127,77 @@ TEST(ObstacleScenesStop, AnObstacleTooFastForTheBarrierStopsTheRun) {
   EXPECT_LE(s.min_clearance_obstacles_controller, 0.25);
 }
 
+/// Every step's state and obstacle figures, bit for bit.
+class StepHash : public RunObserver {
+ public:
+  void OnStep(const Simulation& sim) override {
+    for (const Vec3& x : sim.positions())
+      for (int k = 0; k < 3; ++k) Mix(x[k]);
+    for (const Vec3& tau : sim.applied_input())
+      for (int k = 0; k < 3; ++k) Mix(tau[k]);
+    const StepMetrics& m = sim.metrics();
+    Mix(m.min_clearance_obstacles);  // the FCL obstacle monitor (on the worker when overlapped)
+    Mix(m.min_clearance_obstacles_controller);
+    Mix(m.min_clearance_world);
+    Mix(m.min_sep_T);
+    ++steps;
+  }
+  uint64_t hash = 1469598103934665603ULL;
+  long steps = 0;
+
+ private:
+  void Mix(double value) { hash = (hash ^ std::bit_cast<uint64_t>(value)) * 1099511628211ULL; }
+};
+
+/// The scene's run on one thread, with the loops split across two (from one robot on), and
+/// with the loops serial and the monitors and disturbances on the second core (the default
+/// for a single run below parallel_min_robots): the same every step.
+void ExpectBitIdenticalAcrossThreadCounts(const Scene& scene) {
+  StepHash one, split, overlapped;
+  const RunSummary a = RunScene(scene, {&one}, SimulationOptions{1, 2000, 1});
+  const RunSummary b = RunScene(scene, {&split}, SimulationOptions{2, 1, 1});
+  const RunSummary c = RunScene(scene, {&overlapped}, SimulationOptions{2, 2000, 1});
+  EXPECT_EQ(one.steps, scene.steps());
+  EXPECT_EQ(one.hash, split.hash);
+  EXPECT_EQ(one.hash, overlapped.hash);
+  EXPECT_EQ(split.steps, one.steps);
+  EXPECT_EQ(overlapped.steps, one.steps);
+  for (const RunSummary* s : {&b, &c}) {
+    EXPECT_EQ(std::bit_cast<uint64_t>(a.min_clearance_obstacles_controller),
+              std::bit_cast<uint64_t>(s->min_clearance_obstacles_controller));
+    EXPECT_EQ(std::bit_cast<uint64_t>(a.peak_tau_norm), std::bit_cast<uint64_t>(s->peak_tau_norm));
+    EXPECT_EQ(std::bit_cast<uint64_t>(a.final_max_s), std::bit_cast<uint64_t>(s->final_max_s));
+  }
+  // the obstacles were sensed by the controller and measured by the monitor
+  EXPECT_LT(a.min_clearance_obstacles_controller, scene.controller.obstacles.gains.R);
+  EXPECT_LT(a.min_clearance_obstacles, scene.controller.obstacles.gains.R);
+}
+
 TEST(ObstacleScenesDeterminism, BitIdenticalAcrossThreadCounts) {
-  const Scene scene = LoadShipped("forest2d", {"duration=12"});
-  const RunSummary one = RunScene(scene, {}, SimulationOptions{1, 2000});
-  const RunSummary two = RunScene(scene, {}, SimulationOptions{2, 1});
-  EXPECT_EQ(std::bit_cast<uint64_t>(one.min_clearance_obstacles_controller),
-            std::bit_cast<uint64_t>(two.min_clearance_obstacles_controller));
-  EXPECT_EQ(std::bit_cast<uint64_t>(one.peak_tau_norm), std::bit_cast<uint64_t>(two.peak_tau_norm));
-  EXPECT_EQ(std::bit_cast<uint64_t>(one.final_max_s), std::bit_cast<uint64_t>(two.final_max_s));
-  EXPECT_LT(one.min_clearance_obstacles_controller, scene.controller.obstacles.gains.R);
+  ExpectBitIdenticalAcrossThreadCounts(LoadShipped("forest2d", {"duration=12"}));
+}
+
+// Meshes: the controller's nearest-triangle query (FCL's BVH) on the main thread and the
+// obstacle monitor's on the worker, at the same time (a short run: the TSan stage runs it).
+TEST(ObstacleScenesDeterminism, MeshesBitIdenticalAcrossThreadCounts) {
+  // 3 x 3 x 3 robots at spacing 1.2, the rock of gate3d (meshes/rock.obj) about 0.5 m from the
+  // nearest on either side, one static, one drifting and tumbling about x
+  const std::string yaml =
+      "name: meshes3d\ndim: 3\nduration: 0.3\ndt: 0.001\nrobots:\n"
+      "  layout: {type: grid, counts: [3, 3, 3], spacing: 1.2, center: [0.0, 0.0, 0.0]}\n"
+      "  radius: 0.1\n  mass: 1.5\n  damping: 1.0\n"
+      "region:\n  rows: [{shape: ellipsoid, semi_axes: [4.0, 4.0, 4.0]}]\n"
+      "obstacles:\n"
+      "  - shape: mesh\n    file: meshes/rock.obj\n"
+      "    motion: {origin: [2.4, {ramp: {initial: 0.0, rate: 0.05}}, 0.0],\n"
+      "             rotation: {ramp: {initial: 0.0, rate: 0.1}}, axis: [1.0, 0.0, 0.0]}\n"
+      "  - shape: mesh\n    file: meshes/rock.obj\n"
+      "    motion: {origin: [-2.4, 0.0, 0.0]}\n"
+      "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05,\n"
+      "             obstacle: {k: 0.001, R: 0.6, r: 0.25}}\n"
+      "disturbance: {type: sinusoid, bound: 0.5, frequencies_hz: [0.2, 0.5]}\n";
+  ExpectBitIdenticalAcrossThreadCounts(
+      LoadSceneString(yaml, std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/meshes3d.yaml"));
 }
 
 TEST(ObstacleScenes, AStiffBarrierAtTheStartIsWarnedOf) {
@@ -149,7 +212,8 @@ TEST(ObstacleScenes, AStiffBarrierAtTheStartIsWarnedOf) {
   // dense grid): M_hat U'' dt / M is about 25
   const std::string yaml =
       "name: stiff\ndim: 2\nduration: 1.0\ndt: 0.001\nrobots:\n"
-      "  layout: {type: list, positions: [[0.0, 0.0]]}\n  radius: 0.1\n  mass: 1.0\n  damping: 1.0\n"
+      "  layout: {type: list, positions: [[0.0, 0.0]]}\n  radius: 0.1\n  mass: 1.0\n  damping: "
+      "1.0\n"
       "region:\n  rows: [{shape: ellipse, semi_axes: [2.0, 2.0]}]\n"
       "obstacles:\n  - {shape: sphere, center: [0.418, 0.0], radius: 0.2}\n"
       "controller: {theta_hat0: [1.0, 1.0], obstacle: {k: 0.5, R: 0.3, r: 0.05}}\n";

@@ -3,7 +3,8 @@
 // pool's loops and the monitor overlapping the physics step), and of obstacle scenes in 2D
 // (sphere, box, capsule, polygon, static and moving) and 3D (sphere, box, capsule, a static and
 // a moving, tumbling mesh) with robots within the barrier's reach, so that the controller's
-// obstacle terms and the FCL obstacle monitor measure pairs at every step.
+// obstacle terms and the FCL obstacle monitor measure pairs at every step (the monitors on the
+// second core, where a mesh query's first call on that thread comes in a counted step).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,8 +12,10 @@
 #include <cstdlib>
 #include <new>
 #include <string>
+#include <thread>
 
 #include "app/sim/simulation.h"
+#include "physics/obstacle_monitor.h"
 #include "scenes/scene_loader.h"
 
 namespace {
@@ -113,7 +116,11 @@ void ExpectObstacleStepsAllocateNothing(const std::string& yaml, const std::stri
   const Scene scene =
       LoadSceneString(yaml, std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/" + name);
   ASSERT_FALSE(scene.controller.obstacles.empty());
-  Simulation sim(scene);
+  // two threads whatever the machine: the monitors (the obstacle monitor's mesh queries
+  // included) on the worker, whose first call comes in a counted step
+  SimulationOptions options;
+  options.threads = 2;
+  Simulation sim(scene, options);
   EXPECT_EQ(AllocationsOverSteps(sim, 100), 0);
   // the pairs were really measured: by FCL and by the controller, within the sensing reach
   const double R = scene.controller.obstacles.gains.R;
@@ -168,6 +175,37 @@ TEST(StepAllocation, Obstacle3dStepsWithMeshesAllocateNothing) {
       "  - {shape: capsule, from: [-0.5, 0.0, 2.1], to: [0.5, 0.0, 2.1], radius: 0.3}\n" +
       std::string(kObstacleGains);
   ExpectObstacleStepsAllocateNothing(yaml, "alloc3d.yaml");
+}
+
+// The mesh query's contract (core/triangle_mesh.h: no allocation, concurrent const calls):
+// also a thread's first call allocates nothing (a per-thread probe made on first use did, so a
+// worker's first monitor step allocated, or not, depending on which thread ran step 1).
+TEST(StepAllocation, MeshQueryOnANewThreadAllocatesNothing) {
+  const std::string yaml =
+      "name: mesh\ndim: 3\nduration: 0.1\ndt: 0.001\nrobots:\n"
+      "  layout: {type: list, positions: [[0.0, 0.0, 0.0]]}\n  radius: 0.1\n  mass: 1.0\n"
+      "region:\n  rows: [{shape: ellipsoid, semi_axes: [4.0, 4.0, 4.0]}]\n"
+      "obstacles:\n  - shape: mesh\n    file: meshes/rock.obj\n    motion: {origin: [2.4, 0.0, "
+      "0.0]}\n" +
+      std::string(kObstacleGains);
+  const Scene scene =
+      LoadSceneString(yaml, std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/mesh.yaml");
+  const TriangleMesh* mesh = scene.controller.obstacles.obstacles.at(0).mesh->Triangles();
+  ASSERT_NE(mesh, nullptr);
+  const FclNearestTriangle search(*mesh);
+  for (int round = 0; round < 3; ++round) {
+    long counted = -1;
+    int face = -1;
+    std::thread([&] {
+      allocations = 0;
+      counting = true;
+      search.SurfaceDistance(Vec3(0.3 * round, 1.0, 0.5), face);
+      counting = false;
+      counted = allocations.load();
+    }).join();
+    EXPECT_EQ(counted, 0) << "round " << round;
+    EXPECT_GE(face, 0);
+  }
 }
 
 }  // namespace
