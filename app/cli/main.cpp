@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <limits>
@@ -292,6 +293,10 @@ std::unique_ptr<rt::FrameRecorder> MakeFrameRecorder(const CommandLine& cl,
   std::error_code same_ec;  // --frames into --out: the run's lock covers it
   options.frames_dir_locked =
       !cl.frames_dir.empty() && std::filesystem::equivalent(cl.frames_dir, cl.out_dir, same_ec);
+  const std::filesystem::path video_dir =
+      std::filesystem::absolute(cl.video_path.empty() ? "." : cl.video_path).parent_path();
+  options.video_in_run_dir =
+      !cl.video_path.empty() && std::filesystem::equivalent(video_dir, cl.out_dir, same_ec);
   options.fps = request.fps;
   options.width = request.size.first;
   options.height = request.size.second;
@@ -335,14 +340,26 @@ int RunCommand(CommandLine cl) {
   observers.push_back(&recorder);
   observers.push_back(&progress);
   const rt::RunSummary summary = rt::RunScene(scene, observers);
-  recorder.Finish(summary);
-  if (!cl.quiet) std::cout << rt::Verdict(summary, cl.out_dir);
-  if (cl.profile) std::cout << rt::StageTable(summary);
+  // frames or a video written into the run directory go into its manifest, so the video is
+  // finished first; should that fail (ffmpeg), the run's own outputs are still committed
+  std::vector<rt::FileDigest> rendered;
+  std::exception_ptr render_error;
 #ifdef REGIONTRACK_HAVE_RENDER
   if (frames) {
-    frames->Finish();
-    if (!cl.quiet) PrintFrames(cl, *frames);
+    try {
+      frames->Finish();
+    } catch (...) {
+      render_error = std::current_exception();
+    }
+    rendered = frames->run_directory_files();
   }
+#endif
+  recorder.Finish(summary, rendered);
+  if (!cl.quiet) std::cout << rt::Verdict(summary, cl.out_dir);
+  if (cl.profile) std::cout << rt::StageTable(summary);
+  if (render_error) std::rethrow_exception(render_error);
+#ifdef REGIONTRACK_HAVE_RENDER
+  if (frames && !cl.quiet) PrintFrames(cl, *frames);
 #endif
   return summary.completed ? kExitOk : kExitStopped;
 }

@@ -176,10 +176,12 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
   frame_.centre_path = centre_path_;
 
   renderer_->RenderInto(frame_, *image_);
-  if (!options_.frames_dir.empty())
-    WriteFileAtomically(
+  if (!options_.frames_dir.empty()) {
+    FileDigest written = WriteFileAtomically(
         std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_),
         EncodePng(*image_));
+    if (options_.frames_dir_locked) run_directory_files_.push_back(std::move(written));
+  }
   if (video_) video_->Write(*image_);
   ++frames_;
   render_seconds_ +=
@@ -194,6 +196,9 @@ void FrameRecorder::Finish() {
     throw std::runtime_error("cannot write the video " + options_.video_path + ": " + e.what());
   }
   video_file_->Commit();
+  if (options_.video_in_run_dir) {
+    run_directory_files_.push_back(DigestFile(video_file_->final_path()));
+  }
 }
 
 }  // namespace rt

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "app/common/output_writer.h"
 #include "app/sim/simulation.h"
 #include "render/frame.h"
 
@@ -42,6 +43,8 @@ struct FrameOptions {
   std::string frames_dir;  ///< write frame_000000.png ... here (empty: none); locked while written
   std::string video_path;  ///< stream to ffmpeg, H.264 yuv420p (empty: none); atomic
   bool frames_dir_locked = false;  ///< the caller already holds frames_dir's lock (it is --out)
+  /// the video goes into the run directory (--out): run_directory_files() lists it
+  bool video_in_run_dir = false;
   double fps = 30.0;
   int width = 1280, height = 720;
 };
@@ -63,6 +66,10 @@ class FrameRecorder : public RunObserver {
   void OnStep(const Simulation& sim) override;
   /// Closes the video (checks ffmpeg's exit status) and renames it into place.
   void Finish();
+  /// The files this recorder committed into the run directory (the frames when frames_dir is
+  /// --out, the video after Finish() when it lies in --out), for the run's manifest: a run
+  /// directory that holds them is still one run's (`regiontrack check`).
+  const std::vector<FileDigest>& run_directory_files() const { return run_directory_files_; }
 
   int frames() const { return frames_; }
   double render_seconds() const { return render_seconds_; }
@@ -84,6 +91,7 @@ class FrameRecorder : public RunObserver {
   double previous_time_ = -1.0;
   int frames_ = 0;
   double render_seconds_ = 0.0;
+  std::vector<FileDigest> run_directory_files_;
   std::vector<std::deque<Vec3>> trails_;
   std::vector<Vec3> centre_path_;
   FrameDescription frame_;

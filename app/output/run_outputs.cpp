@@ -182,7 +182,7 @@ void RunRecorder::OnStep(const Simulation& sim) {
   robots_->Write(row_.view());
 }
 
-void RunRecorder::Finish(const RunSummary& summary) {
+void RunRecorder::Finish(const RunSummary& summary, const std::vector<FileDigest>& also) {
   std::unique_ptr<AtomicFile> resolved = Open("scene.resolved.yaml");
   resolved->Write(scene_.resolved_yaml);
   std::unique_ptr<AtomicFile> summary_file = Open("summary.json");
@@ -195,6 +195,7 @@ void RunRecorder::Finish(const RunSummary& summary) {
   for (AtomicFile* f : files) f->Sync();
   std::vector<FileDigest> digests;
   for (AtomicFile* f : files) digests.push_back(f->Commit());
+  digests.insert(digests.end(), also.begin(), also.end());
   WriteManifest(dir_, run_id_, digests);
 }
 

@@ -33,8 +33,9 @@ class RunRecorder : public RunObserver {
   void OnStep(const Simulation& sim) override;
   /// Writes summary.json and scene.resolved.yaml, syncs every file, then renames them all
   /// into place and writes manifest.json last. A failure (disk full) leaves no temporary and
-  /// no file of this run under a final name.
-  void Finish(const RunSummary& summary);
+  /// no file of this run under a final name. `also`: files of this run that another writer
+  /// has already committed into the directory (frames or a video), listed in the manifest too.
+  void Finish(const RunSummary& summary, const std::vector<FileDigest>& also = {});
   const std::string& run_id() const { return run_id_; }
 
  private:

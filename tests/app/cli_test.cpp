@@ -180,6 +180,41 @@ TEST_F(CliTest, FramesAreWrittenAtKOverFpsWithoutADisplay) {
   EXPECT_EQ(be32(20), 240u);
 }
 
+// Frames and a video written into the run directory itself are that run's files: the manifest
+// lists them, so `check` says ok (it said "mixed": not part of the run), and a changed frame
+// is caught like any other output.
+TEST_F(CliTest, FramesAndVideoInTheRunDirectoryAreInItsManifest) {
+  const fs::path out = dir_ / "out";
+  fs::create_directories(out);  // --video's directory must exist
+  const RunResult r =
+      RunCli("run " + Smoke() + " --quiet --duration 0.5 --fps 10 --size 64x48 --frames " +
+             out.string() + " --video " + (out / "run.mp4").string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(fs::exists(out / "frame_000004.png"));
+  ASSERT_TRUE(fs::exists(out / "run.mp4"));
+  const std::string manifest = ReadFile(out / "manifest.json");
+  for (const char* name : {"frame_000000.png", "frame_000004.png", "run.mp4", "summary.json"})
+    EXPECT_NE(manifest.find(name), std::string::npos) << name << " not in\n" << manifest;
+  const RunResult check = RunCli("check " + out.string());
+  EXPECT_EQ(check.status, 0) << check.output;
+  EXPECT_NE(check.output.find(": ok"), std::string::npos) << check.output;
+  {
+    std::ofstream frame(out / "frame_000002.png", std::ios::binary | std::ios::app);
+    frame << "x";
+  }
+  const RunResult changed = RunCli("check " + out.string());
+  EXPECT_EQ(changed.status, 1) << changed.output;
+  EXPECT_NE(changed.output.find("frame_000002.png"), std::string::npos) << changed.output;
+  // frames in a directory of their own stay out of the run's manifest
+  const fs::path other = dir_ / "other";
+  const RunResult apart =
+      RunCli("run " + Smoke() + " --quiet --duration 0.2 --fps 10 --size " + "64x48 --frames " +
+             (dir_ / "frames").string() + " --out " + other.string());
+  ASSERT_EQ(apart.status, 0) << apart.output;
+  EXPECT_EQ(ReadFile(other / "manifest.json").find("frame_"), std::string::npos);
+  EXPECT_EQ(RunCli("check " + other.string()).status, 0);
+}
+
 // The renderer is the module regiontrack_osmesa.so, loaded only when a run renders: without it a
 // rendering run is exit 2 naming the file, with nothing written, and a plain run is unaffected.
 TEST_F(CliTest, RenderingWithoutItsModuleIsExit2NamingTheFileAndWritesNothing) {
