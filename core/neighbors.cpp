@@ -350,8 +350,11 @@ void NeighborGrid::FindBruteForce(std::span<const Vec3> points, double radius2, 
       const double gap = xs[t] - xa;
       const double gap2 = gap * gap;
       if (gap2 > radius2) break;
-      const double dy = ys[t] - ya;
-      double d2 = gap2 + dy * dy;
+      double d2 = gap2;
+      if (dim >= 2) {  // the grid's test over the first dim components (dim 1: x alone)
+        const double dy = ys[t] - ya;
+        d2 += dy * dy;
+      }
       if (dim == 3) {
         const double dz = zs[t] - zs[s];
         d2 += dz * dz;

@@ -238,6 +238,24 @@ TEST(NeighborGrid, TwoDimensionsIgnoreZ) {
   EXPECT_TRUE(list.Of(0).empty());
 }
 
+// One dimension: both paths test x alone (the sweep used to add y's difference whatever dim)
+TEST(NeighborGrid, OneDimensionUsesXAlone) {
+  SplitMix64 rng(5);
+  for (const int n : {2, 40, 300}) {
+    SCOPED_TRACE(::testing::Message() << "n " << n);
+    std::vector<Vec3> points = RandomPoints(rng, n, Vec3(-1.0, 0.0, 0.0), 4.0, 1);
+    for (Vec3& p : points) p.y() = rng.Uniform(-100.0, 100.0);  // ignored in 1D
+    for (const int threshold : {0, 1 << 30}) {
+      NeighborGrid grid;
+      grid.set_brute_force_max_points(threshold);
+      const size_t entries = ExpectMatchesBruteForce(grid, points, 0.3, 1);
+      if (n >= 40) {
+        EXPECT_GT(entries, 0u);
+      }
+    }
+  }
+}
+
 TEST(NeighborGrid, BothPathsOnEverySizeAroundTheThreshold) {
   // the grid and the all-pairs check, each at every size around the default threshold, on
   // lattices whose neighbours sit exactly at the radius and on random sets

@@ -56,6 +56,15 @@ size_t CountRows(const std::string& csv, size_t column, const std::string& value
 
 std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smoke.yaml"; }
 
+// an ASan build: GCC defines __SANITIZE_ADDRESS__, clang says so through __has_feature
+#if defined(__SANITIZE_ADDRESS__)
+#define REGIONTRACK_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define REGIONTRACK_TEST_ASAN 1
+#endif
+#endif
+
 /// The command prefix that runs a study's ranks under `mpirun -np 2`. Under AddressSanitizer the
 /// ranks (and only they: mpirun itself is not instrumented, every other process keeps its leak
 /// check) run with LeakSanitizer off, every other ASan and UBSan check on: Open MPI leaves about
@@ -66,7 +75,7 @@ std::string Smoke() { return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/smok
 std::string MpirunTwoRanks() {
   std::string prefix = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " +
                        std::string(REGIONTRACK_MPIRUN) + " -np 2 --oversubscribe";
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(REGIONTRACK_TEST_ASAN)
   const char* options = std::getenv("ASAN_OPTIONS");
   std::string rank_options = options ? std::string(options) + ":" : std::string();
   rank_options += "detect_leaks=0";
