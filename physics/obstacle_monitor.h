@@ -79,8 +79,8 @@ class ObstacleMonitor {
 /// objects in a DynamicAABBTreeCollisionManager (a bounding-volume hierarchy), the nearest one
 /// from its distance() traversal with FCL's closed-form sphere-triangle distance at the leaves,
 /// O(log faces) per query instead of core's O(faces). (FCL's BVHModel-to-shape distance would
-/// allocate on every query.) Thread-safe for concurrent queries; no allocation per query after
-/// a thread's first.
+/// allocate on every query.) Thread-safe for concurrent queries; no query allocates, a thread's
+/// first included (the probe shape is the call's own, on its stack).
 class FclNearestTriangle : public NearestTriangleSearch {
  public:
   explicit FclNearestTriangle(const TriangleMesh& mesh);

@@ -312,6 +312,20 @@ void PrintFrames(const CommandLine& cl, const rt::FrameRecorder& frames) {
 }
 #endif
 
+/// --video inside --out must not take the name of one of the run's own files (the manifest
+/// would list one name twice, or the video would overwrite the run's output).
+void CheckVideoIsNotARunFile(const CommandLine& cl) {
+  namespace fs = std::filesystem;
+  if (cl.video_path.empty()) return;
+  std::error_code ec;  // --out not there yet: the video's directory (which exists) is not it
+  const fs::path video = fs::absolute(cl.video_path);
+  if (!fs::equivalent(video.parent_path(), cl.out_dir, ec)) return;
+  for (const char* name : rt::kRunFileNames)
+    if (video.filename() == name)
+      throw OptionError("--video", std::string("must not be the run's own ") + name + " in --out",
+                        cl.video_path);
+}
+
 /// `regiontrack run`: options, scene, observers (frames, run directory, progress), the run,
 /// the verdict. Exit 0 completed, 3 stopped.
 int RunCommand(CommandLine cl) {
@@ -321,6 +335,7 @@ int RunCommand(CommandLine cl) {
   if (!CanRender(cl, request, scene)) return kExitBadInput;
   if (cl.out_dir.empty())
     cl.out_dir = "runs/" + scene.name + "-" + rt::ControllerName(scene.controller.kind);
+  CheckVideoIsNotARunFile(cl);
   if (!cl.quiet) {
     PrintDescription(scene);
     std::cout.flush();
@@ -340,21 +355,29 @@ int RunCommand(CommandLine cl) {
   observers.push_back(&recorder);
   observers.push_back(&progress);
   const rt::RunSummary summary = rt::RunScene(scene, observers);
-  // frames or a video written into the run directory go into its manifest, so the video is
-  // finished first; should that fail (ffmpeg), the run's own outputs are still committed
-  std::vector<rt::FileDigest> rendered;
+  // the video is closed first (ffmpeg's status) and renamed into place together with the run's
+  // own files, once they are all on disk; frames and a video in the run directory go into its
+  // manifest. Should the video fail, the run's own outputs are still committed (exit 1 after).
   std::exception_ptr render_error;
+  std::function<std::vector<rt::FileDigest>()> commit_rendered;
 #ifdef REGIONTRACK_HAVE_RENDER
   if (frames) {
     try {
-      frames->Finish();
+      frames->Close();
     } catch (...) {
       render_error = std::current_exception();
     }
-    rendered = frames->run_directory_files();
+    commit_rendered = [&]() {
+      if (!render_error) try {
+          frames->Commit();
+        } catch (...) {
+          render_error = std::current_exception();
+        }
+      return frames->run_directory_files();
+    };
   }
 #endif
-  recorder.Finish(summary, rendered);
+  recorder.Finish(summary, commit_rendered);
   if (!cl.quiet) std::cout << rt::Verdict(summary, cl.out_dir);
   if (cl.profile) std::cout << rt::StageTable(summary);
   if (render_error) std::rethrow_exception(render_error);

@@ -184,8 +184,8 @@ void AtomicPath::Abandon() noexcept {
   ::unlink(temp_.c_str());
 }
 
-void AtomicPath::Commit() {
-  if (committed_) return;
+void AtomicPath::Sync() {
+  if (synced_ || committed_) return;
   const int fd = ::open(temp_.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
     const std::string why = Errno() + " (temporary " + temp_.string() + ")";
@@ -199,6 +199,12 @@ void AtomicPath::Commit() {
     Abandon();
     Fail("cannot write", final_, why);
   }
+  synced_ = true;
+}
+
+void AtomicPath::Commit() {
+  if (committed_) return;
+  Sync();
   if (::rename(temp_.c_str(), final_.c_str()) != 0) {
     const std::string error = Errno();
     Abandon();

@@ -84,8 +84,11 @@ class AtomicPath {
   AtomicPath(const AtomicPath&) = delete;
   AtomicPath& operator=(const AtomicPath&) = delete;
 
-  /// fsyncs the temporary, renames it to the final name and fsyncs the directory. Throws
-  /// std::runtime_error naming the final file (the temporary is then removed).
+  /// fsyncs the temporary (once; a later Commit does not again). Throws std::runtime_error
+  /// naming the final file (the temporary is then removed).
+  void Sync();
+  /// Sync() if not done, renames the temporary to the final name and fsyncs the directory.
+  /// Throws std::runtime_error naming the final file (the temporary is then removed).
   void Commit();
   /// Removes the temporary without committing (idempotent, never throws).
   void Abandon() noexcept;
@@ -95,7 +98,7 @@ class AtomicPath {
 
  private:
   std::filesystem::path final_, temp_;
-  bool committed_ = false;
+  bool synced_ = false, committed_ = false;
 };
 
 /// Writes `bytes` to `path` atomically and durably. Returns its digest. Throws

@@ -189,15 +189,34 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
 }
 
 void FrameRecorder::Finish() {
-  if (!video_) return;
+  Close();
+  Commit();
+}
+
+void FrameRecorder::Close() {
+  if (!video_ || video_closed_) return;
   try {
     video_->Close();
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("cannot write the video " + options_.video_path + ": " + e.what());
   }
-  video_file_->Commit();
+  video_file_->Sync();
   if (options_.video_in_run_dir) {
-    run_directory_files_.push_back(DigestFile(video_file_->final_path()));
+    // its digest now, under its final name (the bytes do not change with the rename)
+    FileDigest digest = DigestFile(video_file_->temp_path());
+    digest.name = video_file_->final_path().filename().string();
+    video_digest_ = std::move(digest);
+  }
+  video_closed_ = true;
+}
+
+void FrameRecorder::Commit() {
+  if (!video_) return;
+  if (!video_closed_) throw std::logic_error("FrameRecorder::Commit before Close");
+  video_file_->Commit();
+  if (video_digest_) {
+    run_directory_files_.push_back(std::move(*video_digest_));
+    video_digest_.reset();
   }
 }
 

@@ -64,10 +64,17 @@ class FrameRecorder : public RunObserver {
   FrameRecorder(Scene&& scene, const FrameOptions& options) = delete;
   ~FrameRecorder() override;
   void OnStep(const Simulation& sim) override;
-  /// Closes the video (checks ffmpeg's exit status) and renames it into place.
+  /// Close(), then Commit().
   void Finish();
+  /// Closes the video: waits for ffmpeg (checks its exit status) and fsyncs the temporary, not
+  /// yet under its name. Throws std::runtime_error naming the video.
+  void Close();
+  /// Renames the closed video into place (nothing without a video). Throws
+  /// std::runtime_error naming it. A run commits it together with its own files, after they are
+  /// all on disk (app/cli/main.cpp), so a run that fails to write leaves no video either.
+  void Commit();
   /// The files this recorder committed into the run directory (the frames when frames_dir is
-  /// --out, the video after Finish() when it lies in --out), for the run's manifest: a run
+  /// --out, the video after Commit() when it lies in --out), for the run's manifest: a run
   /// directory that holds them is still one run's (`regiontrack check`).
   const std::vector<FileDigest>& run_directory_files() const { return run_directory_files_; }
 
@@ -92,6 +99,8 @@ class FrameRecorder : public RunObserver {
   int frames_ = 0;
   double render_seconds_ = 0.0;
   std::vector<FileDigest> run_directory_files_;
+  std::optional<FileDigest> video_digest_;  // of the closed video (in --out), until committed
+  bool video_closed_ = false;
   std::vector<std::deque<Vec3>> trails_;
   std::vector<Vec3> centre_path_;
   FrameDescription frame_;

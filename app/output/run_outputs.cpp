@@ -182,7 +182,8 @@ void RunRecorder::OnStep(const Simulation& sim) {
   robots_->Write(row_.view());
 }
 
-void RunRecorder::Finish(const RunSummary& summary, const std::vector<FileDigest>& also) {
+void RunRecorder::Finish(const RunSummary& summary,
+                         const std::function<std::vector<FileDigest>()>& commit_also) {
   std::unique_ptr<AtomicFile> resolved = Open("scene.resolved.yaml");
   resolved->Write(scene_.resolved_yaml);
   std::unique_ptr<AtomicFile> summary_file = Open("summary.json");
@@ -195,7 +196,10 @@ void RunRecorder::Finish(const RunSummary& summary, const std::vector<FileDigest
   for (AtomicFile* f : files) f->Sync();
   std::vector<FileDigest> digests;
   for (AtomicFile* f : files) digests.push_back(f->Commit());
-  digests.insert(digests.end(), also.begin(), also.end());
+  if (commit_also) {
+    const std::vector<FileDigest> also = commit_also();
+    digests.insert(digests.end(), also.begin(), also.end());
+  }
   WriteManifest(dir_, run_id_, digests);
 }
 

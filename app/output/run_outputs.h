@@ -7,6 +7,7 @@
 /// the run is on disk; the directory is locked while the run writes it, summary.json carries
 /// the run id and manifest.json (written last) lists every file with its size and SHA-256.
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,6 +18,12 @@
 #include "app/sim/simulation.h"
 
 namespace rt {
+
+/// The names of the files a run directory holds besides any frames or video: what another
+/// output (`--video`) must not be called there.
+inline constexpr const char* kRunFileNames[] = {
+    "timeseries.csv", "robots.csv",    "region.csv", "scene.resolved.yaml",
+    "summary.json",   "manifest.json", ".lock"};
 
 /// summary.json text (nlohmann-json, keys of RunSummary; then `run_id` when not empty).
 std::string SummaryJson(const RunSummary& summary, const std::string& run_id = "");
@@ -33,9 +40,12 @@ class RunRecorder : public RunObserver {
   void OnStep(const Simulation& sim) override;
   /// Writes summary.json and scene.resolved.yaml, syncs every file, then renames them all
   /// into place and writes manifest.json last. A failure (disk full) leaves no temporary and
-  /// no file of this run under a final name. `also`: files of this run that another writer
-  /// has already committed into the directory (frames or a video), listed in the manifest too.
-  void Finish(const RunSummary& summary, const std::vector<FileDigest>& also = {});
+  /// no file of this run under a final name. `commit_also`, when given, is called once this
+  /// run's own files are renamed into place and before the manifest: it commits other outputs
+  /// of the run (a video) and returns the files of this run that other writers committed into
+  /// the directory (frames, the video), which the manifest lists too.
+  void Finish(const RunSummary& summary,
+              const std::function<std::vector<FileDigest>()>& commit_also = {});
   const std::string& run_id() const { return run_id_; }
 
  private:

@@ -171,7 +171,9 @@ class Simulation {
   double time() const { return time_; }
   long step_index() const { return step_; }
   const ControllerData& controller() const { return ctrl_; }
-  /// State at metrics().time, the start of the last step (what the controller saw).
+  /// State at metrics().time, the start of the last step (what the controller saw). The
+  /// vectors behind positions() and current_positions() trade buffers at every step (no copy):
+  /// read them again after a step, do not keep a span or pointer into one across steps.
   const std::vector<Vec3>& positions() const { return x_step_; }
   const std::vector<Vec3>& velocities() const { return v_step_; }
   /// State x(time()), v(time()) after the last step: what the next step's controller sees.
@@ -254,7 +256,7 @@ class Simulation {
   bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
   std::optional<std::string> control_failure_;
   StageSeconds stage_seconds_{};
-  double monitor_time_ = 0.0;                 // s, the time of x_step_ the monitor task checks
+  double monitor_time_ = 0.0;                 // s, the time of x_ (x(t)) the monitor task checks
   double monitor_seconds_ = 0.0;              // written by the monitor task, read after WaitAsync
   bool monitor_started_ = false;              // this step checks the separation (StartMonitors)
   bool monitor_posted_ = false;               // ... and its task was given to the worker

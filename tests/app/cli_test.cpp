@@ -215,6 +215,45 @@ TEST_F(CliTest, FramesAndVideoInTheRunDirectoryAreInItsManifest) {
   EXPECT_EQ(RunCli("check " + other.string()).status, 0);
 }
 
+// ffmpeg failing at the end: the run's own outputs are committed with their manifest (check:
+// ok), the run exits 1 naming the video, and no video (nor its temporary) is left in --out.
+// --video under the name of one of the run's own files is refused before anything is written.
+TEST_F(CliTest, AFailingVideoLeavesTheRunCompleteAndNoVideo) {
+  const fs::path bin = dir_ / "bin", out = dir_ / "out";
+  fs::create_directories(bin);
+  fs::create_directories(out);
+  {
+    std::ofstream fake(bin / "ffmpeg");
+    fake << "#!/bin/sh\ncat > /dev/null\nexit 1\n";
+  }
+  fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
+  const std::string env = "PATH=" + bin.string() + ":\"$PATH\"";
+  const RunResult r = rt::test::RunBinary(
+      REGIONTRACK_BINARY,
+      "run " + Smoke() + " --quiet --duration 0.3 --fps 10 --size 64x48 --frames " + out.string() +
+          " --video " + (out / "run.mp4").string() + " --out " + out.string(),
+      env);
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("run.mp4"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "run.mp4"));
+  for (const auto& entry : fs::directory_iterator(out))
+    EXPECT_EQ(entry.path().filename().string().find(".run.mp4.tmp"), std::string::npos)
+        << entry.path();
+  const RunResult check = RunCli("check " + out.string());
+  EXPECT_EQ(check.status, 0) << check.output;
+  EXPECT_NE(ReadFile(out / "manifest.json").find("frame_000002.png"), std::string::npos);
+
+  const fs::path fresh = dir_ / "fresh";
+  fs::create_directories(fresh);
+  for (const char* name : {"summary.json", "manifest.json", "robots.csv"}) {
+    const RunResult bad = RunCli("run " + Smoke() + " --quiet --duration 0.1 --video " +
+                                 (fresh / name).string() + " --out " + fresh.string());
+    EXPECT_EQ(bad.status, 2) << name << ": " << bad.output;
+    EXPECT_NE(bad.output.find("--video"), std::string::npos) << bad.output;
+    EXPECT_TRUE(fs::is_empty(fresh)) << name;
+  }
+}
+
 // The renderer is the module regiontrack_osmesa.so, loaded only when a run renders: without it a
 // rendering run is exit 2 naming the file, with nothing written, and a plain run is unaffected.
 TEST_F(CliTest, RenderingWithoutItsModuleIsExit2NamingTheFileAndWritesNothing) {

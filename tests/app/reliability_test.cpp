@@ -307,6 +307,28 @@ TEST_F(ReliabilityTest, AFullDiskAtTheEndLeavesNothingAndNamesTheFile) {
   ::umount(mnt.c_str());
 }
 
+#ifdef REGIONTRACK_HAVE_RENDER
+// The same with a video on another disk: ffmpeg's video is renamed into place only with the
+// run's own files, once they are all on disk, so a run that fails to write leaves no video under
+// its name either (nor its temporary).
+TEST_F(ReliabilityTest, AFullDiskAtTheEndLeavesNoVideoEither) {
+  const fs::path mnt = dir_ / "small";
+  fs::create_directories(mnt);
+  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=64k") != 0)
+    GTEST_SKIP() << "cannot mount a 64 KiB tmpfs here (needs root): " << std::strerror(errno);
+  const fs::path out = mnt / "run", video = dir_ / "run.mp4";
+  const CliResult r = RunCli("run " + Scene("smoke.yaml") + " --quiet --fps 5 --size 64x48 " +
+                             "--video " + video.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("No space left"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(video)) << "the video of a failed run was committed";
+  EXPECT_FALSE(AnyTemporary(dir_)) << "the video's temporary was left behind";
+  EXPECT_FALSE(AnyTemporary(out)) << "a temporary was left behind";
+  EXPECT_TRUE(Visible(out).empty()) << "no file of a failed run under a final name";
+  ::umount(mnt.c_str());
+}
+#endif
+
 // item 14b: with monitor.check_every = k a penetration counts once per checked step
 TEST_F(ReliabilityTest, CollisionStepsCountOncePerCheckedStep) {
   // large robots pressed into a small region: they touch while T-space distances stay above r

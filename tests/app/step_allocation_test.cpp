@@ -4,7 +4,7 @@
 // (sphere, box, capsule, polygon, static and moving) and 3D (sphere, box, capsule, a static and
 // a moving, tumbling mesh) with robots within the barrier's reach, so that the controller's
 // obstacle terms and the FCL obstacle monitor measure pairs at every step (the monitors on the
-// second core, where a mesh query's first call on that thread comes in a counted step).
+// second core, where a mesh query's first call on that thread may come in a counted step).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -117,7 +117,7 @@ void ExpectObstacleStepsAllocateNothing(const std::string& yaml, const std::stri
       LoadSceneString(yaml, std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/" + name);
   ASSERT_FALSE(scene.controller.obstacles.empty());
   // two threads whatever the machine: the monitors (the obstacle monitor's mesh queries
-  // included) on the worker, whose first call comes in a counted step
+  // included) on the worker, whose first call may come in a counted step
   SimulationOptions options;
   options.threads = 2;
   Simulation sim(scene, options);

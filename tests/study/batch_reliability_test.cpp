@@ -85,7 +85,15 @@ TEST_F(BatchReliabilityTest, RunsAndJobsAreBounded) {
 // once in 3 GB of address space: no per-run memory before running (it used to allocate 8 bytes per
 // run)
 TEST_F(BatchReliabilityTest, AHugeStudyAllocatesNothingPerRunBeforeRunning) {
+  // a sanitizer build: GCC defines __SANITIZE_*__, clang says so through __has_feature
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define REGIONTRACK_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define REGIONTRACK_TEST_SANITIZED 1
+#endif
+#endif
+#if defined(REGIONTRACK_TEST_SANITIZED)
   GTEST_SKIP() << "ulimit -v does not apply under a sanitizer's shadow memory";
 #endif
   const fs::path study = Write("s.yaml", Study(10000000, 1));
