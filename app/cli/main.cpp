@@ -283,6 +283,14 @@ bool CanRender(const CommandLine& cl, const FrameRequest& request, const rt::Sce
 #endif
 }
 
+/// --video lies directly in --out (an --out not created yet holds nothing: false).
+bool VideoInRunDirectory(const CommandLine& cl) {
+  if (cl.video_path.empty()) return false;
+  std::error_code ec;
+  return std::filesystem::equivalent(std::filesystem::absolute(cl.video_path).parent_path(),
+                                     cl.out_dir, ec);
+}
+
 #ifdef REGIONTRACK_HAVE_RENDER
 std::unique_ptr<rt::FrameRecorder> MakeFrameRecorder(const CommandLine& cl,
                                                      const FrameRequest& request,
@@ -293,10 +301,7 @@ std::unique_ptr<rt::FrameRecorder> MakeFrameRecorder(const CommandLine& cl,
   std::error_code same_ec;  // --frames into --out: the run's lock covers it
   options.frames_dir_locked =
       !cl.frames_dir.empty() && std::filesystem::equivalent(cl.frames_dir, cl.out_dir, same_ec);
-  const std::filesystem::path video_dir =
-      std::filesystem::absolute(cl.video_path.empty() ? "." : cl.video_path).parent_path();
-  options.video_in_run_dir =
-      !cl.video_path.empty() && std::filesystem::equivalent(video_dir, cl.out_dir, same_ec);
+  options.video_in_run_dir = VideoInRunDirectory(cl);
   options.fps = request.fps;
   options.width = request.size.first;
   options.height = request.size.second;
@@ -315,13 +320,10 @@ void PrintFrames(const CommandLine& cl, const rt::FrameRecorder& frames) {
 /// --video inside --out must not take the name of one of the run's own files (the manifest
 /// would list one name twice, or the video would overwrite the run's output).
 void CheckVideoIsNotARunFile(const CommandLine& cl) {
-  namespace fs = std::filesystem;
-  if (cl.video_path.empty()) return;
-  std::error_code ec;  // --out not there yet: the video's directory (which exists) is not it
-  const fs::path video = fs::absolute(cl.video_path);
-  if (!fs::equivalent(video.parent_path(), cl.out_dir, ec)) return;
+  if (!VideoInRunDirectory(cl)) return;
+  const std::filesystem::path file = std::filesystem::path(cl.video_path).filename();
   for (const char* name : rt::kRunFileNames)
-    if (video.filename() == name)
+    if (file == name)
       throw OptionError("--video", std::string("must not be the run's own ") + name + " in --out",
                         cl.video_path);
 }

@@ -22,6 +22,7 @@
 #include "app/sim/scene_checks.h"
 #include "app/sim/simulation.h"
 #include "scenes/scene_loader.h"
+#include "tests/app/obstacle_test_scenes.h"
 
 namespace rt {
 namespace {
@@ -180,21 +181,10 @@ TEST(ObstacleScenesDeterminism, BitIdenticalAcrossThreadCounts) {
 // Meshes: the controller's nearest-triangle query (FCL's BVH) on the main thread and the
 // obstacle monitor's on the worker, at the same time (a short run: the TSan stage runs it).
 TEST(ObstacleScenesDeterminism, MeshesBitIdenticalAcrossThreadCounts) {
-  // 3 x 3 x 3 robots at spacing 1.2, the rock of gate3d (meshes/rock.obj) about 0.5 m from the
-  // nearest on either side, one static, one drifting and tumbling about x
+  // test::Obstacles3dScene (two rocks, one static, one drifting and tumbling; a sphere, a box
+  // and a capsule), with disturbances
   const std::string yaml =
-      "name: meshes3d\ndim: 3\nduration: 0.3\ndt: 0.001\nrobots:\n"
-      "  layout: {type: grid, counts: [3, 3, 3], spacing: 1.2, center: [0.0, 0.0, 0.0]}\n"
-      "  radius: 0.1\n  mass: 1.5\n  damping: 1.0\n"
-      "region:\n  rows: [{shape: ellipsoid, semi_axes: [4.0, 4.0, 4.0]}]\n"
-      "obstacles:\n"
-      "  - shape: mesh\n    file: meshes/rock.obj\n"
-      "    motion: {origin: [2.4, {ramp: {initial: 0.0, rate: 0.05}}, 0.0],\n"
-      "             rotation: {ramp: {initial: 0.0, rate: 0.1}}, axis: [1.0, 0.0, 0.0]}\n"
-      "  - shape: mesh\n    file: meshes/rock.obj\n"
-      "    motion: {origin: [-2.4, 0.0, 0.0]}\n"
-      "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05,\n"
-      "             obstacle: {k: 0.001, R: 0.6, r: 0.25}}\n"
+      test::Obstacles3dScene("meshes3d", 0.3) +
       "disturbance: {type: sinusoid, bound: 0.5, frequencies_hz: [0.2, 0.5]}\n";
   ExpectBitIdenticalAcrossThreadCounts(
       LoadSceneString(yaml, std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/meshes3d.yaml"));

@@ -17,6 +17,7 @@
 #include "app/sim/simulation.h"
 #include "physics/obstacle_monitor.h"
 #include "scenes/scene_loader.h"
+#include "tests/app/obstacle_test_scenes.h"
 
 namespace {
 std::atomic<bool> counting{false};
@@ -129,13 +130,7 @@ void ExpectObstacleStepsAllocateNothing(const std::string& yaml, const std::stri
   EXPECT_GT(sim.metrics().min_clearance_obstacles, scene.controller.obstacles.gains.r);
 }
 
-// a small barrier gain: the robots start within its reach and stay nearly still (with k = 0.5
-// a robot starting 0.5 m from an obstacle is pushed at ~60 N), so the step is measured with
-// the same candidate pairs throughout and no robot pair appears (whose first appearance would
-// grow core's neighbour lists once)
-const char* kObstacleGains =
-    "controller: {k_g: 8.0, alpha: 2.0, k_p: 0.5, R: 0.5, r: 0.25, k_s: 10.0, k_theta: 0.05,\n"
-    "             obstacle: {k: 0.001, R: 0.6, r: 0.25}}\n";
+using test::kObstacleGains;
 
 TEST(StepAllocation, Obstacle2dStepsAllocateNothing) {
   // 3 x 3 robots at spacing 0.8, each obstacle about 0.5 m from the nearest one
@@ -157,23 +152,9 @@ TEST(StepAllocation, Obstacle2dStepsAllocateNothing) {
 }
 
 TEST(StepAllocation, Obstacle3dStepsWithMeshesAllocateNothing) {
-  // 3 x 3 x 3 robots at spacing 1.2, each obstacle about 0.5 m from the nearest robot; the
-  // rock of gate3d (meshes/rock.obj) on either side, one static, one drifting and tumbling about x
-  const std::string yaml =
-      "name: alloc3d\ndim: 3\nduration: 1.0\ndt: 0.001\nrobots:\n"
-      "  layout: {type: grid, counts: [3, 3, 3], spacing: 1.2, center: [0.0, 0.0, 0.0]}\n"
-      "  radius: 0.1\n  mass: 1.5\n  damping: 1.0\n"
-      "region:\n  rows: [{shape: ellipsoid, semi_axes: [4.0, 4.0, 4.0]}]\n"
-      "obstacles:\n"
-      "  - shape: mesh\n    file: meshes/rock.obj\n"
-      "    motion: {origin: [2.4, {ramp: {initial: 0.0, rate: 0.05}}, 0.0],\n"
-      "             rotation: {ramp: {initial: 0.0, rate: 0.1}}, axis: [1.0, 0.0, 0.0]}\n"
-      "  - shape: mesh\n    file: meshes/rock.obj\n"
-      "    motion: {origin: [-2.4, 0.0, 0.0]}\n"
-      "  - {shape: sphere, center: [0.0, 2.4, 0.0], radius: 0.6}\n"
-      "  - {shape: box, center: [0.0, -2.3, 0.0], half_extents: [0.5, 0.5, 0.5]}\n"
-      "  - {shape: capsule, from: [-0.5, 0.0, 2.1], to: [0.5, 0.0, 2.1], radius: 0.3}\n" +
-      std::string(kObstacleGains);
+  // test::Obstacles3dScene: two rocks (one static, one moving and tumbling), a sphere, a box and
+  // a capsule, each about 0.5 m from the nearest of 27 robots
+  const std::string yaml = test::Obstacles3dScene("alloc3d", 1.0);
   ExpectObstacleStepsAllocateNothing(yaml, "alloc3d.yaml");
 }
 
