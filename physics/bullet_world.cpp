@@ -3,11 +3,13 @@
 // The one file of regiontrack that includes Bullet.
 #include <BulletCollision/CollisionDispatch/btSimulationIslandManager.h>
 #include <BulletCollision/CollisionShapes/btTriangleMesh.h>
-#include <Eigen/Geometry>
 #include <btBulletDynamicsCommon.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -87,6 +89,99 @@ void Validate(const BulletWorldOptions& options, std::span<const PhysicsRobot> r
   }
 }
 
+// Bullet's world with three of its per-body loops shortened for bodies that do not rotate.
+//
+// Every step, btDiscreteDynamicsWorld (Bullet 3.24; the loops read off its source and checked
+// against the calls in Debian's library) does for each dynamic body:
+// - predictUnconstraintMotion: applyDamping (v *= pow(1 - d, dt), also for the angular
+//   velocity) and predictIntegratedTransform into the interpolation transform;
+// - createPredictiveContacts: setHitFraction(1) and predictIntegratedTransform, whose result
+//   is used only when the body has a CCD motion threshold;
+// - integrateTransforms: setHitFraction(1), predictIntegratedTransform and proceedToTransform.
+// predictIntegratedTransform is btTransformUtil::integrateTransform: origin + v dt, and the
+// rotation by the exponential map of the angular velocity: the basis to a quaternion, times
+// the rotation quaternion, normalised, back to a basis (about 300 instructions). For a body
+// whose basis is exactly the identity (+0 off the diagonal) and whose angular velocity is
+// exactly +0, every one of those operations gives back exactly the identity: the quaternion
+// of the identity is (+0, +0, +0, 1) (trace 3, s = 2, each (m_ij - m_ji) s = +0), the rotation
+// quaternion is (+0 (0.5 dt - 0), ..., cos 0 = 1), their product (+0, +0, +0, 1), of length 1,
+// and its basis has 1 - (+0 + +0) = 1 on the diagonal and +0 - +0 = +0 off it. The robots are
+// such bodies (angular factor 0, no torque: the solver adds 0 * impulse to a +0 angular
+// velocity, which stays +0), so for them the prediction is the identity basis with
+// origin + v dt, computed here with the same two roundings. With zero damping, pow(1, dt) is
+// exactly 1 (C: pow(+1, y) = 1 for every y) and v * 1 = v, so applyDamping changes nothing;
+// the robots are built with no damping and Bullet's additional damping off. A body that is
+// not such (a rotated or spinning body, a damped one, one with a CCD threshold) takes Bullet's
+// own code, as does the whole loop when speculative contact restitution is on. So every state
+// is bit for bit Bullet's (BulletWorldTest.ShortcutsAreBitIdenticalToBullet), at about half the
+// instructions of a step (README "Speed, session 7").
+class RobotWorld final : public btDiscreteDynamicsWorld {
+ public:
+  using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
+  bool shortcuts = true;  // false: Bullet's own loops (tests)
+
+ protected:
+  void predictUnconstraintMotion(btScalar dt) override {
+    if (!shortcuts) return btDiscreteDynamicsWorld::predictUnconstraintMotion(dt);
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      btRigidBody* body = m_nonStaticRigidBodies[i];
+      if (body->isStaticOrKinematicObject()) continue;
+      if (body->getLinearDamping() == 0.0 && body->getAngularDamping() == 0.0 &&
+          PredictWithoutRotation(*body, dt, body->getInterpolationWorldTransform()))
+        continue;
+      body->applyDamping(dt);
+      body->predictIntegratedTransform(dt, body->getInterpolationWorldTransform());
+    }
+  }
+  void createPredictiveContacts(btScalar dt) override {
+    if (!shortcuts) return btDiscreteDynamicsWorld::createPredictiveContacts(dt);
+    releasePredictiveContacts();
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      btRigidBody* body = m_nonStaticRigidBodies[i];
+      // without a CCD threshold Bullet's loop only sets the hit fraction
+      if (body->getCcdSquareMotionThreshold() != 0.0)
+        createPredictiveContactsInternal(&m_nonStaticRigidBodies[i], 1, dt);
+      else
+        body->setHitFraction(1.0);
+    }
+  }
+  void integrateTransforms(btScalar dt) override {
+    if (!shortcuts || m_applySpeculativeContactRestitution)
+      return btDiscreteDynamicsWorld::integrateTransforms(dt);
+    btTransform predicted;
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      btRigidBody* body = m_nonStaticRigidBodies[i];
+      if (body->getCcdSquareMotionThreshold() != 0.0) {
+        integrateTransformsInternal(&m_nonStaticRigidBodies[i], 1, dt);
+        continue;
+      }
+      body->setHitFraction(1.0);
+      if (!body->isActive() || body->isStaticOrKinematicObject()) continue;
+      if (!PredictWithoutRotation(*body, dt, predicted))
+        body->predictIntegratedTransform(dt, predicted);
+      body->proceedToTransform(predicted);
+    }
+  }
+
+ private:
+  static bool IsBits(double value, double expected) {
+    return std::bit_cast<uint64_t>(value) == std::bit_cast<uint64_t>(expected);
+  }
+  // Bullet's predictIntegratedTransform for a body with no rotation (see above); false, and
+  // `out` untouched, for any other body
+  static bool PredictWithoutRotation(const btRigidBody& body, btScalar dt, btTransform& out) {
+    const btMatrix3x3& basis = body.getWorldTransform().getBasis();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        if (!IsBits(basis[r][c], r == c ? 1.0 : 0.0)) return false;
+    const btVector3& w = body.getAngularVelocity();
+    if (!IsBits(w.x(), 0.0) || !IsBits(w.y(), 0.0) || !IsBits(w.z(), 0.0)) return false;
+    out.getBasis().setIdentity();
+    out.setOrigin(body.getWorldTransform().getOrigin() + body.getLinearVelocity() * dt);
+    return true;
+  }
+};
+
 }  // namespace
 
 // Members are declared in construction order and destroyed in reverse order, except the world,
@@ -97,7 +192,7 @@ struct BulletWorld::Impl {
   std::unique_ptr<btCollisionDispatcher> dispatcher;
   std::unique_ptr<btBroadphaseInterface> broadphase;
   std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
-  std::unique_ptr<btDiscreteDynamicsWorld> world;
+  std::unique_ptr<RobotWorld> world;
   std::vector<std::unique_ptr<btSphereShape>> shapes;
   std::vector<std::unique_ptr<btRigidBody>> bodies;
   // obstacles: shapes (with the triangle data of meshes), bodies, and their model
@@ -206,8 +301,9 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
   // 10,000 moving bodies (see tests/physics/physics_benchmark.cpp)
   m.broadphase = std::make_unique<btDbvtBroadphase>();
   m.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-  m.world = std::make_unique<btDiscreteDynamicsWorld>(m.dispatcher.get(), m.broadphase.get(),
-                                                      m.solver.get(), m.configuration.get());
+  m.world = std::make_unique<RobotWorld>(m.dispatcher.get(), m.broadphase.get(), m.solver.get(),
+                                         m.configuration.get());
+  m.world->shortcuts = options.bullet_shortcuts;
   // one solver group for all contacts instead of one per island: robots never sleep, so
   // islands buy nothing and sorting them costs (measured 4% of a 2,000-robot step)
   m.world->getSimulationIslandManager()->setSplitIslands(false);

@@ -50,6 +50,10 @@ struct BulletWorldOptions {
   double dt = 1e-3;      ///< step length > 0, s
   double gravity = 0.0;  ///< m/s^2 along -z, >= 0, 3D only (must be 0 in 2D)
   bool contacts = true;  ///< robots collide physically; false lets them pass through each other
+  /// Skip the work of Bullet's per-body loops that provably changes nothing for bodies that do
+  /// not rotate (physics/bullet_world.cpp, RobotWorld): the same states bit for bit, in about
+  /// half the time. false runs Bullet's own loops (tests compare the two).
+  bool bullet_shortcuts = true;
 };
 
 /// A Bullet dynamics world holding one sphere per robot.

@@ -3,9 +3,13 @@
 # then hits both alike): N rounds of
 #   regiontrack run --duration 20 --no-robots-csv --quiet        (paper2d, the whole process)
 #   bullet_only_benchmark scenes/paper2d.yaml 20                 (the same 49 Bullet bodies)
-# and the medians of both wall times (whole processes), their ratio, and the median of each
-# round's own ratio. With REF=BINARY a third program joins each round (another build's
-# regiontrack, e.g. main's: before/after on the same load).
+#   bullet_only_benchmark scenes/paper2d.yaml 20 --stock         (... in Bullet's own loops)
+# and the medians of the wall times (whole processes), the ratios, and the median of each
+# round's own ratio. The closed loop steps its bodies with BulletWorld's shortcuts (the same
+# states bit for bit as Bullet's own loops, in about half the time), so its ratio to the
+# physics alone is given against both: the physics as the closed loop runs it, and Bullet's own
+# step of the same bodies (the minimal program of issue 9). With REF=BINARY another program
+# joins each round (another build's regiontrack, e.g. main's: before/after on the same load).
 #   [REF=path/to/regiontrack] tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
 set -eu
 build=${1:-build}
@@ -21,6 +25,7 @@ wall() {  # wall seconds of a command, from the shell's clock
 }
 : > "$out/run"
 : > "$out/bullet"
+: > "$out/stock"
 : > "$out/ref"
 ref=${REF:-}
 i=0
@@ -28,6 +33,8 @@ while [ "$i" -lt "$rounds" ]; do
   wall "$build/app/regiontrack" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv \
     --quiet --out "$out/r" >> "$out/run"
   wall "$build/tests/app/bullet_only_benchmark" "$root/scenes/paper2d.yaml" 20 >> "$out/bullet"
+  wall "$build/tests/app/bullet_only_benchmark" "$root/scenes/paper2d.yaml" 20 --stock \
+    >> "$out/stock"
   if [ -n "$ref" ]; then
     wall "$ref" run "$root/scenes/paper2d.yaml" --duration 20 --no-robots-csv --quiet \
       --out "$out/q" >> "$out/ref"
@@ -41,16 +48,22 @@ printf 'regiontrack run (paper2d, 20 s, --no-robots-csv --quiet): median %.3f s 
   "$run" "$rounds" "$(tr '\n' ' ' < "$out/run")"
 printf 'bullet_only_benchmark (49 bodies, 20000 steps):             median %.3f s of %s: %s\n' \
   "$bullet" "$rounds" "$(tr '\n' ' ' < "$out/bullet")"
-printf 'ratio: %.2f\n' "$(echo "$run / $bullet" | bc -l)"
-# each round's own ratio (its two runs seconds apart): on a VM whose speed drifts within the
-# run, their median follows the drift less than the ratio of the two medians
+stock=$(median "$out/stock")
+printf 'bullet_only_benchmark --stock (Bullet'"'"'s own loops):          median %.3f s of %s: %s\n' \
+  "$stock" "$rounds" "$(tr '\n' ' ' < "$out/stock")"
+printf 'ratio: %.2f (to --stock: %.2f)\n' "$(echo "$run / $bullet" | bc -l)" \
+  "$(echo "$run / $stock" | bc -l)"
+# each round's own ratio (its runs seconds apart): on a VM whose speed drifts within the run,
+# their median follows the drift less than the ratio of the two medians
 paste "$out/run" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/ratios"
-printf 'median of the rounds'"'"' ratios: %.2f (%s)\n' "$(median "$out/ratios")" \
-  "$(sort -g "$out/ratios" | awk '{printf "%.2f ", $1}')"
+paste "$out/run" "$out/stock" | awk '{printf "%.6f\n", $1 / $2}' > "$out/stockratios"
+printf 'median of the rounds'"'"' ratios: %.2f (%s); to --stock: %.2f\n' "$(median "$out/ratios")" \
+  "$(sort -g "$out/ratios" | awk '{printf "%.2f ", $1}')" "$(median "$out/stockratios")"
 if [ -n "$ref" ]; then
   refrun=$(median "$out/ref")
   printf 'REF %s: median %.3f s of %s: %s\n' "$ref" "$refrun" "$rounds" "$(tr '\n' ' ' < "$out/ref")"
-  printf 'REF ratio: %.2f\n' "$(echo "$refrun / $bullet" | bc -l)"
+  printf 'REF ratio: %.2f (to --stock: %.2f)\n' "$(echo "$refrun / $bullet" | bc -l)" \
+    "$(echo "$refrun / $stock" | bc -l)"
   paste "$out/ref" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/refratios"
   printf 'REF median of the rounds'"'"' ratios: %.2f\n' "$(median "$out/refratios")"
 fi

@@ -3,7 +3,9 @@
 // as in the scene), with a force set on every body and every state read back every step, for
 // the scene's number of steps (every body gets the same acceleration, so none touch). No
 // controller, no monitors, no metrics, no outputs.
-//   build/tests/app/bullet_only_benchmark [SCENE.yaml] [DURATION_S]
+//   build/tests/app/bullet_only_benchmark [SCENE.yaml] [DURATION_S] [--stock]
+// (--stock: Bullet's own per-body loops, without BulletWorld's shortcuts for bodies that do not
+// rotate, which give the same states bit for bit: physics/bullet_world.cpp, RobotWorld)
 // prints the wall time of the stepping loop and of the whole process so far;
 // tools/bench_ratio.sh runs it interleaved with `regiontrack run` and prints the ratio.
 #include <chrono>
@@ -21,6 +23,7 @@ int main(int argc, char** argv) {
       argc > 1 ? argv[1] : std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml";
   std::vector<std::string> overrides;
   if (argc > 2) overrides.push_back(std::string("duration=") + argv[2]);
+  const bool stock = argc > 3 && std::string(argv[3]) == "--stock";
   const rt::Scene scene = rt::LoadSceneFile(path, overrides);
   const int n = scene.n_robots();
   std::vector<rt::PhysicsRobot> bodies(n);
@@ -33,6 +36,7 @@ int main(int argc, char** argv) {
   options.dt = scene.dt;
   options.gravity = scene.physics.gravity;
   options.contacts = scene.physics.contacts;
+  options.bullet_shortcuts = !stock;
   rt::BulletWorld world(options, bodies);
   std::vector<rt::Vec3> x(n), v(n), force(n);
   const long steps = scene.steps();

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -227,6 +228,67 @@ TEST_P(BulletWorldDimTest, IdenticalWorldsAreBitIdentical) {
     }
   }
   EXPECT_LT(min_distance, 0.01);
+}
+
+// BulletWorld's shortcuts in Bullet's per-body loops (physics/bullet_world.cpp, RobotWorld)
+// against Bullet's own loops: the same states bit for bit at every step, in 2D and 3D (with
+// gravity), robots pulled into a crowd so that they touch, a static sphere and a moving
+// (kinematic) box that pushes through them, with contacts between robots on and off. Each
+// step's forces come from the state read back, so one differing bit would spread to every
+// later step.
+TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
+  for (int dim : {2, 3}) {
+    for (bool contacts : {true, false}) {
+      SCOPED_TRACE(testing::Message() << "dim " << dim << " contacts " << contacts);
+      Obstacle box;
+      box.dim = dim;
+      box.shape = ObstacleShape::kBox;
+      box.half_extents = Vec3(0.5, 1.0, dim == 3 ? 1.0 : 0.0);
+      box.motion.origin[0] = TimeFunction::Ramp(-4.0, 2.0);  // through the crowd at 2 m/s
+      box.motion.rotation_angle = TimeFunction::Ramp(0.0, 0.5);
+      Obstacle sphere;
+      sphere.dim = dim;
+      sphere.shape = ObstacleShape::kSphere;
+      sphere.radius = 0.8;
+      sphere.center = Vec3(1.5, 1.5, 0.0);
+      const std::vector<Obstacle> obstacles = {box, sphere};
+      std::vector<PhysicsRobot> robots;
+      for (int i = 0; i < 30; ++i)
+        robots.push_back(
+            {Vec3(-1.5 + 0.5 * (i % 6), -1.0 + 0.5 * (i / 6), dim == 3 ? 0.05 * (i % 4) : 0.0),
+             Vec3::Zero(), 0.2, 1.0 + 0.1 * (i % 3)});
+      const int n = static_cast<int>(robots.size());
+      BulletWorldOptions options{.dim = dim, .gravity = dim == 3 ? 2.0 : 0.0, .contacts = contacts};
+      BulletWorld fast(options, robots, obstacles);
+      options.bullet_shortcuts = false;
+      BulletWorld bullet(options, robots, obstacles);
+      State sf(n), sb(n);
+      std::vector<Vec3> force(n);
+      double min_gap = 1e9, max_x = -1e9;
+      for (int step = 0; step < 3000; ++step) {
+        sf.Read(fast);
+        sb.Read(bullet);
+        for (int i = 0; i < n; ++i) {
+          ASSERT_EQ(std::memcmp(&sf.x[i], &sb.x[i], sizeof(Vec3)), 0)
+              << "step " << step << " robot " << i;
+          ASSERT_EQ(std::memcmp(&sf.v[i], &sb.v[i], sizeof(Vec3)), 0)
+              << "step " << step << " robot " << i;
+          force[i] = -3.0 * sb.x[i] - 0.5 * sb.v[i];
+          for (int j = 0; j < i; ++j) min_gap = std::min(min_gap, (sb.x[i] - sb.x[j]).norm() - 0.4);
+          max_x = std::max(max_x, sb.x[i].x());
+        }
+        for (BulletWorld* w : {&fast, &bullet}) {
+          w->PlaceObstacles(step * options.dt);
+          w->ApplyForces(force);
+          w->Step();
+        }
+      }
+      if (contacts) {
+        EXPECT_LT(min_gap, 0.01);  // the robots did touch
+      }
+      EXPECT_GT(max_x, 1.8);  // the box pushed robots ahead of it: contacts with a kinematic body
+    }
+  }
 }
 
 TEST(BulletWorldTest, RejectsBadInput) {
