@@ -241,7 +241,7 @@ DirectoryLock::DirectoryLock(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) Fail("cannot create the output directory", dir, ec.message());
-  const fs::path lock = dir / ".lock";
+  const fs::path lock = dir / kLockName;
   fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) Fail("cannot create the lock file", lock, Errno());
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {

@@ -131,6 +131,8 @@ std::string NewRunId();
 
 /// The manifest of a run directory: which files belong to the run `run_id`.
 inline constexpr const char* kManifestName = "manifest.json";
+/// The lock file DirectoryLock holds in a directory.
+inline constexpr const char* kLockName = ".lock";
 /// Writes DIR/manifest.json (atomically, last of a run's files).
 void WriteManifest(const std::filesystem::path& dir, const std::string& run_id,
                    const std::vector<FileDigest>& files);

@@ -79,7 +79,7 @@ std::string SummaryJson(const RunSummary& s, const std::string& run_id) {
 
 RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_robots)
     : dir_(dir), lock_(dir), run_id_(NewRunId()), scene_(scene), write_robots_(write_robots) {
-  timeseries_ = Open("timeseries.csv");
+  timeseries_ = Open(run_files::kTimeseries);
   timeseries_->Write(
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"
       "min_clearance_world,max_s,max_dzeta,max_tau_applied,n_saturated");
@@ -88,12 +88,12 @@ RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_rob
                                 : "\n");
   if (scene.dim == 2) {
     // the region's boundary at seven instants, for plots (tools/plot_run.py)
-    outline_ = Open("region.csv");
+    outline_ = Open(run_files::kRegion);
     outline_->Write("t,row,x,y\n");
     outline_every_ = std::max(1L, scene.steps() / 6);
   }
   if (write_robots_) {
-    robots_ = Open("robots.csv");
+    robots_ = Open(run_files::kRobots);
     const bool d3 = scene.dim == 3;
     robots_->Write(d3 ? "t,id,x,y,z,vx,vy,vz,tau_x,tau_y,tau_z,tau_applied_x,tau_applied_y,"
                         "tau_applied_z,"
@@ -184,9 +184,9 @@ void RunRecorder::OnStep(const Simulation& sim) {
 
 void RunRecorder::Finish(const RunSummary& summary,
                          const std::function<std::vector<FileDigest>()>& commit_also) {
-  std::unique_ptr<AtomicFile> resolved = Open("scene.resolved.yaml");
+  std::unique_ptr<AtomicFile> resolved = Open(run_files::kResolvedScene);
   resolved->Write(scene_.resolved_yaml);
-  std::unique_ptr<AtomicFile> summary_file = Open("summary.json");
+  std::unique_ptr<AtomicFile> summary_file = Open(run_files::kSummary);
   summary_file->Write(SummaryJson(summary, run_id_));
   std::vector<AtomicFile*> files;
   for (AtomicFile* f :

@@ -19,11 +19,21 @@
 
 namespace rt {
 
+/// The files of a run directory (RunRecorder writes them; the manifest and the lock come from
+/// app/common/output_writer.h).
+namespace run_files {
+inline constexpr const char* kTimeseries = "timeseries.csv";
+inline constexpr const char* kRobots = "robots.csv";
+inline constexpr const char* kRegion = "region.csv";
+inline constexpr const char* kResolvedScene = "scene.resolved.yaml";
+inline constexpr const char* kSummary = "summary.json";
+}  // namespace run_files
+
 /// The names of the files a run directory holds besides any frames or video: what another
 /// output (`--video`) must not be called there.
 inline constexpr const char* kRunFileNames[] = {
-    "timeseries.csv", "robots.csv",    "region.csv", "scene.resolved.yaml",
-    "summary.json",   "manifest.json", ".lock"};
+    run_files::kTimeseries, run_files::kRobots, run_files::kRegion, run_files::kResolvedScene,
+    run_files::kSummary,    kManifestName,      kLockName};
 
 /// summary.json text (nlohmann-json, keys of RunSummary; then `run_id` when not empty).
 std::string SummaryJson(const RunSummary& summary, const std::string& run_id = "");
