@@ -103,22 +103,24 @@ void Validate(const BulletWorldOptions& options, std::span<const PhysicsRobot> r
 // the rotation quaternion, normalised, back to a basis (about 300 instructions). For a body
 // whose basis is exactly the identity (+0 off the diagonal) and whose angular velocity is
 // exactly +0, every one of those operations gives back exactly the identity: the quaternion
-// of the identity is (+0, +0, +0, 1) (trace 3, s = 2, each (m_ij - m_ji) s = +0), the rotation
-// quaternion is (+0 (0.5 dt - 0), ..., cos 0 = 1), their product (+0, +0, +0, 1), of length 1,
-// and its basis has 1 - (+0 + +0) = 1 on the diagonal and +0 - +0 = +0 off it. The robots are
-// such bodies (angular factor 0, no torque: the solver adds 0 * impulse to a +0 angular
-// velocity, which stays +0), so for them the prediction is the identity basis with
-// origin + v dt, computed here with the same two roundings. With zero damping, pow(1, dt) is
-// exactly 1 (C: pow(+1, y) = 1 for every y) and v * 1 = v, so applyDamping changes nothing;
-// the robots are built with no damping and Bullet's additional damping off. A body that is
-// not such (a rotated or spinning body, a damped one, one with a CCD threshold) takes Bullet's
-// own code, as does the whole loop when speculative contact restitution is on. So every state
-// is bit for bit Bullet's (BulletWorldTest.ShortcutsAreBitIdenticalToBullet), at about half the
-// instructions of a step (README "Speed, session 7").
+// of the identity is (+0, +0, +0, 1) (trace 3, sqrt(3 + 1) = 2, w = 2 * 0.5 = 1, each (m_ij - m_ji)
+// * 0.5 / 2 = +0), the rotation quaternion is (+0 (0.5 dt - 0), ..., cos 0 = 1), their product (+0,
+// +0, +0, 1), of length 1, and its basis has 1 - (+0 + +0) = 1 on the diagonal and +0 - +0 = +0 off
+// it. The robots are such bodies (angular factor 0, no torque: the solver adds 0 * impulse to a +0
+// angular velocity, which stays +0), so for them the prediction is the identity basis with origin +
+// v dt, computed here with the same two roundings. With zero damping, pow(1, dt) is exactly 1 (C:
+// pow(+1, y) = 1 for every y) and v * 1 = v, so applyDamping changes nothing; the robots are built
+// with no damping and Bullet's additional damping off (which has no getter to check here: the
+// constructor below sets it off explicitly). A body that is not such (a rotated or spinning body, a
+// damped one, one with a CCD threshold) takes Bullet's own code, as does the whole loop when
+// speculative contact restitution is on. So every state is bit for bit Bullet's
+// (BulletWorldTest.ShortcutsAreBitIdenticalToBullet), at about half the instructions of a step
+// (README "Speed, session 7").
 class RobotWorld final : public btDiscreteDynamicsWorld {
  public:
   using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
-  bool shortcuts = true;  // false: Bullet's own loops (tests)
+  bool shortcuts = true;          // false: Bullet's own loops (tests)
+  long shortcut_predictions = 0;  // predictions the shortcut made (tests, diagnostics)
 
  protected:
   void predictUnconstraintMotion(btScalar dt) override {
@@ -169,7 +171,7 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   }
   // Bullet's predictIntegratedTransform for a body with no rotation (see above); false, and
   // `out` untouched, for any other body
-  static bool PredictWithoutRotation(const btRigidBody& body, btScalar dt, btTransform& out) {
+  bool PredictWithoutRotation(const btRigidBody& body, btScalar dt, btTransform& out) {
     const btMatrix3x3& basis = body.getWorldTransform().getBasis();
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c)
@@ -178,6 +180,7 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
     if (!IsBits(w.x(), 0.0) || !IsBits(w.y(), 0.0) || !IsBits(w.z(), 0.0)) return false;
     out.getBasis().setIdentity();
     out.setOrigin(body.getWorldTransform().getOrigin() + body.getLinearVelocity() * dt);
+    ++shortcut_predictions;
     return true;
   }
 };
@@ -323,6 +326,8 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
     body_info.m_startWorldTransform.setOrigin(ToBt(r.position));
     body_info.m_linearDamping = 0.0;
     body_info.m_angularDamping = 0.0;
+    // RobotWorld's shortcut skips applyDamping, exact only without Bullet's additional damping
+    body_info.m_additionalDamping = false;
     body_info.m_friction = kFriction;
     body_info.m_restitution = kRestitution;
     auto body = std::make_unique<btRigidBody>(body_info);
@@ -415,6 +420,30 @@ void BulletWorld::ApplyForces(std::span<const Vec3> forces) {
 }
 
 void BulletWorld::Step() { impl_->world->stepSimulation(impl_->options.dt, 0); }
+
+long BulletWorld::ShortcutPredictions() const { return impl_->world->shortcut_predictions; }
+
+std::vector<double> BulletWorld::MotionStateForTests(int i) const {
+  const btRigidBody& b = *impl_->bodies.at(static_cast<size_t>(i));
+  std::vector<double> out;
+  const auto add_vector = [&out](const btVector3& v) {
+    out.insert(out.end(), {v.x(), v.y(), v.z()});
+  };
+  const auto add_basis = [&](const btMatrix3x3& m) {
+    for (int r = 0; r < 3; ++r) add_vector(m[r]);
+  };
+  for (const btTransform* t : {&b.getWorldTransform(), &b.getInterpolationWorldTransform()}) {
+    add_basis(t->getBasis());
+    add_vector(t->getOrigin());
+  }
+  for (const btVector3* v :
+       {&b.getLinearVelocity(), &b.getAngularVelocity(), &b.getInterpolationLinearVelocity(),
+        &b.getInterpolationAngularVelocity(), &b.getTotalForce(), &b.getTotalTorque()})
+    add_vector(*v);
+  add_basis(b.getInvInertiaTensorWorld());
+  out.push_back(b.getHitFraction());
+  return out;
+}
 
 int BulletWorld::size() const { return static_cast<int>(impl_->bodies.size()); }
 

@@ -30,6 +30,7 @@
 /// includes Bullet.
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "core/obstacle.h"
 #include "core/types.h"
@@ -85,6 +86,14 @@ class BulletWorld {
   void PlaceObstacles(double t);
   /// World position of obstacle k's frame origin (m), as Bullet holds it (for tests).
   Vec3 ObstacleOrigin(int k) const;
+
+  /// How many body predictions the shortcuts made so far (bullet_shortcuts; tests, diagnostics).
+  long ShortcutPredictions() const;
+  /// Every figure Bullet keeps of robot i's motion (tests comparing two worlds bit for bit):
+  /// the world and interpolation transforms (basis rows, origin), the linear, angular and
+  /// interpolation velocities, the total force and torque, the world inverse inertia and the
+  /// hit fraction.
+  std::vector<double> MotionStateForTests(int i) const;
 
   /// Number of robots.
   int size() const;

@@ -7,8 +7,8 @@
 # and the medians of the wall times (whole processes), the ratios, and the median of each
 # round's own ratio. The closed loop steps its bodies with BulletWorld's shortcuts (the same
 # states bit for bit as Bullet's own loops, in about half the time), so its ratio to the
-# physics alone is given against both: the physics as the closed loop runs it, and Bullet's own
-# step of the same bodies (the minimal program of issue 9). With REF=BINARY another program
+# physics alone is given against both: Bullet's own step of the same bodies (the minimal
+# program of issue 9, the ratio of earlier sessions), and the physics as the closed loop runs it. With REF=BINARY another program
 # joins each round (another build's regiontrack, e.g. main's: before/after on the same load).
 #   [REF=path/to/regiontrack] tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
 set -eu
@@ -51,19 +51,24 @@ printf 'bullet_only_benchmark (49 bodies, 20000 steps):             median %.3f 
 stock=$(median "$out/stock")
 printf 'bullet_only_benchmark --stock (Bullet'"'"'s own loops):          median %.3f s of %s: %s\n' \
   "$stock" "$rounds" "$(tr '\n' ' ' < "$out/stock")"
-printf 'ratio: %.2f (to --stock: %.2f)\n' "$(echo "$run / $bullet" | bc -l)" \
-  "$(echo "$run / $stock" | bc -l)"
+# the headline ratio is to Bullet's own step (issue 9's yardstick, as in earlier sessions); the
+# second to the physics as the run steps it (the shortcuts)
+printf 'ratio: %.2f (to the physics with the shortcuts: %.2f)\n' "$(echo "$run / $stock" | bc -l)" \
+  "$(echo "$run / $bullet" | bc -l)"
 # each round's own ratio (its runs seconds apart): on a VM whose speed drifts within the run,
 # their median follows the drift less than the ratio of the two medians
-paste "$out/run" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/ratios"
-paste "$out/run" "$out/stock" | awk '{printf "%.6f\n", $1 / $2}' > "$out/stockratios"
-printf 'median of the rounds'"'"' ratios: %.2f (%s); to --stock: %.2f\n' "$(median "$out/ratios")" \
-  "$(sort -g "$out/ratios" | awk '{printf "%.2f ", $1}')" "$(median "$out/stockratios")"
+paste "$out/run" "$out/stock" | awk '{printf "%.6f\n", $1 / $2}' > "$out/ratios"
+paste "$out/run" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/fastratios"
+printf 'median of the rounds'"'"' ratios: %.2f (%s); to the physics with the shortcuts: %.2f\n' \
+  "$(median "$out/ratios")" "$(sort -g "$out/ratios" | awk '{printf "%.2f ", $1}')" \
+  "$(median "$out/fastratios")"
 if [ -n "$ref" ]; then
   refrun=$(median "$out/ref")
   printf 'REF %s: median %.3f s of %s: %s\n' "$ref" "$refrun" "$rounds" "$(tr '\n' ' ' < "$out/ref")"
-  printf 'REF ratio: %.2f (to --stock: %.2f)\n' "$(echo "$refrun / $bullet" | bc -l)" \
-    "$(echo "$refrun / $stock" | bc -l)"
-  paste "$out/ref" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/refratios"
-  printf 'REF median of the rounds'"'"' ratios: %.2f\n' "$(median "$out/refratios")"
+  printf 'REF ratio: %.2f (to the physics with the shortcuts: %.2f)\n' \
+    "$(echo "$refrun / $stock" | bc -l)" "$(echo "$refrun / $bullet" | bc -l)"
+  paste "$out/ref" "$out/stock" | awk '{printf "%.6f\n", $1 / $2}' > "$out/refratios"
+  paste "$out/ref" "$out/bullet" | awk '{printf "%.6f\n", $1 / $2}' > "$out/reffastratios"
+  printf 'REF median of the rounds'"'"' ratios: %.2f; to the physics with the shortcuts: %.2f\n' \
+    "$(median "$out/refratios")" "$(median "$out/reffastratios")"
 fi

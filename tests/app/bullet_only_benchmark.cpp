@@ -19,11 +19,25 @@
 
 int main(int argc, char** argv) {
   const auto process_start = std::chrono::steady_clock::now();
-  const std::string path =
-      argc > 1 ? argv[1] : std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml";
+  // [SCENE.yaml] [DURATION_S] in this order, --stock anywhere; anything else is refused
+  std::vector<std::string> positional;
+  bool stock = false;
+  for (int k = 1; k < argc; ++k) {
+    const std::string arg = argv[k];
+    if (arg == "--stock") {
+      stock = true;
+    } else if (arg.starts_with("-") || positional.size() == 2) {
+      std::fprintf(stderr, "usage: %s [SCENE.yaml] [DURATION_S] [--stock]\n", argv[0]);
+      return 2;
+    } else {
+      positional.push_back(arg);
+    }
+  }
+  const std::string path = !positional.empty()
+                               ? positional[0]
+                               : std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml";
   std::vector<std::string> overrides;
-  if (argc > 2) overrides.push_back(std::string("duration=") + argv[2]);
-  const bool stock = argc > 3 && std::string(argv[3]) == "--stock";
+  if (positional.size() > 1) overrides.push_back("duration=" + positional[1]);
   const rt::Scene scene = rt::LoadSceneFile(path, overrides);
   const int n = scene.n_robots();
   std::vector<rt::PhysicsRobot> bodies(n);

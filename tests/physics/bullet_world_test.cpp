@@ -233,9 +233,11 @@ TEST_P(BulletWorldDimTest, IdenticalWorldsAreBitIdentical) {
 // BulletWorld's shortcuts in Bullet's per-body loops (physics/bullet_world.cpp, RobotWorld)
 // against Bullet's own loops: the same states bit for bit at every step, in 2D and 3D (with
 // gravity), robots pulled into a crowd so that they touch, a static sphere and a moving
-// (kinematic) box that pushes through them, with contacts between robots on and off. Each
+// (kinematic) box that pushes through them, with contacts between robots on and off: the
+// positions and velocities, and every other figure Bullet keeps of each body's motion. Each
 // step's forces come from the state read back, so one differing bit would spread to every
-// later step.
+// later step. (The fallbacks to Bullet's own code, for bodies that rotate, are damped or have a
+// CCD threshold, cannot be reached through BulletWorld, whose robots are none of these.)
 TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
   for (int dim : {2, 3}) {
     for (bool contacts : {true, false}) {
@@ -273,6 +275,13 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
               << "step " << step << " robot " << i;
           ASSERT_EQ(std::memcmp(&sf.v[i], &sb.v[i], sizeof(Vec3)), 0)
               << "step " << step << " robot " << i;
+          // and every other figure Bullet keeps of the body's motion (transforms, angular and
+          // interpolation velocities, inertia, hit fraction)
+          const std::vector<double> mf = fast.MotionStateForTests(i);
+          const std::vector<double> mb = bullet.MotionStateForTests(i);
+          ASSERT_EQ(mf.size(), mb.size());
+          ASSERT_EQ(std::memcmp(mf.data(), mb.data(), mf.size() * sizeof(double)), 0)
+              << "step " << step << " robot " << i;
           force[i] = -3.0 * sb.x[i] - 0.5 * sb.v[i];
           for (int j = 0; j < i; ++j) min_gap = std::min(min_gap, (sb.x[i] - sb.x[j]).norm() - 0.4);
           max_x = std::max(max_x, sb.x[i].x());
@@ -286,6 +295,9 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
       if (contacts) {
         EXPECT_LT(min_gap, 0.01);  // the robots did touch
       }
+      // the shortcut made every prediction (motion prediction and integration, each step)
+      EXPECT_EQ(fast.ShortcutPredictions(), 2L * 3000 * n);
+      EXPECT_EQ(bullet.ShortcutPredictions(), 0);
       EXPECT_GT(max_x, 1.8);  // the box pushed robots ahead of it: contacts with a kinematic body
     }
   }
