@@ -116,6 +116,11 @@ void Validate(const BulletWorldOptions& options, std::span<const PhysicsRobot> r
 // speculative contact restitution is on. So every state is bit for bit Bullet's
 // (BulletWorldTest.ShortcutsAreBitIdenticalToBullet), at about half the instructions of a step
 // (README "Speed, session 7").
+//
+// The loops were read for Bullet 3.24; built against another version, the shortcuts stay off
+// (BulletWorld::ShortcutsAvailable) until someone reads that version's loops.
+constexpr bool kShortcutsAvailable = BT_BULLET_VERSION == 324;
+
 class RobotWorld final : public btDiscreteDynamicsWorld {
  public:
   using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
@@ -306,7 +311,7 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
   m.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
   m.world = std::make_unique<RobotWorld>(m.dispatcher.get(), m.broadphase.get(), m.solver.get(),
                                          m.configuration.get());
-  m.world->shortcuts = options.bullet_shortcuts;
+  m.world->shortcuts = options.bullet_shortcuts && kShortcutsAvailable;
   // one solver group for all contacts instead of one per island: robots never sleep, so
   // islands buy nothing and sorting them costs (measured 4% of a 2,000-robot step)
   m.world->getSimulationIslandManager()->setSplitIslands(false);
@@ -420,6 +425,8 @@ void BulletWorld::ApplyForces(std::span<const Vec3> forces) {
 }
 
 void BulletWorld::Step() { impl_->world->stepSimulation(impl_->options.dt, 0); }
+
+bool BulletWorld::ShortcutsAvailable() { return kShortcutsAvailable; }
 
 long BulletWorld::ShortcutPredictions() const { return impl_->world->shortcut_predictions; }
 

@@ -53,7 +53,8 @@ struct BulletWorldOptions {
   bool contacts = true;  ///< robots collide physically; false lets them pass through each other
   /// Skip the work of Bullet's per-body loops that provably changes nothing for bodies that do
   /// not rotate (physics/bullet_world.cpp, RobotWorld): the same states bit for bit, in about
-  /// half the time. false runs Bullet's own loops (tests compare the two).
+  /// half the time (when ShortcutsAvailable()). false runs Bullet's own loops (tests compare the
+  /// two).
   bool bullet_shortcuts = true;
 };
 
@@ -87,6 +88,9 @@ class BulletWorld {
   /// World position of obstacle k's frame origin (m), as Bullet holds it (for tests).
   Vec3 ObstacleOrigin(int k) const;
 
+  /// True when this build has bullet_shortcuts (they were derived from Bullet 3.24's loops;
+  /// against another version they stay off and bullet_shortcuts changes nothing).
+  static bool ShortcutsAvailable();
   /// How many body predictions the shortcuts made so far (bullet_shortcuts; tests, diagnostics).
   long ShortcutPredictions() const;
   /// Every figure Bullet keeps of robot i's motion (tests comparing two worlds bit for bit):

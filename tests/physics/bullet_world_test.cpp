@@ -296,7 +296,8 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
         EXPECT_LT(min_gap, 0.01);  // the robots did touch
       }
       // the shortcut made every prediction (motion prediction and integration, each step)
-      EXPECT_EQ(fast.ShortcutPredictions(), 2L * 3000 * n);
+      EXPECT_EQ(fast.ShortcutPredictions(), BulletWorld::ShortcutsAvailable() ? 2L * 3000 * n : 0L);
+      EXPECT_TRUE(BulletWorld::ShortcutsAvailable());  // Debian 12's Bullet 3.24
       EXPECT_EQ(bullet.ShortcutPredictions(), 0);
       EXPECT_GT(max_x, 1.8);  // the box pushed robots ahead of it: contacts with a kinematic body
     }
