@@ -8,8 +8,9 @@
 # round's own ratio. The closed loop steps its bodies with BulletWorld's shortcuts (the same
 # states bit for bit as Bullet's own loops, in about half the time), so its ratio to the
 # physics alone is given against both: Bullet's own step of the same bodies (the minimal
-# program of issue 9, the ratio of earlier sessions), and the physics as the closed loop runs it. With REF=BINARY another program
-# joins each round (another build's regiontrack, e.g. main's: before/after on the same load).
+# program of issue 9, the ratio of earlier sessions), and the physics as the closed loop runs
+# it. With REF=BINARY another program joins each round (another build's regiontrack, e.g.
+# main's: before/after on the same load).
 #   [REF=path/to/regiontrack] tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
 set -eu
 build=${1:-build}

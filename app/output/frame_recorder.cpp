@@ -101,7 +101,7 @@ int DescribeFrame(const Simulation& sim, double time, std::span<const Vec3> posi
 namespace {
 
 /// ffmpeg encoding into a unique temporary next to --video (created into `file`), which
-/// FrameRecorder::Finish() renames into place.
+/// FrameRecorder::Commit() renames into place.
 std::unique_ptr<VideoWriter> StartVideo(const FrameOptions& options,
                                         std::unique_ptr<AtomicPath>& file) {
   file = std::make_unique<AtomicPath>(options.video_path);
@@ -186,11 +186,6 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
   ++frames_;
   render_seconds_ +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-void FrameRecorder::Finish() {
-  Close();
-  Commit();
 }
 
 void FrameRecorder::Close() {

@@ -57,15 +57,14 @@ class FrameRecorder : public RunObserver {
   /// OutputLockedError when another process is writing the frames directory, all before the
   /// run starts. Frames and the video go through the one output writer
   /// (app/common/output_writer.h): each PNG is written atomically, the frames directory is
-  /// locked while this lives, and ffmpeg encodes the video to a unique temporary that Finish()
-  /// renames into place (a run that fails or is killed leaves no partial video under its name).
+  /// locked while this lives, and ffmpeg encodes the video to a unique temporary that Close()
+  /// and Commit() rename into place (a run that fails or is killed leaves no partial video
+  /// under its name).
   /// Keeps a reference to `scene`, which must outlive the recorder (a temporary cannot bind).
   FrameRecorder(const Scene& scene, const FrameOptions& options);
   FrameRecorder(Scene&& scene, const FrameOptions& options) = delete;
   ~FrameRecorder() override;
   void OnStep(const Simulation& sim) override;
-  /// Close(), then Commit().
-  void Finish();
   /// Closes the video: waits for ffmpeg (checks its exit status) and fsyncs the temporary, not
   /// yet under its name. Throws std::runtime_error naming the video.
   void Close();
