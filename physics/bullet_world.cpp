@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <typeinfo>
 #include <utility>
 #include <vector>
 
@@ -126,6 +127,11 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
   bool shortcuts = true;          // false: Bullet's own loops (tests)
   long shortcut_predictions = 0;  // predictions the shortcut made (tests, diagnostics)
+  long shortcut_solves = 0;       // steps whose solver the shortcut replaced (tests, diagnostics)
+  // the solver BulletWorld made, and whether every dynamic body was built as the contact-free
+  // solver shortcut requires (see solveConstraints); set by BulletWorld's constructor
+  const btSequentialImpulseConstraintSolver* own_solver = nullptr;
+  bool bodies_allow_solver_shortcut = false;
 
  protected:
   void predictUnconstraintMotion(btScalar dt) override {
@@ -169,6 +175,65 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
       body->proceedToTransform(predicted);
     }
   }
+  // Bullet's solver for a step in which nothing touches: the solver of Bullet 3.24
+  // (btDiscreteDynamicsWorld::solveConstraints, with split islands off one
+  // btSequentialImpulseConstraintSolver::solveGroup over every collision object and manifold;
+  // read off its source and checked against the calls in Debian's library) does, when the
+  // world has no constraint and no manifold holds a contact point:
+  // - convertBodies: every object's companion id set to -1; each body with a non-zero inverse
+  //   mass or kinematic gets a solver body (initSolverBody: velocity copies, deltas set to +0,
+  //   the external impulses F * (1/m) * dt and T * I_world^-1 * dt, a copy of the world
+  //   transform) and its index as companion id; static objects share the fixed body. The
+  //   gyroscopic terms are added only for bodies with their flags set, and BulletWorld clears
+  //   them on every robot (mass-0 obstacles never get them).
+  // - convertContacts over the manifolds, which with no contact point adds nothing; no joints,
+  //   so the iterations run over empty pools (the random order, which would draw from the
+  //   solver's seed, draws only for non-empty pools).
+  // - writeBackBodies, per solver body: v += delta (+0), w += delta (+0) (writebackVelocity, or
+  //   writebackVelocityAndTransform with split impulse, whose push and turn velocities are +0 so
+  //   it leaves the transform); then setLinearVelocity(v + force impulse),
+  //   setAngularVelocity(w + torque impulse), with split impulse setWorldTransform(the copy),
+  //   and companion id -1. The + 0 is kept below: it turns a -0 velocity component into +0.
+  // - buildIslands before it (islands of bodies joined by broadphase pairs): with every dynamic
+  //   body DISABLE_DEACTIVATION, no island is all asleep and no body changes its activation
+  //   state; a manifold with a kinematic body calls activate() on the other body, which for a
+  //   DISABLE_DEACTIVATION body only sets its deactivation time to 0, which such a body always
+  //   has (updateDeactivation leaves it alone). The union-find's sort and the island manifold
+  //   list are scratch, rebuilt by the next step's calculateSimulationIslands.
+  // So every figure of every body (velocities, transforms, companion ids, island tags,
+  // activation states, deactivation times, update revisions) comes out bit for bit as from
+  // Bullet's solver (BulletWorldTest.ShortcutsAreBitIdenticalToBullet); only the solver's own
+  // analytics counters, which nothing reads, are not advanced. Any other step (a contact point,
+  // a constraint, another solver, split islands on, bodies built otherwise) takes Bullet's own
+  // solver.
+  void solveConstraints(btContactSolverInfo& info) override {
+    if (!shortcuts || !bodies_allow_solver_shortcut || !NothingToSolve())
+      return btDiscreteDynamicsWorld::solveConstraints(info);
+    const btScalar dt = info.m_timeStep;
+    const btVector3 zero(0.0, 0.0, 0.0);  // the solver body's delta velocities
+    for (int i = 0; i < m_collisionObjects.size(); ++i) {
+      btCollisionObject* object = m_collisionObjects[i];
+      object->setCompanionId(-1);
+      btRigidBody* body = btRigidBody::upcast(object);
+      // getOrInitSolverBody's test for a body of its own (the same truth value for a NaN)
+      if (!body || !(body->getInvMass() != 0.0 || body->isKinematicObject())) continue;
+      // initSolverBody's impulses and writeBackBodies' sums, in Bullet's operand order
+      const btVector3 force_impulse = body->getTotalForce() * body->getInvMass() * dt;
+      const btVector3 torque_impulse =
+          body->getTotalTorque() * body->getInvInertiaTensorWorld() * dt;
+      btVector3 linear = body->getLinearVelocity();
+      btVector3 angular = body->getAngularVelocity();
+      linear += zero;
+      angular += zero;
+      body->setLinearVelocity(linear + force_impulse);
+      body->setAngularVelocity(angular + torque_impulse);
+      if (info.m_splitImpulse) {
+        const btTransform same = body->getWorldTransform();
+        body->setWorldTransform(same);  // the solver body's copy: the same bits, revision + 1
+      }
+    }
+    ++shortcut_solves;
+  }
 
  private:
   static bool IsBits(double value, double expected) {
@@ -186,6 +251,19 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
     out.getBasis().setIdentity();
     out.setOrigin(body.getWorldTransform().getOrigin() + body.getLinearVelocity() * dt);
     ++shortcut_predictions;
+    return true;
+  }
+  // no constraint, Bullet's plain solver as BulletWorld made it, split islands off, and no
+  // manifold (contact or predictive) holding a contact point
+  bool NothingToSolve() {
+    if (m_constraints.size() != 0 || m_constraintSolver != own_solver || !own_solver ||
+        typeid(*m_constraintSolver) != typeid(btSequentialImpulseConstraintSolver) ||
+        getSimulationIslandManager()->getSplitIslands())
+      return false;
+    btDispatcher* dispatcher = getDispatcher();
+    const int manifolds = dispatcher->getNumManifolds();
+    for (int k = 0; k < manifolds; ++k)
+      if (dispatcher->getManifoldByIndexInternal(k)->getNumContacts() != 0) return false;
     return true;
   }
 };
@@ -380,6 +458,18 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
     m.obstacle_bodies.push_back(std::move(body));
     m.obstacle_local.push_back(local);
   }
+
+  // the contact-free solver shortcut's conditions on the bodies (RobotWorld::solveConstraints),
+  // which hold by the construction above and which nothing changes later: every robot without
+  // gyroscopic terms, never deactivated (deactivation time +0), every obstacle of mass 0
+  m.world->own_solver = m.solver.get();
+  bool allow = true;
+  for (const auto& body : m.bodies)
+    allow = allow && body->getFlags() == 0 &&
+            body->getActivationState() == DISABLE_DEACTIVATION &&
+            std::bit_cast<uint64_t>(body->getDeactivationTime()) == 0;
+  for (const auto& body : m.obstacle_bodies) allow = allow && body->getInvMass() == 0.0;
+  m.world->bodies_allow_solver_shortcut = allow;
 }
 
 void BulletWorld::PlaceObstacles(double t) {
@@ -430,8 +520,11 @@ bool BulletWorld::ShortcutsAvailable() { return kShortcutsAvailable; }
 
 long BulletWorld::ShortcutPredictions() const { return impl_->world->shortcut_predictions; }
 
-std::vector<double> BulletWorld::MotionStateForTests(int i) const {
-  const btRigidBody& b = *impl_->bodies.at(static_cast<size_t>(i));
+long BulletWorld::ShortcutSolves() const { return impl_->world->shortcut_solves; }
+
+namespace {
+
+std::vector<double> MotionState(const btRigidBody& b) {
   std::vector<double> out;
   const auto add_vector = [&out](const btVector3& v) {
     out.insert(out.end(), {v.x(), v.y(), v.z()});
@@ -449,7 +542,22 @@ std::vector<double> BulletWorld::MotionStateForTests(int i) const {
     add_vector(*v);
   add_basis(b.getInvInertiaTensorWorld());
   out.push_back(b.getHitFraction());
+  // the solver's and the island manager's bookkeeping (integers, exact as doubles)
+  out.insert(out.end(), {static_cast<double>(b.getCompanionId()),
+                         static_cast<double>(b.getIslandTag()),
+                         static_cast<double>(b.getActivationState()), b.getDeactivationTime(),
+                         static_cast<double>(b.getUpdateRevisionInternal())});
   return out;
+}
+
+}  // namespace
+
+std::vector<double> BulletWorld::MotionStateForTests(int i) const {
+  return MotionState(*impl_->bodies.at(static_cast<size_t>(i)));
+}
+
+std::vector<double> BulletWorld::ObstacleMotionStateForTests(int k) const {
+  return MotionState(*impl_->obstacle_bodies.at(static_cast<size_t>(k)));
 }
 
 int BulletWorld::size() const { return static_cast<int>(impl_->bodies.size()); }

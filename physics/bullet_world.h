@@ -93,11 +93,17 @@ class BulletWorld {
   static bool ShortcutsAvailable();
   /// How many body predictions the shortcuts made so far (bullet_shortcuts; tests, diagnostics).
   long ShortcutPredictions() const;
+  /// How many steps' solver the contact-free shortcut replaced so far (bullet_shortcuts; tests,
+  /// diagnostics).
+  long ShortcutSolves() const;
   /// Every figure Bullet keeps of robot i's motion (tests comparing two worlds bit for bit):
   /// the world and interpolation transforms (basis rows, origin), the linear, angular and
-  /// interpolation velocities, the total force and torque, the world inverse inertia and the
-  /// hit fraction.
+  /// interpolation velocities, the total force and torque, the world inverse inertia, the hit
+  /// fraction, and the bookkeeping of the solver and the islands (companion id, island tag,
+  /// activation state, deactivation time, update revision).
   std::vector<double> MotionStateForTests(int i) const;
+  /// The same figures of obstacle k's body.
+  std::vector<double> ObstacleMotionStateForTests(int k) const;
 
   /// Number of robots.
   int size() const;

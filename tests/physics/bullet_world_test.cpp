@@ -234,9 +234,10 @@ TEST_P(BulletWorldDimTest, IdenticalWorldsAreBitIdentical) {
 // against Bullet's own loops: the same states bit for bit at every step, in 2D and 3D (with
 // gravity), robots pulled into a crowd so that they touch, a static sphere and a moving
 // (kinematic) box that pushes through them, with contacts between robots on and off: the
-// positions and velocities, and every other figure Bullet keeps of each body's motion. Each
-// step's forces come from the state read back, so one differing bit would spread to every
-// later step. (The fallbacks to Bullet's own code, for bodies that rotate, are damped or have a
+// positions and velocities, and every other figure Bullet keeps of each robot's and each
+// obstacle's body (with the solver's and the islands' bookkeeping). Steps without a contact
+// point take the contact-free solver, the others Bullet's. Each step's forces come from the
+// state read back, so one differing bit would spread to every later step. (The fallbacks to Bullet's own code, for bodies that rotate, are damped or have a
 // CCD threshold, cannot be reached through BulletWorld, whose robots are none of these.)
 TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
   for (int dim : {2, 3}) {
@@ -259,6 +260,7 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
         robots.push_back(
             {Vec3(-1.5 + 0.5 * (i % 6), -1.0 + 0.5 * (i / 6), dim == 3 ? 0.05 * (i % 4) : 0.0),
              Vec3::Zero(), 0.2, 1.0 + 0.1 * (i % 3)});
+      robots[7].velocity = Vec3(-0.0, -0.0, -0.0);  // -0 components: the solver's v + (+0)
       const int n = static_cast<int>(robots.size());
       BulletWorldOptions options{.dim = dim, .gravity = dim == 3 ? 2.0 : 0.0, .contacts = contacts};
       BulletWorld fast(options, robots, obstacles);
@@ -283,8 +285,17 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
           ASSERT_EQ(std::memcmp(mf.data(), mb.data(), mf.size() * sizeof(double)), 0)
               << "step " << step << " robot " << i;
           force[i] = -3.0 * sb.x[i] - 0.5 * sb.v[i];
+          // at first robot 7's force is -0 in x and y as well
+          if (step == 0 && i == 7) force[i] = Vec3(-0.0, -0.0, -0.0);
           for (int j = 0; j < i; ++j) min_gap = std::min(min_gap, (sb.x[i] - sb.x[j]).norm() - 0.4);
           max_x = std::max(max_x, sb.x[i].x());
+        }
+        for (int k = 0; k < static_cast<int>(obstacles.size()); ++k) {
+          // the obstacles' bodies too (velocities, companion ids, update revisions)
+          const std::vector<double> of = fast.ObstacleMotionStateForTests(k);
+          const std::vector<double> ob = bullet.ObstacleMotionStateForTests(k);
+          ASSERT_EQ(std::memcmp(of.data(), ob.data(), of.size() * sizeof(double)), 0)
+              << "step " << step << " obstacle " << k;
         }
         for (BulletWorld* w : {&fast, &bullet}) {
           w->PlaceObstacles(step * options.dt);
@@ -295,6 +306,11 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
       if (contacts) {
         EXPECT_LT(min_gap, 0.01);  // the robots did touch
       }
+      // the contact-free solver took the steps before the first contact (and any step without
+      // one), Bullet's solver every step with a contact point
+      EXPECT_GT(fast.ShortcutSolves(), 10);
+      EXPECT_LT(fast.ShortcutSolves(), 3000);
+      EXPECT_EQ(bullet.ShortcutSolves(), 0);
       // the shortcut made every prediction (motion prediction and integration, each step)
       EXPECT_EQ(fast.ShortcutPredictions(), BulletWorld::ShortcutsAvailable() ? 2L * 3000 * n : 0L);
       EXPECT_TRUE(BulletWorld::ShortcutsAvailable());  // Debian 12's Bullet 3.24
