@@ -128,16 +128,54 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   bool shortcuts = true;          // false: Bullet's own loops (tests)
   long shortcut_predictions = 0;  // predictions the shortcut made (tests, diagnostics)
   long shortcut_solves = 0;       // steps whose solver the shortcut replaced (tests, diagnostics)
-  // the solver BulletWorld made, and whether every dynamic body was built as the contact-free
-  // solver shortcut requires (see solveConstraints); set by BulletWorld's constructor
+  long fused_steps = 0;           // steps whose per-body passes were fused (tests, diagnostics)
+  // the solver BulletWorld made, and whether every body was built as the contact-free solver
+  // and the fused passes require (see below); set by BulletWorld's constructor
   const btSequentialImpulseConstraintSolver* own_solver = nullptr;
   bool bodies_allow_solver_shortcut = false;
+  bool bodies_allow_fusion = false;
+  std::vector<btRigidBody*> kinematic_bodies;  // every kinematic body of the world
 
  protected:
+  // Fused passes. stepSimulation(dt, 0) runs these loops over the bodies, in this order:
+  // saveKinematicState, applyGravity, predictUnconstraintMotion, createPredictiveContacts,
+  // (collision detection, islands), solveConstraints, integrateTransforms, updateActions,
+  // updateActivationState, synchronizeMotionStates, clearForces. Without a CCD threshold, an
+  // action, a tick callback or speculative restitution, each of them reads and writes one body
+  // at a time and nothing else, so the loops on either side of collision detection can be run
+  // as one pass each, every body seeing the same operations in the same order (pass A in
+  // predictUnconstraintMotion, pass B in the contact-free solveConstraints). At 10,000 robots
+  // every separate pass is a walk over some 7 MB of bodies. For the bodies BulletWorld builds
+  // (never deactivated, no motion state) updateActivationState and synchronizeMotionStates do
+  // nothing: updateDeactivation returns at once for DISABLE_DEACTIVATION, wantsSleeping is
+  // false, and a body without a motion state is not synchronised.
+  void saveKinematicState(btScalar dt) override {
+    fused_step_ = shortcuts && bodies_allow_fusion && m_actions.size() == 0 &&
+                  !m_internalTickCallback && !m_internalPreTickCallback &&
+                  !m_applySpeculativeContactRestitution;
+    solved_and_integrated_ = false;
+    if (!fused_step_) return btDiscreteDynamicsWorld::saveKinematicState(dt);
+    ++fused_steps;
+    // Bullet's loop over every collision object, for the few that are kinematic (the moving
+    // obstacles: mass 0 makes them static too, so they are not in m_nonStaticRigidBodies)
+    for (btRigidBody* body : kinematic_bodies)
+      if (body->getActivationState() != ISLAND_SLEEPING && body->isKinematicObject())
+        body->saveKinematicState(dt);
+  }
+  void applyGravity() override {
+    if (fused_step_) return;  // in pass A
+    btDiscreteDynamicsWorld::applyGravity();
+  }
   void predictUnconstraintMotion(btScalar dt) override {
     if (!shortcuts) return btDiscreteDynamicsWorld::predictUnconstraintMotion(dt);
     for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
       btRigidBody* body = m_nonStaticRigidBodies[i];
+      if (fused_step_) {
+        // pass A: applyGravity, and createPredictiveContacts, which without a CCD threshold only
+        // sets the hit fraction
+        if (body->isActive()) body->applyGravity();
+        body->setHitFraction(1.0);
+      }
       if (body->isStaticOrKinematicObject()) continue;
       if (body->getLinearDamping() == 0.0 && body->getAngularDamping() == 0.0 &&
           PredictWithoutRotation(*body, dt, body->getInterpolationWorldTransform()))
@@ -149,6 +187,7 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   void createPredictiveContacts(btScalar dt) override {
     if (!shortcuts) return btDiscreteDynamicsWorld::createPredictiveContacts(dt);
     releasePredictiveContacts();
+    if (fused_step_) return;  // the hit fractions were set in pass A
     for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
       btRigidBody* body = m_nonStaticRigidBodies[i];
       // without a CCD threshold Bullet's loop only sets the hit fraction
@@ -159,21 +198,32 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
     }
   }
   void integrateTransforms(btScalar dt) override {
+    if (solved_and_integrated_) return;  // in pass B
     if (!shortcuts || m_applySpeculativeContactRestitution)
       return btDiscreteDynamicsWorld::integrateTransforms(dt);
-    btTransform predicted;
     for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
       btRigidBody* body = m_nonStaticRigidBodies[i];
       if (body->getCcdSquareMotionThreshold() != 0.0) {
         integrateTransformsInternal(&m_nonStaticRigidBodies[i], 1, dt);
         continue;
       }
-      body->setHitFraction(1.0);
-      if (!body->isActive() || body->isStaticOrKinematicObject()) continue;
-      if (!PredictWithoutRotation(*body, dt, predicted))
-        body->predictIntegratedTransform(dt, predicted);
-      body->proceedToTransform(predicted);
+      IntegrateWithoutCcd(*body, dt);
     }
+  }
+  void updateActivationState(btScalar dt) override {
+    if (fused_step_) return;  // nothing for these bodies (above)
+    btDiscreteDynamicsWorld::updateActivationState(dt);
+  }
+  void synchronizeMotionStates() override {
+    if (fused_step_) return;  // no body has a motion state
+    btDiscreteDynamicsWorld::synchronizeMotionStates();
+  }
+  void clearForces() override {
+    const bool cleared = solved_and_integrated_;
+    fused_step_ = false;
+    solved_and_integrated_ = false;
+    if (cleared) return;  // in pass B
+    btDiscreteDynamicsWorld::clearForces();
   }
   // Bullet's solver for a step in which nothing touches: the solver of Bullet 3.24
   // (btDiscreteDynamicsWorld::solveConstraints, with split islands off one
@@ -215,23 +265,32 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
       btCollisionObject* object = m_collisionObjects[i];
       object->setCompanionId(-1);
       btRigidBody* body = btRigidBody::upcast(object);
+      if (!body) continue;
       // getOrInitSolverBody's test for a body of its own (the same truth value for a NaN)
-      if (!body || !(body->getInvMass() != 0.0 || body->isKinematicObject())) continue;
-      // initSolverBody's impulses and writeBackBodies' sums, in Bullet's operand order
-      const btVector3 force_impulse = body->getTotalForce() * body->getInvMass() * dt;
-      const btVector3 torque_impulse =
-          body->getTotalTorque() * body->getInvInertiaTensorWorld() * dt;
-      btVector3 linear = body->getLinearVelocity();
-      btVector3 angular = body->getAngularVelocity();
-      linear += zero;
-      angular += zero;
-      body->setLinearVelocity(linear + force_impulse);
-      body->setAngularVelocity(angular + torque_impulse);
-      if (info.m_splitImpulse) {
-        const btTransform same = body->getWorldTransform();
-        body->setWorldTransform(same);  // the solver body's copy: the same bits, revision + 1
+      if (body->getInvMass() != 0.0 || body->isKinematicObject()) {
+        // initSolverBody's impulses and writeBackBodies' sums, in Bullet's operand order
+        const btVector3 force_impulse = body->getTotalForce() * body->getInvMass() * dt;
+        const btVector3 torque_impulse =
+            body->getTotalTorque() * body->getInvInertiaTensorWorld() * dt;
+        btVector3 linear = body->getLinearVelocity();
+        btVector3 angular = body->getAngularVelocity();
+        linear += zero;
+        angular += zero;
+        body->setLinearVelocity(linear + force_impulse);
+        body->setAngularVelocity(angular + torque_impulse);
+        if (info.m_splitImpulse) {
+          const btTransform same = body->getWorldTransform();
+          body->setWorldTransform(same);  // the solver body's copy: the same bits, revision + 1
+        }
+      }
+      // pass B: integrateTransforms and clearForces for the bodies of m_nonStaticRigidBodies
+      // (every body with a shape that is not static; BulletWorld's all have shapes)
+      if (fused_step_ && !body->isStaticObject()) {
+        IntegrateWithoutCcd(*body, dt);
+        body->clearForces();
       }
     }
+    solved_and_integrated_ = fused_step_;
     ++shortcut_solves;
   }
 
@@ -253,6 +312,17 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
     ++shortcut_predictions;
     return true;
   }
+  // one body of Bullet's integrateTransforms, for a body without a CCD threshold
+  void IntegrateWithoutCcd(btRigidBody& body, btScalar dt) {
+    body.setHitFraction(1.0);
+    if (!body.isActive() || body.isStaticOrKinematicObject()) return;
+    btTransform predicted;
+    if (!PredictWithoutRotation(body, dt, predicted))
+      body.predictIntegratedTransform(dt, predicted);
+    body.proceedToTransform(predicted);
+  }
+  bool fused_step_ = false;             // this step runs passes A and B
+  bool solved_and_integrated_ = false;  // pass B ran (integration and clearing done)
   // no constraint, Bullet's plain solver as BulletWorld made it, split islands off, and no
   // manifold (contact or predictive) holding a contact point
   bool NothingToSolve() {
@@ -465,11 +535,23 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
   m.world->own_solver = m.solver.get();
   bool allow = true;
   for (const auto& body : m.bodies)
-    allow = allow && body->getFlags() == 0 &&
-            body->getActivationState() == DISABLE_DEACTIVATION &&
+    allow = allow && body->getFlags() == 0 && body->getActivationState() == DISABLE_DEACTIVATION &&
             std::bit_cast<uint64_t>(body->getDeactivationTime()) == 0;
   for (const auto& body : m.obstacle_bodies) allow = allow && body->getInvMass() == 0.0;
   m.world->bodies_allow_solver_shortcut = allow;
+  // the fused passes' (RobotWorld::saveKinematicState): no body with a CCD threshold or a
+  // motion state, every body that is not static (the robots) never deactivated; the robots are
+  // the only dynamic bodies, the moving obstacles the only kinematic ones
+  bool fuse = true;
+  const auto fusable = [](const btRigidBody& body) {
+    if (body.getMotionState() || body.getCcdSquareMotionThreshold() != 0.0) return false;
+    return body.isStaticObject() || body.getActivationState() == DISABLE_DEACTIVATION;
+  };
+  for (const auto& body : m.bodies) fuse = fuse && fusable(*body);
+  for (const auto& body : m.obstacle_bodies) fuse = fuse && fusable(*body);
+  m.world->bodies_allow_fusion = fuse;
+  for (const auto& body : m.obstacle_bodies)
+    if (body->isKinematicObject()) m.world->kinematic_bodies.push_back(body.get());
 }
 
 void BulletWorld::PlaceObstacles(double t) {
@@ -522,6 +604,8 @@ long BulletWorld::ShortcutPredictions() const { return impl_->world->shortcut_pr
 
 long BulletWorld::ShortcutSolves() const { return impl_->world->shortcut_solves; }
 
+long BulletWorld::FusedSteps() const { return impl_->world->fused_steps; }
+
 namespace {
 
 std::vector<double> MotionState(const btRigidBody& b) {
@@ -543,10 +627,10 @@ std::vector<double> MotionState(const btRigidBody& b) {
   add_basis(b.getInvInertiaTensorWorld());
   out.push_back(b.getHitFraction());
   // the solver's and the island manager's bookkeeping (integers, exact as doubles)
-  out.insert(out.end(), {static_cast<double>(b.getCompanionId()),
-                         static_cast<double>(b.getIslandTag()),
-                         static_cast<double>(b.getActivationState()), b.getDeactivationTime(),
-                         static_cast<double>(b.getUpdateRevisionInternal())});
+  out.insert(out.end(),
+             {static_cast<double>(b.getCompanionId()), static_cast<double>(b.getIslandTag()),
+              static_cast<double>(b.getActivationState()), b.getDeactivationTime(),
+              static_cast<double>(b.getUpdateRevisionInternal())});
   return out;
 }
 

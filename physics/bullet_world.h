@@ -96,6 +96,9 @@ class BulletWorld {
   /// How many steps' solver the contact-free shortcut replaced so far (bullet_shortcuts; tests,
   /// diagnostics).
   long ShortcutSolves() const;
+  /// How many steps ran Bullet's per-body loops fused into two passes (bullet_shortcuts; tests,
+  /// diagnostics).
+  long FusedSteps() const;
   /// Every figure Bullet keeps of robot i's motion (tests comparing two worlds bit for bit):
   /// the world and interpolation transforms (basis rows, origin), the linear, angular and
   /// interpolation velocities, the total force and torque, the world inverse inertia, the hit

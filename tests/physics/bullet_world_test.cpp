@@ -237,8 +237,9 @@ TEST_P(BulletWorldDimTest, IdenticalWorldsAreBitIdentical) {
 // positions and velocities, and every other figure Bullet keeps of each robot's and each
 // obstacle's body (with the solver's and the islands' bookkeeping). Steps without a contact
 // point take the contact-free solver, the others Bullet's. Each step's forces come from the
-// state read back, so one differing bit would spread to every later step. (The fallbacks to Bullet's own code, for bodies that rotate, are damped or have a
-// CCD threshold, cannot be reached through BulletWorld, whose robots are none of these.)
+// state read back, so one differing bit would spread to every later step. (The fallbacks to
+// Bullet's own code, for bodies that rotate, are damped or have a CCD threshold, cannot be reached
+// through BulletWorld, whose robots are none of these.)
 TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
   for (int dim : {2, 3}) {
     for (bool contacts : {true, false}) {
@@ -311,6 +312,8 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
       EXPECT_GT(fast.ShortcutSolves(), 10);
       EXPECT_LT(fast.ShortcutSolves(), 3000);
       EXPECT_EQ(bullet.ShortcutSolves(), 0);
+      EXPECT_EQ(fast.FusedSteps(), 3000);  // every step ran the fused passes
+      EXPECT_EQ(bullet.FusedSteps(), 0);
       // the shortcut made every prediction (motion prediction and integration, each step)
       EXPECT_EQ(fast.ShortcutPredictions(), BulletWorld::ShortcutsAvailable() ? 2L * 3000 * n : 0L);
       EXPECT_TRUE(BulletWorld::ShortcutsAvailable());  // Debian 12's Bullet 3.24
