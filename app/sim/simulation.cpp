@@ -201,50 +201,89 @@ Simulation::~Simulation() {
 
 void Simulation::ReadState() { world_->ReadState(x_, v_); }
 
-Simulation::Separation Simulation::MeasureSeparation(const std::vector<Vec3>& x, double t,
-                                                     std::optional<std::string>& reason) {
+void Simulation::MeasureWorld(const std::vector<Vec3>& x, double t, WorldPart& out) {
   // independent of the controller and of Bullet: FCL on the positions read back
-  Separation out;
-  const SeparationReport world = world_monitor_->Check(x);
-  out.min_clearance_world = world.min_clearance;
-  out.clearance_exact = world.exact;
-  out.penetrating_pairs = world.penetrating_pairs;
-  if (obstacle_monitor_) {
-    // FCL's narrowphase on the real shapes, independent of the controller's analytic distance
-    const ObstacleClearanceReport obstacles = obstacle_monitor_->Check(x, t);
-    if (obstacles.exact) out.min_clearance_obstacles = obstacles.min_clearance;
-    out.obstacle_contact_pairs = obstacles.contact_pairs;
-    const double r = scene_.controller.obstacles.gains.r;
-    if (obstacles.exact && obstacles.min_clearance <= r) {
-      const int k = obstacles.obstacle;
-      reason = "robot " + std::to_string(obstacles.robot) + " came within " + Format(r) +
-               " m of obstacle " + std::to_string(k) + " (" +
-               ObstacleShapeName(scene_.controller.obstacles.obstacles[k].shape) + "): clearance " +
-               Format(obstacles.min_clearance) + " m (FCL) at t = " + Format(t) + " s";
-      return out;
-    }
-  }
-  RegionFrame frame;
+  const Clock::time_point start = Clock::now();
+  out = WorldPart{};
   try {
-    frame = EvaluateMotion(scene_.controller.motion, t);
-  } catch (const SingularTransformError& e) {
-    reason = e.what();
+    const SeparationReport world = world_monitor_->Check(x);
+    out.separation.min_clearance_world = world.min_clearance;
+    out.separation.clearance_exact = world.exact;
+    out.separation.penetrating_pairs = world.penetrating_pairs;
+    if (obstacle_monitor_) {
+      // FCL's narrowphase on the real shapes, independent of the controller's analytic distance
+      const ObstacleClearanceReport obstacles = obstacle_monitor_->Check(x, t);
+      if (obstacles.exact) out.separation.min_clearance_obstacles = obstacles.min_clearance;
+      out.separation.obstacle_contact_pairs = obstacles.contact_pairs;
+      const double r = scene_.controller.obstacles.gains.r;
+      if (obstacles.exact && obstacles.min_clearance <= r) {
+        const int k = obstacles.obstacle;
+        out.reason = "robot " + std::to_string(obstacles.robot) + " came within " + Format(r) +
+                     " m of obstacle " + std::to_string(k) + " (" +
+                     ObstacleShapeName(scene_.controller.obstacles.obstacles[k].shape) +
+                     "): clearance " + Format(obstacles.min_clearance) +
+                     " m (FCL) at t = " + Format(t) + " s";
+      }
+    }
+  } catch (...) {
+    out.error = std::current_exception();
+  }
+  out.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void Simulation::MeasureTSpace(const std::vector<Vec3>& x, double t, TSpacePart& out) {
+  const Clock::time_point start = Clock::now();
+  out = TSpacePart{};
+  try {
+    RegionFrame frame;
+    bool singular = false;
+    try {
+      frame = EvaluateMotion(scene_.controller.motion, t);
+    } catch (const SingularTransformError& e) {
+      out.reason = e.what();
+      singular = true;
+    }
+    if (!singular) {
+      for (size_t i = 0; i < x.size(); ++i) T_after_[i] = frame.A * (x[i] - frame.origin);
+      const SeparationReport t_space = t_monitor_->Check(T_after_);
+      out.min_sep_T = t_space.min_clearance;
+      const double r = safe_distance_r_;
+      if (t_space.exact && t_space.min_clearance <= r)
+        out.reason = "robots " + std::to_string(t_space.pair_i) + " and " +
+                     std::to_string(t_space.pair_j) +
+                     " came within the safe distance r = " + Format(r) + " in T space (distance " +
+                     Format(t_space.min_clearance) + ") at t = " + Format(t) + " s";
+    }
+  } catch (...) {
+    out.error = std::current_exception();
+  }
+  out.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+Simulation::Separation Simulation::MergeSeparation(const WorldPart& world,
+                                                   const TSpacePart& t_space,
+                                                   std::optional<std::string>& reason) {
+  // as if measured one after the other, the world first: an error or an obstacle reason there
+  // ends the measurement, and the T-space part (possibly measured alongside) is not used
+  if (world.error) std::rethrow_exception(world.error);
+  Separation out = world.separation;
+  if (world.reason) {
+    reason = world.reason;
     return out;
   }
-  for (size_t i = 0; i < x.size(); ++i) T_after_[i] = frame.A * (x[i] - frame.origin);
-  const SeparationReport t_space = t_monitor_->Check(T_after_);
-  out.min_sep_T = t_space.min_clearance;
-  const double r = safe_distance_r_;
-  if (t_space.exact && t_space.min_clearance <= r)
-    reason = "robots " + std::to_string(t_space.pair_i) + " and " + std::to_string(t_space.pair_j) +
-             " came within the safe distance r = " + Format(r) + " in T space (distance " +
-             Format(t_space.min_clearance) + ") at t = " + Format(t) + " s";
+  if (t_space.error) std::rethrow_exception(t_space.error);
+  out.min_sep_T = t_space.min_sep_T;
+  reason = t_space.reason;
   return out;
 }
 
 void Simulation::CheckFinalSeparation() {
   std::optional<std::string> reason;
-  separation_ = MeasureSeparation(x_, time_, reason);
+  WorldPart world;
+  TSpacePart t_space;
+  MeasureWorld(x_, time_, world);
+  if (!world.error && !world.reason) MeasureTSpace(x_, time_, t_space);
+  separation_ = MergeSeparation(world, t_space, reason);
   if (reason && !stop_reason_) stop_reason_ = reason;
 }
 
@@ -453,7 +492,8 @@ void Simulation::StartMonitors(double t) {
   job_monitors_ = check;
   job_disturbances_ = !loops_on_pool_;
   job_time_ = t;
-  monitor_claimed_.store(false, std::memory_order_relaxed);
+  world_claimed_.store(false, std::memory_order_relaxed);
+  t_space_claimed_.store(false, std::memory_order_relaxed);
   disturbance_claimed_.store(false, std::memory_order_relaxed);
   disturbance_round_ = disturbance_ready_.Load();  // the worker sets round + 1 when done
   pool_->Async(TaskRef(
@@ -466,8 +506,9 @@ void Simulation::StartMonitors(double t) {
           sim.disturbance_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
           sim.disturbance_ready_.Set(sim.disturbance_round_ + 1);
         }
-        if (sim.job_monitors_ && !sim.monitor_claimed_.exchange(true, std::memory_order_acq_rel))
-          sim.RunMonitors();
+        if (!sim.job_monitors_) return;
+        if (!sim.world_claimed_.exchange(true, std::memory_order_acq_rel)) sim.RunWorldPart();
+        if (!sim.t_space_claimed_.exchange(true, std::memory_order_acq_rel)) sim.RunTSpacePart();
       },
       this));
   monitor_posted_ = check;
@@ -496,42 +537,51 @@ void Simulation::FinishMonitors(bool use) {
   // as far as the physics; a step stopped earlier keeps the last one, as if never checked
   if (!monitor_started_) return;
   monitor_started_ = false;
-  bool ran = false;
-  if (monitor_posted_ && monitor_claimed_.exchange(true, std::memory_order_acq_rel)) {
-    // the worker claimed it: wait for its result (timed only when it really waits)
-    if (pool_->AsyncDone()) {
-      pool_->WaitAsync();  // returns at once
-    } else {
-      const Clock::time_point wait = Clock::now();
-      pool_->WaitAsync();
-      overlap_governor_.Waited(std::chrono::duration<double>(Clock::now() - wait).count());
+  bool ran_world = false, ran_t_space = false;
+  if (monitor_posted_) {
+    // the parts the worker has not begun run here (when used), the T-space part first: the
+    // worker begins with the world part. Then wait for the parts the worker took.
+    const bool worker_t_space = t_space_claimed_.exchange(true, std::memory_order_acq_rel);
+    if (!worker_t_space && use) RunTSpacePart();
+    const bool worker_world = world_claimed_.exchange(true, std::memory_order_acq_rel);
+    if (!worker_world && use) RunWorldPart();
+    if (worker_world || worker_t_space) {
+      // timed only when it really waits
+      if (pool_->AsyncDone()) {
+        pool_->WaitAsync();  // returns at once
+      } else {
+        const Clock::time_point wait = Clock::now();
+        pool_->WaitAsync();
+        overlap_governor_.Waited(std::chrono::duration<double>(Clock::now() - wait).count());
+      }
+      async_outstanding_ = false;
+      // the worker's own time for its parts
+      overlap_governor_.Saved((worker_world ? world_part_.seconds : 0.0) +
+                              (worker_t_space ? t_space_part_.seconds : 0.0));
     }
-    async_outstanding_ = false;
-    ran = true;
-    overlap_governor_.Saved(monitor_seconds_);  // the worker's own time for both monitors
+    ran_world = worker_world || use;
+    ran_t_space = worker_t_space || use;
   } else if (use) {
-    RunMonitors();  // no worker, or it has not begun (it will find the task claimed)
-    ran = true;
+    RunWorldPart();  // no worker
+    RunTSpacePart();
+    ran_world = ran_t_space = true;
   }
   monitor_posted_ = false;
   if (loops_on_pool_ && async_outstanding_) {
     pool_->WaitAsync();  // the next step's loops need every worker idle
     async_outstanding_ = false;
   }
-  if (!ran) return;
-  stage_seconds_[static_cast<int>(Stage::kMonitors)] += monitor_seconds_;
-  monitor_seconds_ = 0.0;
+  stage_seconds_[static_cast<int>(Stage::kMonitors)] +=
+      (ran_world ? world_part_.seconds : 0.0) + (ran_t_space ? t_space_part_.seconds : 0.0);
   if (!use) return;
-  separation_ = pending_separation_;
-  monitor_reason_ = pending_reason_;
+  std::optional<std::string> reason;
+  separation_ = MergeSeparation(world_part_, t_space_part_, reason);
+  monitor_reason_ = std::move(reason);
 }
 
-void Simulation::RunMonitors() {
-  const Clock::time_point start = Clock::now();
-  pending_reason_.reset();
-  pending_separation_ = MeasureSeparation(x_, monitor_time_, pending_reason_);
-  monitor_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
-}
+void Simulation::RunWorldPart() { MeasureWorld(x_, monitor_time_, world_part_); }
+
+void Simulation::RunTSpacePart() { MeasureTSpace(x_, monitor_time_, t_space_part_); }
 
 bool Simulation::StepPhysics() {
   // step Bullet (the moving obstacles placed at the step's start time) and read the new state

@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -213,9 +214,28 @@ class Simulation {
 
  private:
   void ReadState();
-  /// Both monitors on positions x at time t; a T-space violation goes to `reason`.
-  Separation MeasureSeparation(const std::vector<Vec3>& x, double t,
-                               std::optional<std::string>& reason);
+  /// The monitors' two parts, which two threads may measure side by side (each has its own
+  /// monitors and scratch): the world part (robot clearances, obstacles) and the T-space part.
+  /// An error is kept, not thrown, so that MergeSeparation can keep the order of the two.
+  struct WorldPart {
+    Separation separation;  // min_sep_T not set
+    std::optional<std::string> reason;
+    std::exception_ptr error;
+    double seconds = 0.0;
+  };
+  struct TSpacePart {
+    double min_sep_T = Separation{}.min_sep_T;
+    std::optional<std::string> reason;
+    std::exception_ptr error;
+    double seconds = 0.0;
+  };
+  void MeasureWorld(const std::vector<Vec3>& x, double t, WorldPart& out);
+  void MeasureTSpace(const std::vector<Vec3>& x, double t, TSpacePart& out);
+  /// The separation as the two parts measured one after the other (the world first, which
+  /// ends the measurement with its error or an obstacle reason); rethrows the error that
+  /// order reaches; the stop reason goes to `reason`.
+  static Separation MergeSeparation(const WorldPart& world, const TSpacePart& t_space,
+                                    std::optional<std::string>& reason);
   /// The built-in law at the current state, once per state; false (reason in
   /// control_failure_) when it cannot be evaluated.
   bool PrepareControl();
@@ -229,7 +249,8 @@ class Simulation {
   void SettleWorker();
   /// Waits for (or, without a worker, runs) the step's monitor task; `use`: take its result.
   void FinishMonitors(bool use);
-  void RunMonitors();                   // the monitor task: both monitors on x_ at monitor_time_
+  void RunWorldPart();                  // the monitor task's world part on x_ at monitor_time_
+  void RunTSpacePart();                 // ... and its T-space part
   void EvaluateDisturbances(double t);  // tau_d(t) into tau_d_next_
   bool StepPhysics();
 
@@ -256,13 +277,17 @@ class Simulation {
   bool control_ready_ = false;  // ctrl_ holds the built-in law at the current state
   std::optional<std::string> control_failure_;
   StageSeconds stage_seconds_{};
-  double monitor_time_ = 0.0;                 // s, the time of x_ (x(t)) the monitor task checks
-  double monitor_seconds_ = 0.0;              // written by the monitor task, read after WaitAsync
-  bool monitor_started_ = false;              // this step checks the separation (StartMonitors)
-  bool monitor_posted_ = false;               // ... and its task was given to the worker
-  bool async_outstanding_ = false;            // a task given to the worker not yet waited for
-  std::atomic<bool> monitor_claimed_{false};  // the posted task was taken (worker or caller)
-  bool disturbance_posted_ = false;           // this step's tau_d was given to the worker
+  double monitor_time_ = 0.0;       // s, the time of x_ (x(t)) the monitor task checks
+  bool monitor_started_ = false;    // this step checks the separation (StartMonitors)
+  bool monitor_posted_ = false;     // ... and its task was given to the worker
+  bool async_outstanding_ = false;  // a task given to the worker not yet waited for
+  // the posted task's two monitor parts, each taken by the thread that claims it first (the
+  // worker, which begins with the world part, or the caller); each part's result is written
+  // by the thread that runs it, and read by the caller after its own run or after WaitAsync
+  std::atomic<bool> world_claimed_{false}, t_space_claimed_{false};
+  WorldPart world_part_;
+  TSpacePart t_space_part_;
+  bool disturbance_posted_ = false;  // this step's tau_d was given to the worker
   std::atomic<bool> disturbance_claimed_{false};
   EventCounter disturbance_ready_;  // bumped by the worker when its tau_d_next_ is written
   uint32_t disturbance_round_ = 0;  // its value when the task was posted
@@ -273,8 +298,8 @@ class Simulation {
   // when the parts run in place for a while (runs below parallel_min_robots)
   OverlapGovernor overlap_governor_;
   std::vector<Vec3> tau_d_next_;  // tau_d(t) as the worker evaluates it, swapped into tau_d_
-  Separation separation_, pending_separation_;  // pending: the task's result, until taken
-  std::optional<std::string> monitor_reason_, pending_reason_;
+  Separation separation_;
+  std::optional<std::string> monitor_reason_;
   std::optional<std::string> stop_reason_;
 };
 
