@@ -148,7 +148,10 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // every separate pass is a walk over some 7 MB of bodies. For the bodies BulletWorld builds
   // (never deactivated, no motion state) updateActivationState and synchronizeMotionStates do
   // nothing: updateDeactivation returns at once for DISABLE_DEACTIVATION, wantsSleeping is
-  // false, and a body without a motion state is not synchronised.
+  // false, and a body without a motion state is not synchronised. (A robot's activation state
+  // never changes: updateSingleAabb's DISABLE_SIMULATION for an overflowing, non-finite AABB
+  // goes through setActivationState, which leaves a DISABLE_DEACTIVATION body as it is;
+  // BulletWorldTest.ShortcutsFollowBulletAfterANonFiniteForce.)
   void saveKinematicState(btScalar dt) override {
     fused_step_ = shortcuts && bodies_allow_fusion && m_actions.size() == 0 &&
                   !m_internalTickCallback && !m_internalPreTickCallback &&

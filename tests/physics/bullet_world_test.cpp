@@ -323,6 +323,66 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
   }
 }
 
+// A non-finite force (BulletWorld does not check forces) makes a robot's state NaN, and its
+// AABB, which Bullet then leaves in the broadphase as it was (updateSingleAabb's overflow
+// branch, whose DISABLE_SIMULATION a DISABLE_DEACTIVATION body refuses). The shortcuts and the
+// fused passes carry the NaN through bit for bit as Bullet does.
+TEST(BulletWorldTest, ShortcutsFollowBulletAfterANonFiniteForce) {
+  for (bool contacts : {true, false}) {
+    SCOPED_TRACE(testing::Message() << "contacts " << contacts);
+    Obstacle box;
+    box.dim = 2;
+    box.shape = ObstacleShape::kBox;
+    box.half_extents = Vec3(0.5, 1.0, 0.0);
+    box.motion.origin[0] = TimeFunction::Ramp(-4.0, 2.0);
+    const std::vector<Obstacle> obstacles = {box};
+    std::vector<PhysicsRobot> robots;
+    for (int i = 0; i < 12; ++i)
+      robots.push_back({Vec3(-1.5 + 0.6 * (i % 4), -1.0 + 0.6 * (i / 4), 0.0), Vec3::Zero(), 0.2,
+                        1.0 + 0.1 * (i % 3)});
+    const int n = static_cast<int>(robots.size());
+    BulletWorldOptions options{.dim = 2, .contacts = contacts};
+    BulletWorld fast(options, robots, obstacles);
+    options.bullet_shortcuts = false;
+    BulletWorld bullet(options, robots, obstacles);
+    State sf(n), sb(n);
+    std::vector<Vec3> force(n);
+    long solves_before = 0;
+    for (int step = 0; step < 400; ++step) {
+      sf.Read(fast);
+      sb.Read(bullet);
+      for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(std::memcmp(&sf.x[i], &sb.x[i], sizeof(Vec3)), 0) << "step " << step;
+        ASSERT_EQ(std::memcmp(&sf.v[i], &sb.v[i], sizeof(Vec3)), 0) << "step " << step;
+        const std::vector<double> mf = fast.MotionStateForTests(i);
+        const std::vector<double> mb = bullet.MotionStateForTests(i);
+        ASSERT_EQ(std::memcmp(mf.data(), mb.data(), mf.size() * sizeof(double)), 0)
+            << "step " << step << " robot " << i;
+        force[i] = std::isfinite(sb.x[i].x()) ? Vec3(-2.0 * sb.x[i] - 0.5 * sb.v[i]) : Vec3::Zero();
+      }
+      const std::vector<double> of = fast.ObstacleMotionStateForTests(0);
+      const std::vector<double> ob = bullet.ObstacleMotionStateForTests(0);
+      ASSERT_EQ(std::memcmp(of.data(), ob.data(), of.size() * sizeof(double)), 0)
+          << "step " << step;
+      if (step == 100) {
+        force[3] = Vec3(std::nan(""), 0.0, 0.0);
+        solves_before = fast.ShortcutSolves();
+      }
+      for (BulletWorld* w : {&fast, &bullet}) {
+        w->PlaceObstacles(step * options.dt);
+        w->ApplyForces(force);
+        w->Step();
+      }
+    }
+    EXPECT_TRUE(std::isnan(sb.x[3].x()));
+    EXPECT_TRUE(std::isfinite(sb.x[2].x()));
+    // the contact-free solver ran before the NaN and after it
+    EXPECT_GT(solves_before, 10);
+    EXPECT_GT(fast.ShortcutSolves(), solves_before + 10);
+    EXPECT_EQ(fast.FusedSteps(), 400);
+  }
+}
+
 TEST(BulletWorldTest, RejectsBadInput) {
   const std::vector<PhysicsRobot> ok = {{Vec3::Zero(), Vec3::Zero(), 0.5, 1.0}};
   EXPECT_THROW(BulletWorld({.dim = 1}, ok), std::invalid_argument);
