@@ -135,6 +135,9 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   bool bodies_allow_solver_shortcut = false;
   bool bodies_allow_fusion = false;
   std::vector<btRigidBody*> kinematic_bodies;  // every kinematic body of the world
+  // the robots' sphere margins (btSphereShape::getMargin, the radius), robot i being
+  // m_collisionObjects[i]; empty: updateAabbs is Bullet's own (set by BulletWorld)
+  std::vector<btScalar> robot_margins;
 
  protected:
   // Fused passes. stepSimulation(dt, 0) runs these loops over the bodies, in this order:
@@ -185,6 +188,53 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
         continue;
       body->applyDamping(dt);
       body->predictIntegratedTransform(dt, body->getInterpolationWorldTransform());
+    }
+  }
+  // Bullet's updateAabbs (every object with m_forceUpdateAllAabbs, as here, in the order of
+  // m_collisionObjects) with each robot's updateSingleAabb written out for its sphere.
+  // updateSingleAabb (Bullet 3.24, read off its source and checked against Debian's library's
+  // disassembly) takes the shape's AABB at the world transform (btSphereShape::getAabb: the
+  // origin -/+ getMargin(), which is the radius, in each component), widens it by
+  // gContactBreakingThreshold, and, with continuous collision detection on for a dynamic rigid
+  // body, merges the same box at the interpolation transform (setMin and setMax); it passes the
+  // box to the broadphase unless its squared diagonal is not below 1e12 (a non-finite state),
+  // where Bullet's own updateSingleAabb takes the object's overflow branch. The same operations
+  // in the same order, without the two virtual calls into each robot's shape (at 10,000
+  // robots a walk over 10,000 more cache lines per step).
+  void updateAabbs() override {
+    if (!shortcuts || robot_margins.empty()) return btDiscreteDynamicsWorld::updateAabbs();
+    const btScalar threshold = gContactBreakingThreshold;
+    const btVector3 contact(threshold, threshold, threshold);
+    const bool continuous = getDispatchInfo().m_useContinuous;
+    const int robots = static_cast<int>(robot_margins.size());
+    for (int i = 0; i < m_collisionObjects.size(); ++i) {
+      btCollisionObject* object = m_collisionObjects[i];
+      if (!m_forceUpdateAllAabbs && !object->isActive()) continue;
+      if (i >= robots) {
+        updateSingleAabb(object);
+        continue;
+      }
+      const btScalar r = robot_margins[static_cast<size_t>(i)];
+      const btVector3 extent(r, r, r);
+      const btVector3& centre = object->getWorldTransform().getOrigin();
+      btVector3 low = centre - extent;
+      btVector3 high = centre + extent;
+      low -= contact;
+      high += contact;
+      if (continuous && object->getInternalType() == btCollisionObject::CO_RIGID_BODY &&
+          !object->isStaticOrKinematicObject()) {
+        const btVector3& predicted = object->getInterpolationWorldTransform().getOrigin();
+        btVector3 low2 = predicted - extent;
+        btVector3 high2 = predicted + extent;
+        low2 -= contact;
+        high2 += contact;
+        low.setMin(low2);
+        high.setMax(high2);
+      }
+      if (object->isStaticObject() || (high - low).length2() < btScalar(1e12))
+        m_broadphasePairCache->setAabb(object->getBroadphaseHandle(), low, high, m_dispatcher1);
+      else
+        updateSingleAabb(object);
     }
   }
   void createPredictiveContacts(btScalar dt) override {
@@ -553,6 +603,16 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
   for (const auto& body : m.bodies) fuse = fuse && fusable(*body);
   for (const auto& body : m.obstacle_bodies) fuse = fuse && fusable(*body);
   m.world->bodies_allow_fusion = fuse;
+  // the robots' AABBs written out (RobotWorld::updateAabbs): robot i is the world's i-th
+  // collision object, a btSphereShape
+  bool robots_first = true;
+  const btCollisionObjectArray& objects = m.world->getCollisionObjectArray();
+  for (size_t i = 0; i < m.bodies.size(); ++i)
+    robots_first = robots_first && objects.size() > static_cast<int>(i) &&
+                   objects[static_cast<int>(i)] == m.bodies[i].get() &&
+                   typeid(*m.bodies[i]->getCollisionShape()) == typeid(btSphereShape);
+  if (robots_first)
+    for (const auto& shape : m.shapes) m.world->robot_margins.push_back(shape->getMargin());
   for (const auto& body : m.obstacle_bodies)
     if (body->isKinematicObject()) m.world->kinematic_bodies.push_back(body.get());
 }
@@ -629,6 +689,9 @@ std::vector<double> MotionState(const btRigidBody& b) {
     add_vector(*v);
   add_basis(b.getInvInertiaTensorWorld());
   out.push_back(b.getHitFraction());
+  // the box the broadphase holds
+  add_vector(b.getBroadphaseHandle()->m_aabbMin);
+  add_vector(b.getBroadphaseHandle()->m_aabbMax);
   // the solver's and the island manager's bookkeeping (integers, exact as doubles)
   out.insert(out.end(),
              {static_cast<double>(b.getCompanionId()), static_cast<double>(b.getIslandTag()),

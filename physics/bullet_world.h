@@ -102,8 +102,8 @@ class BulletWorld {
   /// Every figure Bullet keeps of robot i's motion (tests comparing two worlds bit for bit):
   /// the world and interpolation transforms (basis rows, origin), the linear, angular and
   /// interpolation velocities, the total force and torque, the world inverse inertia, the hit
-  /// fraction, and the bookkeeping of the solver and the islands (companion id, island tag,
-  /// activation state, deactivation time, update revision).
+  /// fraction, the broadphase's box, and the bookkeeping of the solver and the islands (companion
+  /// id, island tag, activation state, deactivation time, update revision).
   std::vector<double> MotionStateForTests(int i) const;
   /// The same figures of obstacle k's body.
   std::vector<double> ObstacleMotionStateForTests(int k) const;
