@@ -19,6 +19,9 @@ class FclSphereObject final : public fcl::CollisionObject<double> {
   explicit FclSphereObject(double radius)
       : fcl::CollisionObject<double>(std::make_shared<fcl::Sphere<double>>(radius),
                                      fcl::Transform3<double>::Identity()) {}
+  /// The sphere's index among its monitor's spheres (the callback reads it inline; FCL's
+  /// getUserData is an out-of-line call, two per candidate pair).
+  int index = -1;
   void MoveTo(const Vec3& centre) {
     t.translation() = centre;
     aabb.min_ = cgeom->aabb_local.min_ + centre;

@@ -34,9 +34,8 @@ constexpr int kRebalancePasses = 10;
 
 using SphereObject = FclSphereObject;  // physics/fcl_sphere_object.h
 
-int IndexOf(const Object* object) {
-  return static_cast<int>(reinterpret_cast<std::intptr_t>(object->getUserData()));
-}
+// every object of a SeparationMonitor's manager is one of its SphereObjects
+int IndexOf(const Object* object) { return static_cast<const SphereObject*>(object)->index; }
 
 // Surface clearance of spheres i and j, m: the closed form that Check uses for every candidate.
 double Clearance(std::span<const Vec3> centres, const std::vector<double>& radii, int i, int j) {
@@ -59,7 +58,14 @@ bool AccumulatePair(Object* a, Object* b, void* data) {
   int i = IndexOf(a);
   int j = IndexOf(b);
   if (i > j) std::swap(i, j);
-  const double c = Clearance(acc.centres, *acc.radii, i, j);
+  // a pair farther apart than the margin plus both radii (with a relative slack of 1e-9, far
+  // above the few roundings between the squared distance and the clearance) is neither
+  // penetrating nor within the margin: skip its square root (half of a dense T-space check's
+  // candidates are such, its grid's diagonal neighbours)
+  const double reach = (acc.margin + (*acc.radii)[i] + (*acc.radii)[j]) * (1.0 + 1e-9);
+  const double squared = (acc.centres[i] - acc.centres[j]).squaredNorm();
+  if (squared > reach * reach) return false;
+  const double c = std::sqrt(squared) - (*acc.radii)[i] - (*acc.radii)[j];  // Clearance()
   if (c < 0.0) ++acc.report.penetrating_pairs;
   if (c < acc.margin) {
     SeparationReport& r = acc.report;
@@ -179,6 +185,7 @@ SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margi
   for (size_t i = 0; i < radii.size(); ++i) {
     auto object = std::make_unique<SphereObject>(radii[i] + inflation);
     object->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
+    object->index = static_cast<int>(i);
     m.objects.push_back(std::move(object));
   }
 }
