@@ -129,6 +129,7 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   long shortcut_predictions = 0;  // predictions the shortcut made (tests, diagnostics)
   long shortcut_solves = 0;       // steps whose solver the shortcut replaced (tests, diagnostics)
   long fused_steps = 0;           // steps whose per-body passes were fused (tests, diagnostics)
+  long shortcut_boxes = 0;        // updateAabbs calls that wrote the robots' boxes out (tests)
   // the solver BulletWorld made, and whether every body was built as the contact-free solver
   // and the fused passes require (see below); set by BulletWorld's constructor
   const btSequentialImpulseConstraintSolver* own_solver = nullptr;
@@ -138,6 +139,16 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // the robots' sphere margins (btSphereShape::getMargin, the radius), robot i being
   // m_collisionObjects[i]; empty: updateAabbs is Bullet's own (set by BulletWorld)
   std::vector<btScalar> robot_margins;
+
+  // The passes assume one internal step per stepSimulation (the variable time step,
+  // maxSubSteps = 0, as BulletWorld::Step calls it): with sub-steps, gravity would be applied
+  // once and the forces cleared once for several integrations.
+  int stepSimulation(btScalar dt, int max_sub_steps, btScalar fixed_dt) override {
+    single_internal_step_ = max_sub_steps == 0;
+    const int steps = btDiscreteDynamicsWorld::stepSimulation(dt, max_sub_steps, fixed_dt);
+    single_internal_step_ = false;
+    return steps;
+  }
 
  protected:
   // Fused passes. stepSimulation(dt, 0) runs these loops over the bodies, in this order:
@@ -156,8 +167,8 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // goes through setActivationState, which leaves a DISABLE_DEACTIVATION body as it is;
   // BulletWorldTest.ShortcutsFollowBulletAfterANonFiniteForce.)
   void saveKinematicState(btScalar dt) override {
-    fused_step_ = shortcuts && bodies_allow_fusion && m_actions.size() == 0 &&
-                  !m_internalTickCallback && !m_internalPreTickCallback &&
+    fused_step_ = shortcuts && single_internal_step_ && bodies_allow_fusion &&
+                  m_actions.size() == 0 && !m_internalTickCallback && !m_internalPreTickCallback &&
                   !m_applySpeculativeContactRestitution;
     solved_and_integrated_ = false;
     if (!fused_step_) return btDiscreteDynamicsWorld::saveKinematicState(dt);
@@ -203,6 +214,7 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // robots a walk over 10,000 more cache lines per step).
   void updateAabbs() override {
     if (!shortcuts || robot_margins.empty()) return btDiscreteDynamicsWorld::updateAabbs();
+    ++shortcut_boxes;
     const btScalar threshold = gContactBreakingThreshold;
     const btVector3 contact(threshold, threshold, threshold);
     const bool continuous = getDispatchInfo().m_useContinuous;
@@ -306,7 +318,12 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // So every figure of every body (velocities, transforms, companion ids, island tags,
   // activation states, deactivation times, update revisions) comes out bit for bit as from
   // Bullet's solver (BulletWorldTest.ShortcutsAreBitIdenticalToBullet); only the solver's own
-  // analytics counters, which nothing reads, are not advanced. Any other step (a contact point,
+  // analytics counters, which nothing reads, are not advanced. One exception, as in the
+  // prediction above: when both operands of a sum are NaN, which of the two the sum returns
+  // depends on the operand order the compiler chose (Debian's build has the impulse first in
+  // x and y, the velocity first in z), which the source cannot fix; Simulation stops at the
+  // first non-finite state, so only a direct BulletWorld user stepping NaNs could see it. Any
+  // other step (a contact point,
   // a constraint, another solver, split islands on, bodies built otherwise) takes Bullet's own
   // solver.
   void solveConstraints(btContactSolverInfo& info) override {
@@ -374,6 +391,7 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
       body.predictIntegratedTransform(dt, predicted);
     body.proceedToTransform(predicted);
   }
+  bool single_internal_step_ = false;   // inside stepSimulation(dt, 0)
   bool fused_step_ = false;             // this step runs passes A and B
   bool solved_and_integrated_ = false;  // pass B ran (integration and clearing done)
   // no constraint, Bullet's plain solver as BulletWorld made it, split islands off, and no
@@ -659,7 +677,11 @@ void BulletWorld::ApplyForces(std::span<const Vec3> forces) {
   }
 }
 
-void BulletWorld::Step() { impl_->world->stepSimulation(impl_->options.dt, 0); }
+void BulletWorld::Step() {
+  // one internal step of dt (maxSubSteps 0: the variable time step; Bullet then ignores the
+  // fixed step, passed here at its default)
+  impl_->world->stepSimulation(impl_->options.dt, 0, btScalar(1.) / btScalar(60.));
+}
 
 bool BulletWorld::ShortcutsAvailable() { return kShortcutsAvailable; }
 
@@ -668,6 +690,8 @@ long BulletWorld::ShortcutPredictions() const { return impl_->world->shortcut_pr
 long BulletWorld::ShortcutSolves() const { return impl_->world->shortcut_solves; }
 
 long BulletWorld::FusedSteps() const { return impl_->world->fused_steps; }
+
+long BulletWorld::ShortcutBoxes() const { return impl_->world->shortcut_boxes; }
 
 namespace {
 

@@ -99,6 +99,8 @@ class BulletWorld {
   /// How many steps ran Bullet's per-body loops fused into two passes (bullet_shortcuts; tests,
   /// diagnostics).
   long FusedSteps() const;
+  /// How many steps wrote the robots' broadphase boxes out (bullet_shortcuts; tests).
+  long ShortcutBoxes() const;
   /// Every figure Bullet keeps of robot i's motion (tests comparing two worlds bit for bit):
   /// the world and interpolation transforms (basis rows, origin), the linear, angular and
   /// interpolation velocities, the total force and torque, the world inverse inertia, the hit

@@ -562,9 +562,12 @@ void Simulation::FinishMonitors(bool use) {
     ran_world = worker_world || use;
     ran_t_space = worker_t_space || use;
   } else if (use) {
-    RunWorldPart();  // no worker
-    RunTSpacePart();
-    ran_world = ran_t_space = true;
+    RunWorldPart();  // no worker: one after the other, as MergeSeparation reads them
+    ran_world = true;
+    if (!world_part_.error && !world_part_.reason) {
+      RunTSpacePart();
+      ran_t_space = true;
+    }
   }
   monitor_posted_ = false;
   if (loops_on_pool_ && async_outstanding_) {

@@ -285,8 +285,9 @@ class Simulation {
   // worker, which begins with the world part, or the caller); each part's result is written
   // by the thread that runs it, and read by the caller after its own run or after WaitAsync
   std::atomic<bool> world_claimed_{false}, t_space_claimed_{false};
-  WorldPart world_part_;
-  TSpacePart t_space_part_;
+  // each part on its own cache lines: two threads write them at once
+  alignas(64) WorldPart world_part_;
+  alignas(64) TSpacePart t_space_part_;
   bool disturbance_posted_ = false;  // this step's tau_d was given to the worker
   std::atomic<bool> disturbance_claimed_{false};
   EventCounter disturbance_ready_;  // bumped by the worker when its tau_d_next_ is written

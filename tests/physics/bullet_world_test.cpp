@@ -314,6 +314,8 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
       EXPECT_EQ(bullet.ShortcutSolves(), 0);
       EXPECT_EQ(fast.FusedSteps(), 3000);  // every step ran the fused passes
       EXPECT_EQ(bullet.FusedSteps(), 0);
+      EXPECT_EQ(fast.ShortcutBoxes(), 3000);  // and wrote the robots' boxes out
+      EXPECT_EQ(bullet.ShortcutBoxes(), 0);
       // the shortcut made every prediction (motion prediction and integration, each step)
       EXPECT_EQ(fast.ShortcutPredictions(), BulletWorld::ShortcutsAvailable() ? 2L * 3000 * n : 0L);
       EXPECT_TRUE(BulletWorld::ShortcutsAvailable());  // Debian 12's Bullet 3.24
@@ -326,7 +328,9 @@ TEST(BulletWorldTest, ShortcutsAreBitIdenticalToBullet) {
 // A non-finite force (BulletWorld does not check forces) makes a robot's state NaN, and its
 // AABB, which Bullet then leaves in the broadphase as it was (updateSingleAabb's overflow
 // branch, whose DISABLE_SIMULATION a DISABLE_DEACTIVATION body refuses). The shortcuts and the
-// fused passes carry the NaN through bit for bit as Bullet does.
+// fused passes carry the NaN through bit for bit as Bullet does. (Here one operand of each sum
+// is NaN; of two NaN operands, which one a sum returns depends on the compiler's operand order,
+// physics/bullet_world.cpp says so.)
 TEST(BulletWorldTest, ShortcutsFollowBulletAfterANonFiniteForce) {
   for (bool contacts : {true, false}) {
     SCOPED_TRACE(testing::Message() << "contacts " << contacts);
