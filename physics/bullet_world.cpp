@@ -318,14 +318,13 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // So every figure of every body (velocities, transforms, companion ids, island tags,
   // activation states, deactivation times, update revisions) comes out bit for bit as from
   // Bullet's solver (BulletWorldTest.ShortcutsAreBitIdenticalToBullet); only the solver's own
-  // analytics counters, which nothing reads, are not advanced. One exception, as in the
-  // prediction above: when both operands of a sum are NaN, which of the two the sum returns
-  // depends on the operand order the compiler chose (Debian's build has the impulse first in
-  // x and y, the velocity first in z), which the source cannot fix; Simulation stops at the
-  // first non-finite state, so only a direct BulletWorld user stepping NaNs could see it. Any
-  // other step (a contact point,
-  // a constraint, another solver, split islands on, bodies built otherwise) takes Bullet's own
-  // solver.
+  // analytics counters, which nothing reads, are not advanced. One exception (which holds for
+  // the prediction's origin + v dt above as well): when both operands of a sum are NaN, which
+  // of the two the sum returns depends on the operand order the compiler chose (Debian's build
+  // has the impulse first in x and y, the velocity first in z), which the source cannot fix;
+  // Simulation stops at the first non-finite state, so only a direct BulletWorld user stepping
+  // NaNs could see it. Any other step (a contact point, a constraint, another solver, split
+  // islands on, bodies built otherwise) takes Bullet's own solver.
   void solveConstraints(btContactSolverInfo& info) override {
     if (!shortcuts || !bodies_allow_solver_shortcut || !NothingToSolve())
       return btDiscreteDynamicsWorld::solveConstraints(info);

@@ -71,7 +71,7 @@ enum class Stage : int {
   kAdaptiveLaws,  ///< the semi-implicit adaptive step (core stage 2)
   kForces,        ///< disturbances and tau - eta v - tau_d per robot
   kPhysics,       ///< Bullet step, state read-back and its checks
-  kMonitors,      ///< both FCL separation monitors (on a worker thread when the pool has one)
+  kMonitors,      ///< both FCL separation monitors (the worker's and the caller's time together)
   kMetrics,       ///< per-robot figures and their reduction
   kRecording,     ///< observers (recorder, progress, frames)
   kCount
