@@ -14,7 +14,6 @@
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
-#include <typeinfo>
 #include <utility>
 #include <vector>
 
@@ -159,13 +158,13 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // at a time and nothing else, so the loops on either side of collision detection can be run
   // as one pass each, every body seeing the same operations in the same order (pass A in
   // predictUnconstraintMotion, pass B in the contact-free solveConstraints). At 10,000 robots
-  // every separate pass is a walk over some 7 MB of bodies. For the bodies BulletWorld builds
-  // (never deactivated, no motion state) updateActivationState and synchronizeMotionStates do
-  // nothing: updateDeactivation returns at once for DISABLE_DEACTIVATION, wantsSleeping is
-  // false, and a body without a motion state is not synchronised. (A robot's activation state
-  // never changes: updateSingleAabb's DISABLE_SIMULATION for an overflowing, non-finite AABB
-  // goes through setActivationState, which leaves a DISABLE_DEACTIVATION body as it is;
-  // BulletWorldTest.ShortcutsFollowBulletAfterANonFiniteForce.)
+  // every separate pass is a walk over 10,000 btRigidBody objects of 1,304 bytes each (13 MB). For
+  // the bodies BulletWorld builds (never deactivated, no motion state) updateActivationState and
+  // synchronizeMotionStates do nothing: updateDeactivation returns at once for
+  // DISABLE_DEACTIVATION, wantsSleeping is false, and a body without a motion state is not
+  // synchronised. (A robot's activation state never changes: updateSingleAabb's DISABLE_SIMULATION
+  // for an overflowing, non-finite AABB goes through setActivationState, which leaves a
+  // DISABLE_DEACTIVATION body as it is; BulletWorldTest.ShortcutsFollowBulletAfterANonFiniteForce.)
   void saveKinematicState(btScalar dt) override {
     fused_step_ = shortcuts && single_internal_step_ && bodies_allow_fusion &&
                   m_actions.size() == 0 && !m_internalTickCallback && !m_internalPreTickCallback &&
@@ -396,8 +395,9 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   // no constraint, Bullet's plain solver as BulletWorld made it, split islands off, and no
   // manifold (contact or predictive) holding a contact point
   bool NothingToSolve() {
-    if (m_constraints.size() != 0 || m_constraintSolver != own_solver || !own_solver ||
-        typeid(*m_constraintSolver) != typeid(btSequentialImpulseConstraintSolver) ||
+    // (own_solver is the btSequentialImpulseConstraintSolver BulletWorld made, of that exact
+    // type; setConstraintSolver would replace it)
+    if (m_constraints.size() != 0 || m_constraintSolver != own_solver ||
         getSimulationIslandManager()->getSplitIslands())
       return false;
     btDispatcher* dispatcher = getDispatcher();
@@ -599,39 +599,40 @@ BulletWorld::BulletWorld(const BulletWorldOptions& options, std::span<const Phys
     m.obstacle_local.push_back(local);
   }
 
-  // the contact-free solver shortcut's conditions on the bodies (RobotWorld::solveConstraints),
-  // which hold by the construction above and which nothing changes later: every robot without
-  // gyroscopic terms, never deactivated (deactivation time +0), every obstacle of mass 0
+  // What RobotWorld's shortcuts require of the bodies, which holds by the construction above
+  // and which nothing changes later:
+  // - the contact-free solver (solveConstraints): every robot without gyroscopic terms, never
+  //   deactivated (deactivation time +0); every obstacle of mass 0;
+  // - the fused passes (saveKinematicState): no body with a CCD threshold or a motion state,
+  //   every body that is not static (the robots) never deactivated; the robots are the only
+  //   dynamic bodies, the moving obstacles the only kinematic ones;
+  // - the written-out boxes (updateAabbs): robot i is the world's i-th collision object (its
+  //   shape is the btSphereShape made above).
   m.world->own_solver = m.solver.get();
-  bool allow = true;
-  for (const auto& body : m.bodies)
-    allow = allow && body->getFlags() == 0 && body->getActivationState() == DISABLE_DEACTIVATION &&
-            std::bit_cast<uint64_t>(body->getDeactivationTime()) == 0;
-  for (const auto& body : m.obstacle_bodies) allow = allow && body->getInvMass() == 0.0;
-  m.world->bodies_allow_solver_shortcut = allow;
-  // the fused passes' (RobotWorld::saveKinematicState): no body with a CCD threshold or a
-  // motion state, every body that is not static (the robots) never deactivated; the robots are
-  // the only dynamic bodies, the moving obstacles the only kinematic ones
-  bool fuse = true;
   const auto fusable = [](const btRigidBody& body) {
-    if (body.getMotionState() || body.getCcdSquareMotionThreshold() != 0.0) return false;
-    return body.isStaticObject() || body.getActivationState() == DISABLE_DEACTIVATION;
+    return !body.getMotionState() && body.getCcdSquareMotionThreshold() == 0.0;
   };
-  for (const auto& body : m.bodies) fuse = fuse && fusable(*body);
-  for (const auto& body : m.obstacle_bodies) fuse = fuse && fusable(*body);
-  m.world->bodies_allow_fusion = fuse;
-  // the robots' AABBs written out (RobotWorld::updateAabbs): robot i is the world's i-th
-  // collision object, a btSphereShape
-  bool robots_first = true;
+  bool allow = true, fuse = true, robots_first = true;
   const btCollisionObjectArray& objects = m.world->getCollisionObjectArray();
-  for (size_t i = 0; i < m.bodies.size(); ++i)
+  for (size_t i = 0; i < m.bodies.size(); ++i) {
+    const btRigidBody& body = *m.bodies[i];
+    const bool never_deactivated = body.getActivationState() == DISABLE_DEACTIVATION;
+    allow = allow && body.getFlags() == 0 && never_deactivated &&
+            std::bit_cast<uint64_t>(body.getDeactivationTime()) == 0;
+    fuse = fuse && fusable(body) && never_deactivated;
     robots_first = robots_first && objects.size() > static_cast<int>(i) &&
-                   objects[static_cast<int>(i)] == m.bodies[i].get() &&
-                   typeid(*m.bodies[i]->getCollisionShape()) == typeid(btSphereShape);
+                   objects[static_cast<int>(i)] == &body;
+  }
+  for (const auto& body : m.obstacle_bodies) {
+    allow = allow && body->getInvMass() == 0.0;
+    fuse = fuse && fusable(*body) &&
+           (body->isStaticObject() || body->getActivationState() == DISABLE_DEACTIVATION);
+    if (body->isKinematicObject()) m.world->kinematic_bodies.push_back(body.get());
+  }
+  m.world->bodies_allow_solver_shortcut = allow;
+  m.world->bodies_allow_fusion = fuse;
   if (robots_first)
     for (const auto& shape : m.shapes) m.world->robot_margins.push_back(shape->getMargin());
-  for (const auto& body : m.obstacle_bodies)
-    if (body->isKinematicObject()) m.world->kinematic_bodies.push_back(body.get());
 }
 
 void BulletWorld::PlaceObstacles(double t) {

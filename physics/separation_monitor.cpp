@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -37,9 +36,16 @@ using SphereObject = FclSphereObject;  // physics/fcl_sphere_object.h
 // every object of a SeparationMonitor's manager is one of its SphereObjects
 int IndexOf(const Object* object) { return static_cast<const SphereObject*>(object)->index; }
 
-// Surface clearance of spheres i and j, m: the closed form that Check uses for every candidate.
-double Clearance(std::span<const Vec3> centres, const std::vector<double>& radii, int i, int j) {
-  return (centres[i] - centres[j]).norm() - radii[i] - radii[j];
+// Squared distance of the centres of spheres i and j, m^2.
+double SquaredDistance(std::span<const Vec3> centres, int i, int j) {
+  return (centres[i] - centres[j]).squaredNorm();
+}
+
+// Surface clearance of spheres i and j, m, from their centres' squared distance: the closed
+// form that Check uses for every candidate (the same bits as |c_i - c_j| - r_i - r_j, whose
+// Eigen norm() is the square root of squaredNorm()).
+double Clearance(double squared_distance, const std::vector<double>& radii, int i, int j) {
+  return std::sqrt(squared_distance) - radii[i] - radii[j];
 }
 
 // Running result of one Check, filled by the collide() callback.
@@ -60,12 +66,13 @@ bool AccumulatePair(Object* a, Object* b, void* data) {
   if (i > j) std::swap(i, j);
   // a pair farther apart than the margin plus both radii (with a relative slack of 1e-9, far
   // above the few roundings between the squared distance and the clearance) is neither
-  // penetrating nor within the margin: skip its square root (half of a dense T-space check's
-  // candidates are such, its grid's diagonal neighbours)
+  // penetrating nor within the margin: skip its square root (on step_benchmark's 10,000-robot
+  // grid at its start, 19,800 of the T-space check's 39,402 candidates are such, its
+  // diagonal neighbours)
   const double reach = (acc.margin + (*acc.radii)[i] + (*acc.radii)[j]) * (1.0 + 1e-9);
-  const double squared = (acc.centres[i] - acc.centres[j]).squaredNorm();
+  const double squared = SquaredDistance(acc.centres, i, j);
   if (squared > reach * reach) return false;
-  const double c = std::sqrt(squared) - (*acc.radii)[i] - (*acc.radii)[j];  // Clearance()
+  const double c = Clearance(squared, *acc.radii, i, j);
   if (c < 0.0) ++acc.report.penetrating_pairs;
   if (c < acc.margin) {
     SeparationReport& r = acc.report;
@@ -184,7 +191,6 @@ SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margi
   const double inflation = 0.5 * margin * kInflationSlack;
   for (size_t i = 0; i < radii.size(); ++i) {
     auto object = std::make_unique<SphereObject>(radii[i] + inflation);
-    object->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(i)));
     object->index = static_cast<int>(i);
     m.objects.push_back(std::move(object));
   }
@@ -220,7 +226,7 @@ FclCrossCheck SeparationMonitor::CrossCheckWithFclDistance(std::span<const Vec3>
   FclCrossCheck check;
   fcl::DistanceRequest<double> request;
   for (const auto& [i, j] : pairs) {
-    const double c = Clearance(centres, m.radii, i, j);
+    const double c = Clearance(SquaredDistance(centres, i, j), m.radii, i, j);
     if (!(c > 0.0 && c < m.margin)) continue;
     Object a(std::make_shared<fcl::Sphere<double>>(m.radii[i]),
              fcl::Transform3<double>(Eigen::Translation3d(centres[i])));

@@ -277,12 +277,19 @@ Simulation::Separation Simulation::MergeSeparation(const WorldPart& world,
   return out;
 }
 
+bool Simulation::MeasureInOrder(const std::vector<Vec3>& x, double t, WorldPart& world,
+                                TSpacePart& t_space) {
+  MeasureWorld(x, t, world);
+  if (world.error || world.reason) return false;  // MergeSeparation would not read the T part
+  MeasureTSpace(x, t, t_space);
+  return true;
+}
+
 void Simulation::CheckFinalSeparation() {
   std::optional<std::string> reason;
   WorldPart world;
   TSpacePart t_space;
-  MeasureWorld(x_, time_, world);
-  if (!world.error && !world.reason) MeasureTSpace(x_, time_, t_space);
+  MeasureInOrder(x_, time_, world, t_space);
   separation_ = MergeSeparation(world, t_space, reason);
   if (reason && !stop_reason_) stop_reason_ = reason;
 }
@@ -562,12 +569,9 @@ void Simulation::FinishMonitors(bool use) {
     ran_world = worker_world || use;
     ran_t_space = worker_t_space || use;
   } else if (use) {
-    RunWorldPart();  // no worker: one after the other, as MergeSeparation reads them
+    // no worker: one after the other
     ran_world = true;
-    if (!world_part_.error && !world_part_.reason) {
-      RunTSpacePart();
-      ran_t_space = true;
-    }
+    ran_t_space = MeasureInOrder(x_, monitor_time_, world_part_, t_space_part_);
   }
   monitor_posted_ = false;
   if (loops_on_pool_ && async_outstanding_) {

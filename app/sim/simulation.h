@@ -236,6 +236,9 @@ class Simulation {
   /// order reaches; the stop reason goes to `reason`.
   static Separation MergeSeparation(const WorldPart& world, const TSpacePart& t_space,
                                     std::optional<std::string>& reason);
+  /// Both parts on one thread, the T-space part only when MergeSeparation will read it;
+  /// returns whether it was measured.
+  bool MeasureInOrder(const std::vector<Vec3>& x, double t, WorldPart& world, TSpacePart& t_space);
   /// The built-in law at the current state, once per state; false (reason in
   /// control_failure_) when it cannot be evaluated.
   bool PrepareControl();
