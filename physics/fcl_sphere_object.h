@@ -17,8 +17,11 @@ namespace rt {
 class FclSphereObject final : public fcl::CollisionObject<double> {
  public:
   explicit FclSphereObject(double radius)
-      : fcl::CollisionObject<double>(std::make_shared<fcl::Sphere<double>>(radius),
-                                     fcl::Transform3<double>::Identity()) {}
+      : FclSphereObject(std::make_shared<fcl::Sphere<double>>(radius)) {}
+  /// A sphere sharing its geometry with others of the same radius (FCL reads an object's
+  /// geometry only when computing its box, which MoveTo does from the shared local box).
+  explicit FclSphereObject(const std::shared_ptr<fcl::Sphere<double>>& sphere)
+      : fcl::CollisionObject<double>(sphere, fcl::Transform3<double>::Identity()) {}
   /// The sphere's index among its monitor's spheres (the callback reads it inline; FCL's
   /// getUserData is an out-of-line call, two per candidate pair).
   int index = -1;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -189,8 +190,17 @@ SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margi
       rebalance_every > 0 ? rebalance_every : RebalanceEveryForSize(static_cast<int>(radii.size()));
   m.objects.reserve(radii.size());
   const double inflation = 0.5 * margin * kInflationSlack;
+  // spheres of the same inflated radius share one FCL geometry: at 10,000 robots of one radius
+  // that is 10,000 fewer heap objects of 128 bytes (plus their shared_ptr blocks) among the
+  // monitor's working set, and MoveTo reads one local box instead of each sphere's own
+  std::map<double, std::shared_ptr<fcl::Sphere<double>>> spheres;  // by radius (finite, > 0)
+  const auto sphere_of_radius = [&spheres](double radius) {
+    auto& sphere = spheres[radius];
+    if (!sphere) sphere = std::make_shared<fcl::Sphere<double>>(radius);
+    return sphere;
+  };
   for (size_t i = 0; i < radii.size(); ++i) {
-    auto object = std::make_unique<SphereObject>(radii[i] + inflation);
+    auto object = std::make_unique<SphereObject>(sphere_of_radius(radii[i] + inflation));
     object->index = static_cast<int>(i);
     m.objects.push_back(std::move(object));
   }

@@ -498,6 +498,7 @@ void Simulation::StartMonitors(double t) {
   // has not begun it by the time it is needed (never slower than no worker)
   job_monitors_ = check;
   job_disturbances_ = !loops_on_pool_;
+  job_t_space_first_ = t_space_longer_;
   job_time_ = t;
   world_claimed_.store(false, std::memory_order_relaxed);
   t_space_claimed_.store(false, std::memory_order_relaxed);
@@ -514,8 +515,9 @@ void Simulation::StartMonitors(double t) {
           sim.disturbance_ready_.Set(sim.disturbance_round_ + 1);
         }
         if (!sim.job_monitors_) return;
-        if (!sim.world_claimed_.exchange(true, std::memory_order_acq_rel)) sim.RunWorldPart();
-        if (!sim.t_space_claimed_.exchange(true, std::memory_order_acq_rel)) sim.RunTSpacePart();
+        if (sim.job_t_space_first_) sim.ClaimAndRunTSpacePart();
+        sim.ClaimAndRunWorldPart();
+        sim.ClaimAndRunTSpacePart();
       },
       this));
   monitor_posted_ = check;
@@ -546,12 +548,24 @@ void Simulation::FinishMonitors(bool use) {
   monitor_started_ = false;
   bool ran_world = false, ran_t_space = false;
   if (monitor_posted_) {
-    // the parts the worker has not begun run here (when used), the T-space part first: the
-    // worker begins with the world part. Then wait for the parts the worker took.
-    const bool worker_t_space = t_space_claimed_.exchange(true, std::memory_order_acq_rel);
-    if (!worker_t_space && use) RunTSpacePart();
-    const bool worker_world = world_claimed_.exchange(true, std::memory_order_acq_rel);
-    if (!worker_world && use) RunWorldPart();
+    // the parts the worker has not begun run here (when used), first the one the worker
+    // begins with last. Then wait for the parts the worker took.
+    bool worker_world = false, worker_t_space = false;
+    const auto claim_world = [&] {
+      worker_world = world_claimed_.exchange(true, std::memory_order_acq_rel);
+      if (!worker_world && use) RunWorldPart();
+    };
+    const auto claim_t_space = [&] {
+      worker_t_space = t_space_claimed_.exchange(true, std::memory_order_acq_rel);
+      if (!worker_t_space && use) RunTSpacePart();
+    };
+    if (job_t_space_first_) {
+      claim_world();
+      claim_t_space();
+    } else {
+      claim_t_space();
+      claim_world();
+    }
     if (worker_world || worker_t_space) {
       // timed only when it really waits
       if (pool_->AsyncDone()) {
@@ -580,6 +594,10 @@ void Simulation::FinishMonitors(bool use) {
   }
   stage_seconds_[static_cast<int>(Stage::kMonitors)] +=
       (ran_world ? world_part_.seconds : 0.0) + (ran_t_space ? t_space_part_.seconds : 0.0);
+  // longest part first (the worker begins with it, this thread takes the other after the
+  // physics): on step_benchmark's 10,000-robot grid the T-space part takes about twice the
+  // world part. Only who measures a part depends on this, never its result.
+  if (ran_world && ran_t_space) t_space_longer_ = t_space_part_.seconds > world_part_.seconds;
   if (!use) return;
   std::optional<std::string> reason;
   separation_ = MergeSeparation(world_part_, t_space_part_, reason);
@@ -589,6 +607,14 @@ void Simulation::FinishMonitors(bool use) {
 void Simulation::RunWorldPart() { MeasureWorld(x_, monitor_time_, world_part_); }
 
 void Simulation::RunTSpacePart() { MeasureTSpace(x_, monitor_time_, t_space_part_); }
+
+void Simulation::ClaimAndRunWorldPart() {
+  if (!world_claimed_.exchange(true, std::memory_order_acq_rel)) RunWorldPart();
+}
+
+void Simulation::ClaimAndRunTSpacePart() {
+  if (!t_space_claimed_.exchange(true, std::memory_order_acq_rel)) RunTSpacePart();
+}
 
 bool Simulation::StepPhysics() {
   // step Bullet (the moving obstacles placed at the step's start time) and read the new state

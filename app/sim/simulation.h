@@ -254,6 +254,8 @@ class Simulation {
   void FinishMonitors(bool use);
   void RunWorldPart();                  // the monitor task's world part on x_ at monitor_time_
   void RunTSpacePart();                 // ... and its T-space part
+  void ClaimAndRunWorldPart();          // the worker's claim of the world part
+  void ClaimAndRunTSpacePart();         // ... and of the T-space part
   void EvaluateDisturbances(double t);  // tau_d(t) into tau_d_next_
   bool StepPhysics();
 
@@ -285,9 +287,11 @@ class Simulation {
   bool monitor_posted_ = false;     // ... and its task was given to the worker
   bool async_outstanding_ = false;  // a task given to the worker not yet waited for
   // the posted task's two monitor parts, each taken by the thread that claims it first (the
-  // worker, which begins with the world part, or the caller); each part's result is written
-  // by the thread that runs it, and read by the caller after its own run or after WaitAsync
+  // worker, which begins with the part that took longer the last time both ran, or the
+  // caller, which begins with the other); each part's result is written by the thread that
+  // runs it, and read by the caller after its own run or after WaitAsync
   std::atomic<bool> world_claimed_{false}, t_space_claimed_{false};
+  bool t_space_longer_ = false;  // the T-space part took longer the last time both ran
   // each part on its own cache lines: two threads write them at once
   alignas(64) WorldPart world_part_;
   alignas(64) TSpacePart t_space_part_;
@@ -295,8 +299,9 @@ class Simulation {
   std::atomic<bool> disturbance_claimed_{false};
   EventCounter disturbance_ready_;  // bumped by the worker when its tau_d_next_ is written
   uint32_t disturbance_round_ = 0;  // its value when the task was posted
-  bool job_monitors_ = false, job_disturbances_ = false;         // the posted task's parts
-  double job_time_ = 0.0;                                        // s, its step's start time
+  bool job_monitors_ = false, job_disturbances_ = false;  // the posted task's parts
+  bool job_t_space_first_ = false;  // ... and their order (t_space_longer_ when posted)
+  double job_time_ = 0.0;           // s, its step's start time
   static constexpr std::chrono::microseconds kOverlapSpin{250};  // of the overlap's worker
   double disturbance_seconds_ = 0.0;  // the worker's time for tau_d (read after the ready bump)
   // when the parts run in place for a while (runs below parallel_min_robots)
