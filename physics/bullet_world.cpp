@@ -55,6 +55,27 @@ void Demand(bool ok, const char* what) {
   }
 }
 
+// Software prefetch for the contact-free solver's pass over the bodies (below), which walks
+// btRigidBody objects of 1,304 bytes (13 MB at 10,000 robots) through an array of pointers.
+// With the monitors' FCL trees and the controller's rows competing for the cache on the other
+// core it otherwise waits on memory at each body's first fields (perf annotate on
+// step_benchmark's 10,000-robot step: a quarter of its samples on one multiply fed by a body's
+// first loads). Touching a body a few places ahead changes what is in the cache, never a value.
+// Measured (bullet_only_benchmark tools/bench/grid10k.yaml 0.3, five interleaved rounds): 0.37
+// to 0.39 s against 0.41 to 0.55 s without; prefetching in the prediction's and the boxes'
+// passes too, or the whole object, was slower than none.
+constexpr int kPrefetchAhead = 3;  // bodies ahead
+// the first bytes of a btRigidBody, which hold every field the solver's pass reads and writes:
+// the collision object's (transforms, flags, ids) and the rigid body's up to its total torque,
+// which ends at byte 984 in Debian's Bullet 3.24 (a layout where they did not fit would only be
+// slower)
+constexpr size_t kStepFieldBytes = 1024;
+void PrefetchStepFields(const btCollisionObject* object) {
+  const char* first = reinterpret_cast<const char*>(object);
+  for (size_t offset = 0; offset < kStepFieldBytes; offset += 64)
+    __builtin_prefetch(first + offset, 1);
+}
+
 btVector3 ToBt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vec3 FromBt(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
 
@@ -330,6 +351,8 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
     const btScalar dt = info.m_timeStep;
     const btVector3 zero(0.0, 0.0, 0.0);  // the solver body's delta velocities
     for (int i = 0; i < m_collisionObjects.size(); ++i) {
+      if (i + kPrefetchAhead < m_collisionObjects.size())
+        PrefetchStepFields(m_collisionObjects[i + kPrefetchAhead]);
       btCollisionObject* object = m_collisionObjects[i];
       object->setCompanionId(-1);
       btRigidBody* body = btRigidBody::upcast(object);
