@@ -22,9 +22,6 @@ class FclSphereObject final : public fcl::CollisionObject<double> {
   /// geometry only when computing its box, which MoveTo does from the shared local box).
   explicit FclSphereObject(const std::shared_ptr<fcl::Sphere<double>>& sphere)
       : fcl::CollisionObject<double>(sphere, fcl::Transform3<double>::Identity()) {}
-  /// The sphere's index among its monitor's spheres (the callback reads it inline; FCL's
-  /// getUserData is an out-of-line call, two per candidate pair).
-  int index = -1;
   void MoveTo(const Vec3& centre) {
     t.translation() = centre;
     aabb.min_ = cgeom->aabb_local.min_ + centre;

@@ -34,8 +34,12 @@ constexpr int kRebalancePasses = 10;
 
 using SphereObject = FclSphereObject;  // physics/fcl_sphere_object.h
 
-// every object of a SeparationMonitor's manager is one of its SphereObjects
-int IndexOf(const Object* object) { return static_cast<const SphereObject*>(object)->index; }
+// every object of a SeparationMonitor's manager is one of its SphereObjects, which it holds in
+// one array: a sphere's index is its place there, found without reading the object (in the
+// callback, a cache line less per candidate pair)
+int IndexOf(const Object* object, const SphereObject* first) {
+  return static_cast<int>(static_cast<const SphereObject*>(object) - first);
+}
 
 // Squared distance of the centres of spheres i and j, m^2.
 double SquaredDistance(std::span<const Vec3> centres, int i, int j) {
@@ -51,6 +55,7 @@ double Clearance(double squared_distance, const std::vector<double>& radii, int 
 
 // Running result of one Check, filled by the collide() callback.
 struct Accumulator {
+  const SphereObject* first = nullptr;  // the monitor's spheres
   std::span<const Vec3> centres;
   const std::vector<double>* radii = nullptr;
   double margin = 0.0;
@@ -62,8 +67,8 @@ struct Accumulator {
 // the minimum is taken on (clearance, i, j), and the tree reports each unordered pair once.
 bool AccumulatePair(Object* a, Object* b, void* data) {
   auto& acc = *static_cast<Accumulator*>(data);
-  int i = IndexOf(a);
-  int j = IndexOf(b);
+  int i = IndexOf(a, acc.first);
+  int j = IndexOf(b, acc.first);
   if (i > j) std::swap(i, j);
   // a pair farther apart than the margin plus both radii (with a relative slack of 1e-9, far
   // above the few roundings between the squared distance and the clearance) is neither
@@ -90,11 +95,15 @@ bool AccumulatePair(Object* a, Object* b, void* data) {
 }
 
 // collide() callback of the cross-check: collects the candidate pairs (i < j).
+struct PairCollector {
+  const SphereObject* first = nullptr;  // the monitor's spheres
+  std::vector<std::pair<int, int>> pairs;
+};
 bool CollectPair(Object* a, Object* b, void* data) {
-  auto& pairs = *static_cast<std::vector<std::pair<int, int>>*>(data);
-  const int i = IndexOf(a);
-  const int j = IndexOf(b);
-  pairs.emplace_back(std::min(i, j), std::max(i, j));
+  auto& collector = *static_cast<PairCollector*>(data);
+  const int i = IndexOf(a, collector.first);
+  const int j = IndexOf(b, collector.first);
+  collector.pairs.emplace_back(std::min(i, j), std::max(i, j));
   return false;
 }
 
@@ -132,7 +141,8 @@ bool CollectPair(Object* a, Object* b, void* data) {
 struct SeparationMonitor::Impl {
   std::vector<double> radii;
   double margin = 0.0;
-  std::vector<std::unique_ptr<SphereObject>> objects;  // inflated spheres, user data = index
+  // the inflated spheres, sphere i at objects[i] (reserved once: the tree points into it)
+  std::vector<SphereObject> objects;
   int rebalance_every = 1;  // checks per incremental rebalance of the tree
   long checks = 0;
   fcl::DynamicAABBTreeCollisionManager<double> manager;
@@ -149,13 +159,13 @@ struct SeparationMonitor::Impl {
         throw std::domain_error("SeparationMonitor::Check: centre of sphere " + std::to_string(i) +
                                 " is not finite");
       }
-      objects[i]->MoveTo(centres[i]);
+      objects[i].MoveTo(centres[i]);
     }
     if (!registered) {
       // first call: one bulk build of the tree, in index order
       std::vector<Object*> raw;
       raw.reserve(objects.size());
-      for (auto& o : objects) raw.push_back(o.get());
+      for (auto& o : objects) raw.push_back(&o);
       manager.registerObjects(raw);
       manager.setup();
       registered = true;
@@ -199,11 +209,8 @@ SeparationMonitor::SeparationMonitor(std::span<const double> radii, double margi
     if (!sphere) sphere = std::make_shared<fcl::Sphere<double>>(radius);
     return sphere;
   };
-  for (size_t i = 0; i < radii.size(); ++i) {
-    auto object = std::make_unique<SphereObject>(sphere_of_radius(radii[i] + inflation));
-    object->index = static_cast<int>(i);
-    m.objects.push_back(std::move(object));
-  }
+  for (size_t i = 0; i < radii.size(); ++i)
+    m.objects.emplace_back(sphere_of_radius(radii[i] + inflation));
 }
 
 SeparationMonitor::~SeparationMonitor() = default;
@@ -216,6 +223,7 @@ SeparationReport SeparationMonitor::Check(std::span<const Vec3> centres) {
 
   // candidates from the broadphase, each measured exactly as it is reported
   Accumulator acc;
+  acc.first = m.objects.data();
   acc.centres = centres;
   acc.radii = &m.radii;
   acc.margin = m.margin;
@@ -229,13 +237,14 @@ SeparationReport SeparationMonitor::Check(std::span<const Vec3> centres) {
 FclCrossCheck SeparationMonitor::CrossCheckWithFclDistance(std::span<const Vec3> centres) {
   Impl& m = *impl_;
   m.Update(centres);
-  std::vector<std::pair<int, int>> pairs;
-  if (!m.objects.empty()) m.manager.collide(&pairs, CollectPair);
+  PairCollector collector;
+  collector.first = m.objects.data();
+  if (!m.objects.empty()) m.manager.collide(&collector, CollectPair);
 
   // exact FCL distances between the un-inflated spheres of the separated candidates
   FclCrossCheck check;
   fcl::DistanceRequest<double> request;
-  for (const auto& [i, j] : pairs) {
+  for (const auto& [i, j] : collector.pairs) {
     const double c = Clearance(SquaredDistance(centres, i, j), m.radii, i, j);
     if (!(c > 0.0 && c < m.margin)) continue;
     Object a(std::make_shared<fcl::Sphere<double>>(m.radii[i]),
