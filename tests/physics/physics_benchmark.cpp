@@ -76,6 +76,28 @@ void BM_SeparationCheck(benchmark::State& state) { SeparationCheck(state, kRadiu
 // the T-space check: points (radius 0)
 void BM_SeparationCheckPoints(benchmark::State& state) { SeparationCheck(state, 0.0); }
 
+// The two checks of step_benchmark's grid (100 x 100 at spacing 0.45, tools/bench/grid10k.yaml)
+// at its start: the world check (radius 0.1, margin one diameter: no candidate pair) and the
+// T-space check (points, margin R = 0.5: 39,402 candidates, 19,800 within reach), shifted a
+// little on every call so that the tree is refitted.
+void StepGridCheck(benchmark::State& state, double radius, double margin) {
+  std::vector<Vec3> x;
+  for (int row = 0; row < 100; ++row)
+    for (int column = 0; column < 100; ++column) x.emplace_back(0.45 * column, 0.45 * row, 0.0);
+  const std::vector<double> radii(x.size(), radius);
+  SeparationMonitor monitor(radii, margin);
+  for (auto _ : state) {
+    for (Vec3& p : x) p.x() += 1e-5;
+    SeparationReport r = monitor.Check(x);
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(x.size()));
+}
+void BM_StepGridWorldCheck(benchmark::State& state) { StepGridCheck(state, 0.1, 0.2); }
+void BM_StepGridTSpaceCheck(benchmark::State& state) { StepGridCheck(state, 0.0, 0.5); }
+BENCHMARK(BM_StepGridWorldCheck)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepGridTSpaceCheck)->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_BulletStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BulletStepNoContacts)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SeparationCheck)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
