@@ -68,12 +68,16 @@ constexpr int kPrefetchAhead = 3;  // bodies ahead
 // the first bytes of a btRigidBody, which hold every field the solver's pass reads and writes:
 // the collision object's (transforms, flags, ids) and the rigid body's up to its total torque,
 // which ends at byte 984 in Debian's Bullet 3.24 (a layout where they did not fit would only be
-// slower)
-constexpr size_t kStepFieldBytes = 1024;
+// slower). Bullet aligns a body to 16 bytes, not to a cache line, so the lines are counted from
+// the line holding its first byte: 17 of them cover the 984 bytes at any offset within it.
+constexpr uintptr_t kStepFieldBytes = 984;
+constexpr int kStepFieldLines = static_cast<int>((63 + kStepFieldBytes + 63) / 64);
 void PrefetchStepFields(const btCollisionObject* object) {
-  const char* first = reinterpret_cast<const char*>(object);
-  for (size_t offset = 0; offset < kStepFieldBytes; offset += 64)
-    __builtin_prefetch(first + offset, 1);
+  // addresses as integers: the lines may reach past a smaller object, which is no pointer
+  // arithmetic (a prefetch never faults)
+  const uintptr_t line = reinterpret_cast<uintptr_t>(object) & ~uintptr_t{63};
+  for (int k = 0; k < kStepFieldLines; ++k)
+    __builtin_prefetch(reinterpret_cast<const void*>(line + 64 * static_cast<uintptr_t>(k)), 1);
 }
 
 btVector3 ToBt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }

@@ -18,8 +18,10 @@ class FclSphereObject final : public fcl::CollisionObject<double> {
  public:
   explicit FclSphereObject(double radius)
       : FclSphereObject(std::make_shared<fcl::Sphere<double>>(radius)) {}
-  /// A sphere sharing its geometry with others of the same radius (FCL reads an object's
-  /// geometry only when computing its box, which MoveTo does from the shared local box).
+  /// A sphere sharing its geometry with others of the same radius. SeparationMonitor's
+  /// manager (registerObjects, setup, update, self-collide) reads only each object's box and
+  /// address, and MoveTo the shared local box; nothing may change the shared geometry
+  /// (setCostDensity, say), which would change it for every sphere of that radius.
   explicit FclSphereObject(const std::shared_ptr<fcl::Sphere<double>>& sphere)
       : fcl::CollisionObject<double>(sphere, fcl::Transform3<double>::Identity()) {}
   void MoveTo(const Vec3& centre) {

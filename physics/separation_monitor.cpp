@@ -141,7 +141,8 @@ bool CollectPair(Object* a, Object* b, void* data) {
 struct SeparationMonitor::Impl {
   std::vector<double> radii;
   double margin = 0.0;
-  // the inflated spheres, sphere i at objects[i] (reserved once: the tree points into it)
+  // the inflated spheres, sphere i at objects[i]: filled in the constructor after one reserve()
+  // and never resized, so the addresses the tree holds stay valid
   std::vector<SphereObject> objects;
   int rebalance_every = 1;  // checks per incremental rebalance of the tree
   long checks = 0;

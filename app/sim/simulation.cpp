@@ -594,7 +594,7 @@ void Simulation::FinishMonitors(bool use) {
   }
   stage_seconds_[static_cast<int>(Stage::kMonitors)] +=
       (ran_world ? world_part_.seconds : 0.0) + (ran_t_space ? t_space_part_.seconds : 0.0);
-  // longest part first (the worker begins with it, this thread takes the other after the
+  // the longer part first (the worker begins with it, this thread takes the other after the
   // physics): on step_benchmark's 10,000-robot grid the T-space part takes about twice the
   // world part. Only who measures a part depends on this, never its result.
   if (ran_world && ran_t_space) t_space_longer_ = t_space_part_.seconds > world_part_.seconds;
