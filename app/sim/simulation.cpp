@@ -127,6 +127,7 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
                           ? sim_options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const bool split_loops = threads > 1 && n >= sim_options.parallel_min_robots;
+  monitor_order_ = sim_options.monitor_order;
   // with obstacles too (since session 6: the one operator new that kept them on one thread was
   // the mesh query's per-thread probe shape, made on the worker's first call)
   const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots;
@@ -498,7 +499,17 @@ void Simulation::StartMonitors(double t) {
   // has not begun it by the time it is needed (never slower than no worker)
   job_monitors_ = check;
   job_disturbances_ = !loops_on_pool_;
-  job_t_space_first_ = t_space_longer_;
+  switch (monitor_order_) {
+    case SimulationOptions::MonitorOrder::kLongerFirst:
+      job_t_space_first_ = t_space_longer_;
+      break;
+    case SimulationOptions::MonitorOrder::kWorldFirst:
+      job_t_space_first_ = false;
+      break;
+    case SimulationOptions::MonitorOrder::kTSpaceFirst:
+      job_t_space_first_ = true;
+      break;
+  }
   job_time_ = t;
   world_claimed_.store(false, std::memory_order_relaxed);
   t_space_claimed_.store(false, std::memory_order_relaxed);

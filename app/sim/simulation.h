@@ -138,6 +138,12 @@ struct SimulationOptions {
   /// from the start of the step until Bullet has stepped, even when the loops stay serial; a
   /// study's runs use threads = 1 (measured: README "Performance").
   int overlap_monitors_min_robots = 1;
+  /// Which of the two monitor parts (the world check, the T-space check) the second thread
+  /// begins with; the calling thread, after Bullet, takes the other first. kLongerFirst: the
+  /// one that took longer the last time both ran (measured: README "Speed, session 9"). The
+  /// results never depend on it (tests; benchmarks compare the orders).
+  enum class MonitorOrder { kLongerFirst, kWorldFirst, kTSpaceFirst };
+  MonitorOrder monitor_order = MonitorOrder::kLongerFirst;
 };
 
 /// Holds its own copy of the scene: `Simulation sim(LoadSceneFile(...))` is safe.
@@ -301,7 +307,8 @@ class Simulation {
   uint32_t disturbance_round_ = 0;  // its value when the task was posted
   bool job_monitors_ = false, job_disturbances_ = false;  // the posted task's parts
   bool job_t_space_first_ = false;  // ... and their order (t_space_longer_ when posted)
-  double job_time_ = 0.0;           // s, its step's start time
+  SimulationOptions::MonitorOrder monitor_order_;                // how job_t_space_first_ is chosen
+  double job_time_ = 0.0;                                        // s, its step's start time
   static constexpr std::chrono::microseconds kOverlapSpin{250};  // of the overlap's worker
   double disturbance_seconds_ = 0.0;  // the worker's time for tau_d (read after the ready bump)
   // when the parts run in place for a while (runs below parallel_min_robots)

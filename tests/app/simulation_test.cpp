@@ -106,6 +106,43 @@ TEST(Simulation, MonitorsOnTheSecondCoreAreBitIdentical) {
   }
 }
 
+// Whichever monitor part the worker begins with (the longer one, the world part, the T-space
+// part), with the loops serial (the worker from the step's start, alongside the disturbances)
+// and split (the worker after the loops): the same trajectories and monitor figures as one
+// thread. On forest2d the world part includes the obstacle monitor.
+TEST(Simulation, MonitorPartsInEitherOrderAreBitIdentical) {
+  using Order = SimulationOptions::MonitorOrder;
+  for (const char* name : {"paper2d", "forest2d"}) {
+    SCOPED_TRACE(name);
+    const Scene scene = LoadSceneFile(
+        std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/" + name + ".yaml", {"duration=0.5"});
+    StateHash reference_hash;
+    SimulationOptions one_thread;
+    one_thread.threads = 1;
+    const RunSummary reference = RunScene(scene, {&reference_hash}, one_thread);
+    ASSERT_TRUE(reference.completed);
+    for (const int parallel_min_robots : {1, 2000})
+      for (const Order order : {Order::kLongerFirst, Order::kWorldFirst, Order::kTSpaceFirst}) {
+        SCOPED_TRACE(::testing::Message() << "parallel_min_robots " << parallel_min_robots
+                                          << ", order " << static_cast<int>(order));
+        StateHash hash;
+        SimulationOptions options;
+        options.threads = 2;
+        options.parallel_min_robots = parallel_min_robots;
+        options.monitor_order = order;
+        const RunSummary s = RunScene(scene, {&hash}, options);
+        ASSERT_TRUE(s.completed);
+        EXPECT_EQ(hash.hash, reference_hash.hash);
+        EXPECT_EQ(s.min_sep_T, reference.min_sep_T);
+        EXPECT_EQ(s.min_clearance_world, reference.min_clearance_world);
+        EXPECT_EQ(s.min_clearance_exact, reference.min_clearance_exact);
+        EXPECT_EQ(s.min_clearance_obstacles, reference.min_clearance_obstacles);
+        EXPECT_EQ(s.collision_steps, reference.collision_steps);
+        EXPECT_EQ(s.success, reference.success);
+      }
+  }
+}
+
 TEST(Simulation, StepsAdvanceTimeExactlyAndMetricsDescribeTheStepStart) {
   const Scene scene = Smoke({"duration=0.01"});
   Simulation sim(scene);

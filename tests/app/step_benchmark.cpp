@@ -45,6 +45,20 @@ void BM_WholeStep(benchmark::State& state) {
 }
 BENCHMARK(BM_WholeStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
+// The same with the worker beginning with the world part whatever the parts take (the order
+// before session 9; the default begins with the longer part).
+void BM_WholeStepWorldPartFirst(benchmark::State& state) {
+  const Scene scene = GridScene(static_cast<int>(state.range(0)));
+  SimulationOptions options;
+  options.monitor_order = SimulationOptions::MonitorOrder::kWorldFirst;
+  Simulation sim(scene, options);
+  for (auto _ : state) {
+    if (!sim.Step()) state.SkipWithError(sim.stop_reason()->c_str());
+  }
+  state.counters["robots"] = scene.n_robots();
+}
+BENCHMARK(BM_WholeStepWorldPartFirst)->Arg(10000)->Unit(benchmark::kMillisecond);
+
 // Two threads, the loops serial: the monitors and the disturbances on the second core from
 // the step's start (what a single run below parallel_min_robots does by default).
 void BM_WholeStepMonitorsOverlapped(benchmark::State& state) {
