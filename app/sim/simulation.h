@@ -307,7 +307,8 @@ class Simulation {
   uint32_t disturbance_round_ = 0;  // its value when the task was posted
   bool job_monitors_ = false, job_disturbances_ = false;  // the posted task's parts
   bool job_t_space_first_ = false;  // ... and their order (t_space_longer_ when posted)
-  SimulationOptions::MonitorOrder monitor_order_;                // how job_t_space_first_ is chosen
+  // how job_t_space_first_ is chosen (SimulationOptions::monitor_order)
+  SimulationOptions::MonitorOrder monitor_order_ = SimulationOptions::MonitorOrder::kLongerFirst;
   double job_time_ = 0.0;                                        // s, its step's start time
   static constexpr std::chrono::microseconds kOverlapSpin{250};  // of the overlap's worker
   double disturbance_seconds_ = 0.0;  // the worker's time for tau_d (read after the ready bump)
