@@ -31,6 +31,11 @@ regiontrack_add_test(lifetime_test SOURCES lifetime_test.cpp LIBS regiontrack_ou
 add_executable(bullet_only_benchmark bullet_only_benchmark.cpp)
 target_link_libraries(bullet_only_benchmark PRIVATE regiontrack_physics regiontrack_scenes
                                                     regiontrack_options)
+# ... which refuses a bad scene with its message and status 2 instead of aborting
+add_test(NAME BulletOnlyBenchmark.BadSceneIsRefusedWithStatus2
+         COMMAND sh -c "out=$(\"$1\" /nonexistent/scene.yaml 1 2>&1); rc=$?; echo \"$out\"; \
+test $rc -eq 2 && echo \"$out\" | grep -q 'cannot open the scene file'"
+                 sh $<TARGET_FILE:bullet_only_benchmark>)
 
 # Issue 8, run-time half: the one output writer, and the reliability of `run` end to end.
 regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regiontrack_common)

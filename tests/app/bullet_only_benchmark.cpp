@@ -11,9 +11,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
+#include "app/common/exit_status.h"
 #include "physics/bullet_world.h"
 #include "scenes/scene_loader.h"
 
@@ -28,7 +30,7 @@ int main(int argc, char** argv) {
       stock = true;
     } else if (arg.starts_with("-") || positional.size() == 2) {
       std::fprintf(stderr, "usage: %s [SCENE.yaml] [DURATION_S] [--stock]\n", argv[0]);
-      return 2;
+      return rt::kExitBadInput;
     } else {
       positional.push_back(arg);
     }
@@ -38,7 +40,14 @@ int main(int argc, char** argv) {
                                : std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml";
   std::vector<std::string> overrides;
   if (positional.size() > 1) overrides.push_back("duration=" + positional[1]);
-  const rt::Scene scene = rt::LoadSceneFile(path, overrides);
+  rt::Scene scene;
+  try {
+    scene = rt::LoadSceneFile(path, overrides);
+  } catch (const std::exception& e) {
+    // a scene error (with its file, line and rule) or a bad duration: said, not an abort
+    std::fprintf(stderr, "bullet_only_benchmark: %s\n", e.what());
+    return rt::kExitBadInput;
+  }
   const int n = scene.n_robots();
   std::vector<rt::PhysicsRobot> bodies(n);
   for (int i = 0; i < n; ++i) {
