@@ -61,9 +61,11 @@ void Demand(bool ok, const char* what) {
 // core it otherwise waits on memory at each body's first fields (perf annotate on
 // step_benchmark's 10,000-robot step: a quarter of its samples on one multiply fed by a body's
 // first loads). Touching a body a few places ahead changes what is in the cache, never a value.
-// Measured (bullet_only_benchmark tools/bench/grid10k.yaml 0.3, five interleaved rounds): 0.37
-// to 0.39 s against 0.41 to 0.55 s without; prefetching in the prediction's and the boxes'
-// passes too, or the whole object, was slower than none.
+// Measured (bullet_only_benchmark tools/bench/grid10k.yaml 0.3, interleaved rounds): 0.36 to
+// 0.39 s against 0.41 to 0.55 s without (16 lines from the first byte), and 0.51 to 0.57 s
+// against 0.64 to 0.78 s in a noisier hour (these 17 lines). Slower than none: the same lines
+// prefetched in the prediction's and the boxes' passes as well, and the whole object
+// prefetched in every per-body loop (the passes, ApplyForces, ReadState).
 constexpr int kPrefetchAhead = 3;  // bodies ahead
 // the first bytes of a btRigidBody, which hold every field the solver's pass reads and writes:
 // the collision object's (transforms, flags, ids) and the rigid body's up to its total torque,

@@ -526,9 +526,9 @@ void Simulation::StartMonitors(double t) {
           sim.disturbance_ready_.Set(sim.disturbance_round_ + 1);
         }
         if (!sim.job_monitors_) return;
-        if (sim.job_t_space_first_) sim.ClaimAndRunTSpacePart();
-        sim.ClaimAndRunWorldPart();
-        sim.ClaimAndRunTSpacePart();
+        if (sim.job_t_space_first_) sim.ClaimTSpacePart(true);
+        sim.ClaimWorldPart(true);
+        sim.ClaimTSpacePart(true);
       },
       this));
   monitor_posted_ = check;
@@ -562,20 +562,12 @@ void Simulation::FinishMonitors(bool use) {
     // the parts the worker has not begun run here (when used), first the one the worker
     // begins with last. Then wait for the parts the worker took.
     bool worker_world = false, worker_t_space = false;
-    const auto claim_world = [&] {
-      worker_world = world_claimed_.exchange(true, std::memory_order_acq_rel);
-      if (!worker_world && use) RunWorldPart();
-    };
-    const auto claim_t_space = [&] {
-      worker_t_space = t_space_claimed_.exchange(true, std::memory_order_acq_rel);
-      if (!worker_t_space && use) RunTSpacePart();
-    };
     if (job_t_space_first_) {
-      claim_world();
-      claim_t_space();
+      worker_world = ClaimWorldPart(use);
+      worker_t_space = ClaimTSpacePart(use);
     } else {
-      claim_t_space();
-      claim_world();
+      worker_t_space = ClaimTSpacePart(use);
+      worker_world = ClaimWorldPart(use);
     }
     if (worker_world || worker_t_space) {
       // timed only when it really waits
@@ -619,12 +611,16 @@ void Simulation::RunWorldPart() { MeasureWorld(x_, monitor_time_, world_part_); 
 
 void Simulation::RunTSpacePart() { MeasureTSpace(x_, monitor_time_, t_space_part_); }
 
-void Simulation::ClaimAndRunWorldPart() {
-  if (!world_claimed_.exchange(true, std::memory_order_acq_rel)) RunWorldPart();
+bool Simulation::ClaimWorldPart(bool run) {
+  const bool taken = world_claimed_.exchange(true, std::memory_order_acq_rel);
+  if (!taken && run) RunWorldPart();
+  return taken;
 }
 
-void Simulation::ClaimAndRunTSpacePart() {
-  if (!t_space_claimed_.exchange(true, std::memory_order_acq_rel)) RunTSpacePart();
+bool Simulation::ClaimTSpacePart(bool run) {
+  const bool taken = t_space_claimed_.exchange(true, std::memory_order_acq_rel);
+  if (!taken && run) RunTSpacePart();
+  return taken;
 }
 
 bool Simulation::StepPhysics() {

@@ -258,10 +258,12 @@ class Simulation {
   void SettleWorker();
   /// Waits for (or, without a worker, runs) the step's monitor task; `use`: take its result.
   void FinishMonitors(bool use);
-  void RunWorldPart();                  // the monitor task's world part on x_ at monitor_time_
-  void RunTSpacePart();                 // ... and its T-space part
-  void ClaimAndRunWorldPart();          // the worker's claim of the world part
-  void ClaimAndRunTSpacePart();         // ... and of the T-space part
+  void RunWorldPart();   // the monitor task's world part on x_ at monitor_time_
+  void RunTSpacePart();  // ... and its T-space part
+  // claims the world part for this thread and runs it when `run`; true when the other thread
+  // had claimed it first
+  bool ClaimWorldPart(bool run);
+  bool ClaimTSpacePart(bool run);       // ... the T-space part
   void EvaluateDisturbances(double t);  // tau_d(t) into tau_d_next_
   bool StepPhysics();
 

@@ -15,12 +15,12 @@ namespace {
 
 constexpr double kRadius = 0.5;
 
-// N robot centres on a square-ish grid with spacing 3 r, z = 0.
-std::vector<Vec3> Grid(int n) {
+// N robot centres on a square-ish grid with spacing 3 r (or `spacing`, m), z = 0.
+std::vector<Vec3> Grid(int n, double spacing = 3.0 * kRadius) {
   const int columns = static_cast<int>(std::ceil(std::sqrt(n)));
   std::vector<Vec3> centres;
   for (int i = 0; i < n; ++i) {
-    centres.emplace_back(3.0 * kRadius * (i % columns), 3.0 * kRadius * (i / columns), 0.0);
+    centres.emplace_back(spacing * (i % columns), spacing * (i / columns), 0.0);
   }
   return centres;
 }
@@ -81,9 +81,7 @@ void BM_SeparationCheckPoints(benchmark::State& state) { SeparationCheck(state, 
 // T-space check (points, margin R = 0.5: 39,402 candidates, 19,800 within reach), shifted a
 // little on every call so that the tree is refitted.
 void StepGridCheck(benchmark::State& state, double radius, double margin) {
-  std::vector<Vec3> x;
-  for (int row = 0; row < 100; ++row)
-    for (int column = 0; column < 100; ++column) x.emplace_back(0.45 * column, 0.45 * row, 0.0);
+  std::vector<Vec3> x = Grid(10000, 0.45);
   const std::vector<double> radii(x.size(), radius);
   SeparationMonitor monitor(radii, margin);
   for (auto _ : state) {
