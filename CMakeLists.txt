@@ -34,8 +34,7 @@ if(REGIONTRACK_SANITIZE_THREAD)
   target_link_options(regiontrack_options INTERFACE -fsanitize=thread)
 endif()
 target_include_directories(regiontrack_options INTERFACE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(regiontrack_options INTERFACE REGIONTRACK_VERSION="${PROJECT_VERSION}"
-                                                         REGIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(regiontrack_options INTERFACE REGIONTRACK_VERSION="${PROJECT_VERSION}")
 
 # before the subdirectories: their install rules use CMAKE_INSTALL_LIBDIR and friends
 include(GNUInstallDirs)

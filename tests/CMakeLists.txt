@@ -1,6 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The tests find the shipped scenes in the source tree; only test programs carry its path, so the
+# libraries' objects do not depend on where the tree is checked out.
+add_compile_definitions(REGIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # regiontrack_add_test(NAME SOURCES... LIBS ...): one GoogleTest executable registered with ctest.
 function(regiontrack_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})

@@ -38,6 +38,8 @@ if(TARGET regiontrack_render)
   target_link_libraries(_regiontrack PRIVATE regiontrack_render fmt::fmt)
 endif()
 target_link_libraries(_regiontrack PRIVATE regiontrack_study regiontrack_output regiontrack_options)
+# the module's scene search falls back to the source tree's scenes/
+target_compile_definitions(_regiontrack PRIVATE REGIONTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(_regiontrack PROPERTIES LIBRARY_OUTPUT_DIRECTORY
                                               ${REGIONTRACK_PYTHON_DIR}/regiontrack)
 # the package's Python files, copied next to the extension at build time
