@@ -27,6 +27,13 @@ regiontrack_add_test(task_queue_test SOURCES task_queue_test.cpp LIBS regiontrac
 regiontrack_add_test(progress_line_test SOURCES progress_line_test.cpp LIBS regiontrack_output)
 regiontrack_add_test(lifetime_test SOURCES lifetime_test.cpp LIBS regiontrack_output)
 
+# Golden outputs: every shipped scene's outputs, both controllers, against the committed SHA-256
+# table (tests/app/golden_outputs.txt; tools/golden_outputs.py --write regenerates it).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME GoldenOutputs.ShippedScenes
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/golden_outputs.py --check
+                 --binary $<TARGET_FILE:regiontrack>)
+
 # The physics alone (tools/bench_ratio.sh): not a ctest, a yardstick for `regiontrack run`.
 add_executable(bullet_only_benchmark bullet_only_benchmark.cpp)
 target_link_libraries(bullet_only_benchmark PRIVATE regiontrack_physics regiontrack_scenes
