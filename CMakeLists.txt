@@ -91,14 +91,14 @@ install(TARGETS regiontrack_options ${REGIONTRACK_INSTALL_LIBS} EXPORT regiontra
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS regiontrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 foreach(dir core physics scenes render app/common app/sim app/output app/study)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir})
-    install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${dir}
-            FILES_MATCHING PATTERN "*.h"
-            PATTERN "fcl_sphere_object.h" EXCLUDE)  # internal to physics/: includes FCL
-  endif()
+  # the headers of each folder itself (its data subfolders, scenes/meshes, hold none)
+  file(GLOB headers ${PROJECT_SOURCE_DIR}/${dir}/*.h)
+  list(FILTER headers EXCLUDE REGEX "/fcl_sphere_object\\.h$")  # internal to physics/: includes FCL
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${dir})
 endforeach()
+# every file a shipped scene reads: the scenes, the studies, and the meshes they name
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/regiontrack/scenes
-        FILES_MATCHING PATTERN "*.yaml" PATTERN "*.md")
+        FILES_MATCHING PATTERN "*.yaml" PATTERN "*.md" PATTERN "*.obj")
 install(EXPORT regiontrackTargets NAMESPACE regiontrack::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regiontrack)
 set(REGIONTRACK_CONFIG_HAVE_RENDER 0)

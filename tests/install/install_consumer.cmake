@@ -32,6 +32,26 @@ if(NOT last_output MATCHES "consumer: ok")
 endif()
 run_step("run the installed binary" ${prefix}/bin/regiontrack validate
          ${prefix}/share/regiontrack/scenes/smoke.yaml)
+# every shipped scene validates from the installed copy: each file it reads (a mesh) is installed
+file(GLOB shipped_scenes ${SOURCE_DIR}/scenes/*.yaml)
+foreach(scene ${shipped_scenes})
+  get_filename_component(name ${scene} NAME)
+  run_step("the installed ${name} validates" ${prefix}/bin/regiontrack validate
+           ${prefix}/share/regiontrack/scenes/${name})
+endforeach()
+run_step("the installed gate3d runs" ${prefix}/bin/regiontrack run
+         ${prefix}/share/regiontrack/scenes/gate3d.yaml --quiet --duration 0.2
+         --out ${WORK_DIR}/gate3d_run)
+# no empty directories under include/ (the header install copies *.h only)
+file(GLOB_RECURSE installed_dirs LIST_DIRECTORIES true ${prefix}/include/*)
+foreach(d ${installed_dirs})
+  if(IS_DIRECTORY ${d})
+    file(GLOB entries ${d}/*)
+    if(NOT entries)
+      message(FATAL_ERROR "installed an empty directory: ${d}")
+    endif()
+  endif()
+endforeach()
 # 3b. the modules the installed binary loads on use, found from bin/ in the prefix: a run that
 #     renders loads regiontrack_osmesa.so from MODULE_DIR
 foreach(module osmesa mpi)

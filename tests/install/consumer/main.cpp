@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "app/sim/scene_checks.h"
 #include "app/sim/simulation.h"
 #include "core/controller.h"
 #include "scenes/scene_loader.h"
@@ -22,6 +23,9 @@ int main() {
   rt::ComputeControlInput(scene.controller, data);
   bool finite = true;
   for (const rt::Vec3& tau : data.tau) finite = finite && tau.allFinite();
+  // sim: the scene's description and load warnings (formatted with fmt, which sim links)
+  std::printf("%s\n", rt::DescribeScene(scene).c_str());
+  for (const std::string& w : rt::SceneWarnings(scene)) std::printf("warning: %s\n", w.c_str());
   // sim: the whole closed loop
   const rt::RunSummary summary = rt::RunScene(scene);
   std::printf("%s: %d robots, %ld steps, completed %d, peak |tau| %.6g N\n", summary.scene.c_str(),
