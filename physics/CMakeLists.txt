@@ -15,3 +15,28 @@ target_link_libraries(regiontrack_physics
 # imported targets' include directories are SYSTEM already; say it for Bullet explicitly, so its
 # headers never trip -Wall -Wextra -Wpedantic -Werror
 target_include_directories(regiontrack_physics SYSTEM PRIVATE ${BULLET64_INCLUDE_DIRS})
+
+# The fast path (BulletWorld: Bullet's per-body loops and its contact-free solver step, shortened
+# for robots that do not rotate) was derived from Bullet 3.24's source and is verified bit for bit
+# against it (BulletWorldTest.ShortcutsAreBitIdenticalToBullet, GoldenOutputs.ShippedScenes). It is
+# compiled in only when the Bullet found here is that version, read off its own header; any other
+# version steps as plain Bullet.
+include(CheckCXXSourceCompiles)
+set(CMAKE_REQUIRED_INCLUDES ${BULLET64_INCLUDE_DIRS})
+set(CMAKE_REQUIRED_DEFINITIONS ${BULLET64_CFLAGS_OTHER})
+set(CMAKE_REQUIRED_QUIET ON)
+check_cxx_source_compiles("
+#include <LinearMath/btScalar.h>
+#if BT_BULLET_VERSION != 324
+#error another Bullet
+#endif
+int main() { return 0; }" REGIONTRACK_BULLET_IS_324)
+unset(CMAKE_REQUIRED_INCLUDES)
+unset(CMAKE_REQUIRED_DEFINITIONS)
+unset(CMAKE_REQUIRED_QUIET)
+if(REGIONTRACK_BULLET_IS_324)
+  target_compile_definitions(regiontrack_physics PRIVATE REGIONTRACK_BULLET_FAST_PATH=1)
+else()
+  message(STATUS "regiontrack: Bullet ${BULLET64_VERSION} is not 3.24, for which the fast path "
+                 "was verified: every step is plain Bullet")
+endif()

@@ -144,9 +144,14 @@ void Validate(const BulletWorldOptions& options, std::span<const PhysicsRobot> r
 // (BulletWorldTest.ShortcutsAreBitIdenticalToBullet), at about half the instructions of a step
 // (README "Speed, session 7").
 //
-// The loops were read for Bullet 3.24; built against another version, the shortcuts stay off
-// (BulletWorld::ShortcutsAvailable) until someone reads that version's loops.
-constexpr bool kShortcutsAvailable = BT_BULLET_VERSION == 324;
+// The loops were read for Bullet 3.24; CMake defines REGIONTRACK_BULLET_FAST_PATH only when the
+// Bullet it finds is that version (physics/CMakeLists.txt). Against another version the shortcuts
+// stay off (BulletWorld::ShortcutsAvailable) until someone reads that version's loops.
+#if defined(REGIONTRACK_BULLET_FAST_PATH) && BT_BULLET_VERSION == 324
+constexpr bool kShortcutsAvailable = true;
+#else
+constexpr bool kShortcutsAvailable = false;
+#endif
 
 class RobotWorld final : public btDiscreteDynamicsWorld {
  public:

@@ -2,7 +2,8 @@
 """Golden outputs: SHA-256 of every output of every shipped scene, compared with a committed table.
 
 Runs each scene of scenes/*.yaml with both controllers (and paper2d with each actuator-limit and
-smooth-potential option) through `regiontrack run`, then hashes robots.csv, timeseries.csv,
+smooth-potential option) through `regiontrack run`, once with Bullet's fast path and once as plain
+Bullet (`--plain-bullet`, which must give the same bytes), then hashes robots.csv, timeseries.csv,
 region.csv (2D), scene.resolved.yaml and summary.json. summary.json is hashed without the fields
 that differ from run to run by design (wall_seconds, realtime_factor, stage_seconds, run_id): its
 other values are parsed and written back in one canonical form (Python's float repr round-trips
@@ -52,10 +53,10 @@ def digest(path):
     return hashlib.sha256(data).hexdigest()
 
 
-def run_case(binary, work, name, scene, controller, overrides):
-    out = os.path.join(work, name)
+def run_case(binary, work, name, scene, controller, overrides, plain_bullet=False):
+    out = os.path.join(work, name + ("-plain" if plain_bullet else ""))
     cmd = [binary, "run", os.path.join(REPO, "scenes", scene + ".yaml"), "--controller", controller,
-           "--quiet", "--out", out]
+           "--quiet", "--out", out] + (["--plain-bullet"] if plain_bullet else [])
     for o in overrides:
         cmd += ["--set", o]
     status = subprocess.run(cmd, stdin=subprocess.DEVNULL).returncode
@@ -88,12 +89,20 @@ def main():
     work = args.work or tempfile.mkdtemp(prefix="regiontrack-golden-")
     try:
         hashes = {}
+        plain_differs = []  # outputs where plain Bullet and the fast path disagree
         for case in CASES:
-            hashes.update(run_case(args.binary, work, *case))
+            fast = run_case(args.binary, work, *case)
+            plain = run_case(args.binary, work, *case, plain_bullet=True)
+            plain_differs += sorted(k for k in fast if plain.get(k) != fast[k])
+            hashes.update(fast)
     finally:
         if not args.work:
             shutil.rmtree(work, ignore_errors=True)
 
+    for k in plain_differs:
+        print(f"golden_outputs: {k}: plain Bullet (--plain-bullet) differs from the fast path")
+    if plain_differs:
+        return 1
     if args.write:
         with open(TABLE, "w") as f:
             f.write("# SHA-256 of the shipped scenes' outputs (tools/golden_outputs.py --write).\n"

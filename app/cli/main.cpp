@@ -152,7 +152,7 @@ struct CommandLine {
   // run
   std::string scene_path, out_dir, controller, duration;
   std::vector<std::string> overrides;
-  bool quiet = false, no_robots_csv = false, profile = false;
+  bool quiet = false, no_robots_csv = false, profile = false, plain_bullet = false;
   std::string frames_dir, video_path, size = "1280x720", fps = "30";
   // validate
   std::string validate_path;
@@ -182,6 +182,8 @@ Subcommands DeclareCommands(CLI::App& app, CommandLine& cl) {
   run->add_flag("--quiet", cl.quiet, "print nothing but errors");
   run->add_flag("--no-robots-csv", cl.no_robots_csv, "skip the per-robot CSV (large swarms)");
   run->add_flag("--profile", cl.profile, "print the wall time of each stage of the step");
+  run->add_flag("--plain-bullet", cl.plain_bullet,
+                "step Bullet through its own loops only, without the fast path (same results)");
   run->add_option("--frames", cl.frames_dir, "write off-screen frames frame_000000.png ... to DIR");
   run->add_option("--video", cl.video_path, "stream frames to ffmpeg: H.264 MP4 FILE");
   run->add_option("--fps", cl.fps, "frames per simulated second (default 30, at most 1000)");
@@ -356,7 +358,9 @@ int RunCommand(CommandLine cl) {
   rt::RunProgress progress(scene, !cl.quiet);
   observers.push_back(&recorder);
   observers.push_back(&progress);
-  const rt::RunSummary summary = rt::RunScene(scene, observers);
+  rt::SimulationOptions sim_options;
+  sim_options.bullet_fast_path = !cl.plain_bullet;
+  const rt::RunSummary summary = rt::RunScene(scene, observers, sim_options);
   // the video is closed first (ffmpeg's status) and renamed into place together with the run's
   // own files, once they are all on disk; frames and a video in the run directory go into its
   // manifest. Should the video fail, the run's own outputs are still committed (exit 1 after).

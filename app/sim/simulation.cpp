@@ -152,6 +152,7 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
   options.dt = scene.dt;
   options.gravity = scene.physics.gravity;
   options.contacts = scene.physics.contacts;
+  options.bullet_shortcuts = sim_options.bullet_fast_path;
   // the obstacles are Bullet bodies too (static or kinematic), so contact with them is physical
   world_ = std::make_unique<BulletWorld>(options, bodies, scene.controller.obstacles.obstacles);
 

@@ -144,6 +144,10 @@ struct SimulationOptions {
   /// results never depend on it (tests; benchmarks compare the orders).
   enum class MonitorOrder { kLongerFirst, kWorldFirst, kTSpaceFirst };
   MonitorOrder monitor_order = MonitorOrder::kLongerFirst;
+  /// false: plain Bullet, every step through Bullet's own loops. true: the fast path for robots
+  /// that do not rotate, bit for bit the same (BulletWorldOptions::bullet_shortcuts; on only
+  /// where BulletWorld::ShortcutsAvailable()).
+  bool bullet_fast_path = true;
 };
 
 /// Holds its own copy of the scene: `Simulation sim(LoadSceneFile(...))` is safe.
