@@ -17,6 +17,7 @@ if(PROJECT_IS_TOP_LEVEL)
   option(REGIONTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
   option(REGIONTRACK_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
   option(REGIONTRACK_BUILD_RENDER "Build the OSMesa renderer" ON)
+  option(REGIONTRACK_BUILD_FUZZERS "Build the libFuzzer targets (clang; tests/fuzz, tools/fuzz.sh)" OFF)
 endif()
 
 # One interface target carries our warnings and floating-point flags.
@@ -32,6 +33,14 @@ endif()
 if(REGIONTRACK_SANITIZE_THREAD)
   target_compile_options(regiontrack_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(regiontrack_options INTERFACE -fsanitize=thread)
+endif()
+if(REGIONTRACK_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "REGIONTRACK_BUILD_FUZZERS needs clang (libFuzzer): the preset `fuzz`")
+  endif()
+  # coverage for every object the fuzzers link; an undefined behaviour stops the input
+  target_compile_options(regiontrack_options INTERFACE -fsanitize=fuzzer-no-link
+                                                       -fno-sanitize-recover=undefined)
 endif()
 target_include_directories(regiontrack_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(regiontrack_options INTERFACE REGIONTRACK_VERSION="${PROJECT_VERSION}")
@@ -53,6 +62,9 @@ add_subdirectory(app)
 if(REGIONTRACK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(REGIONTRACK_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # --- Installation: `cmake --install build --prefix P` -------------------------------------------

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up regiontrack on Debian 12: install the Debian packages it needs (only when one is
 # missing), configure and build a Release build in build/, then run the main job: the
-# 49-robot paper scene. Idempotent. `tools/setup.sh --no-run` stops after the build.
+# 49-robot paper scene. Idempotent. `tools/setup.sh --no-run` stops after the build;
+# `tools/setup.sh --packages-only` after the packages (tools/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -26,6 +27,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   "${sudo_cmd[@]}" apt-get update -qq
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+[ "${1:-}" = "--packages-only" ] && exit 0
 
 jobs=$(nproc 2>/dev/null || echo 2)
 launcher=()

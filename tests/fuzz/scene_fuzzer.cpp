@@ -1,7 +1,8 @@
 // libFuzzer target for the scene loader (tools/fuzz.sh builds and runs it). The input is a
 // scene's text; a line "#set key=value" adds an override, so that the fuzzer reaches the
-// override path too. A SceneError is the loader saying no, which is fine; anything else (a
-// crash, a sanitizer report, another exception escaping, a hang) is a bug.
+// override path too. Mesh files are read relative to the shipped scenes/. A SceneError is the
+// loader saying no, which is fine; anything else (a crash, a sanitizer report, another exception
+// escaping, a hang) is a bug.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -27,7 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     begin = end + 1;
   }
   try {
-    (void)rt::LoadSceneString(text, "fuzz.yaml", overrides);
+    // named as a scene in the shipped scenes/, so a mesh seed's `file: meshes/rock.obj` is found
+    (void)rt::LoadSceneString(text, REGIONTRACK_SOURCE_DIR "/scenes/fuzz.yaml", overrides);
   } catch (const rt::SceneError&) {
   }
   return 0;
