@@ -7,9 +7,8 @@
 # and the medians of the wall times (whole processes), the ratios, and the median of each
 # round's own ratio. The closed loop steps its bodies with BulletWorld's shortcuts (the same
 # states bit for bit as Bullet's own loops, in about half the time), so its ratio to the
-# physics alone is given against both: Bullet's own step of the same bodies (the minimal
-# program of issue 9, the ratio of earlier sessions), and the physics as the closed loop runs
-# it. With REF=BINARY another program joins each round (another build's regiontrack, e.g.
+# physics alone is given against both: Bullet's own step of the same bodies (a minimal
+# program stepping them; the headline ratio), and the physics as the closed loop runs it. With REF=BINARY another program joins each round (another build's regiontrack, e.g.
 # main's: before/after on the same load).
 #   [REF=path/to/regiontrack] tools/bench_ratio.sh [BUILD_DIR] [ROUNDS]
 set -eu
@@ -52,7 +51,7 @@ printf 'bullet_only_benchmark (49 bodies, 20000 steps):             median %.3f 
 stock=$(median "$out/stock")
 printf 'bullet_only_benchmark --stock (Bullet'"'"'s own loops):          median %.3f s of %s: %s\n' \
   "$stock" "$rounds" "$(tr '\n' ' ' < "$out/stock")"
-# the headline ratio is to Bullet's own step (issue 9's yardstick, as in earlier sessions); the
+# the headline ratio is to Bullet's own step (a minimal program stepping the same bodies); the
 # second to the physics as the run steps it (the shortcuts)
 printf 'ratio: %.2f (to the physics with the shortcuts: %.2f)\n' "$(echo "$run / $stock" | bc -l)" \
   "$(echo "$run / $bullet" | bc -l)"
