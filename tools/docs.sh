@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the documentation site (mkdocs.yml, pages under docs/) into BUILD_DIR/docs-site with
 # `mkdocs build --strict`, then checks every internal link, anchor and image of the built site
-# (tools/docs_check_links.py: mkdocs itself does not check anchors) and that the command-line
+# (tools/docs_check_links.py: mkdocs itself does not check anchors), and those of README.md, and that the command-line
 # page still matches the binary's help (tools/docs_cli.py --check, when BUILD_DIR has the
 # binary). Writes nothing outside BUILD_DIR. Exit status non-zero on any warning, broken link or
 # anchor, or a stale generated page. Needs Debian's mkdocs and mkdocs-material.
@@ -19,7 +19,7 @@ command -v mkdocs >/dev/null 2>&1 || {
 mkdir -p "$build"
 cd "$root"
 mkdocs build --strict --clean --config-file mkdocs.yml --site-dir "$site"
-python3 tools/docs_check_links.py "$site"
+python3 tools/docs_check_links.py "$site" --markdown README.md --docs-dir docs
 if [ -x "$build/app/regiontrack" ]; then
   python3 tools/docs_cli.py --binary "$build/app/regiontrack" --check docs/reference/cli.md
 else

@@ -3,14 +3,18 @@
 
 mkdocs --strict refuses a link to a missing page; this also refuses a link to a missing
 anchor (page.html#no-such-heading, or #no-such-heading on the same page) and an image that
-is not in the site. Exit status 0 when every target exists, 1 otherwise (each broken link is
-printed as SOURCE_PAGE: TARGET: reason), 2 for a bad command line.
+is not in the site. With --markdown FILE (the repository's README.md, which is not a page of
+the site), the relative links of FILE are checked too: the file must exist, and an anchor into
+a page of the site (docs/PAGE.md#anchor) must exist in the built page. Exit status 0 when every
+target exists, 1 otherwise (each broken link is printed as SOURCE: TARGET: reason), 2 for a bad
+command line.
 
-    tools/docs_check_links.py build/docs-site
+    tools/docs_check_links.py build/docs-site --markdown README.md --docs-dir docs
 """
 import argparse
 import html.parser
 import os
+import re
 import sys
 import urllib.parse
 
@@ -39,11 +43,39 @@ def _is_external(url):
     return bool(parsed.scheme) or url.startswith("//")
 
 
+def check_markdown(markdown, docs_dir, site, pages):
+    """Broken relative links of a Markdown file outside the site: [(source, url, reason)]."""
+    broken = []
+    with open(markdown, encoding="utf-8") as f:
+        text = f.read()
+    text = re.sub(r"```.*?```", "", text, flags=re.S)  # no links inside code blocks
+    for url in re.findall(r"\]\(([^)\s]+)\)", text):
+        if _is_external(url) or url.startswith("mailto:"):
+            continue
+        target, _, fragment = url.partition("#")
+        path = os.path.normpath(os.path.join(os.path.dirname(markdown), target)) if target \
+            else markdown
+        if not os.path.exists(path):
+            broken.append((markdown, url, "no such file"))
+            continue
+        inside = os.path.relpath(path, docs_dir)
+        if fragment and path.endswith(".md") and not inside.startswith(".."):
+            name = "index.html" if inside == "README.md" else inside[:-3] + ".html"
+            page = pages.get(os.path.normpath(os.path.join(site, name)))
+            if page is None or fragment not in page.ids:
+                broken.append((markdown, url, "no such anchor"))
+    return broken
+
+
 def main():
     parser = argparse.ArgumentParser(
         description="Check the internal links, anchors and images of a built site "
         "(exit 1 on any broken one).")
     parser.add_argument("site", help="the built site's directory (mkdocs build -d DIR)")
+    parser.add_argument("--markdown", action="append", default=[],
+                        help="also check the relative links of this Markdown file (repeatable)")
+    parser.add_argument("--docs-dir", default="docs",
+                        help="the site's source directory, for --markdown's anchors (default: docs)")
     args = parser.parse_args()
     if not os.path.isdir(args.site):
         print(f"docs_check_links.py: {args.site}: not a directory", file=sys.stderr)
@@ -86,6 +118,10 @@ def main():
                     broken.append((path, url, "no such anchor"))
     for path, url, reason in broken:
         print(f"{os.path.relpath(path, args.site)}: {url}: {reason}", file=sys.stderr)
+    for markdown in args.markdown:
+        for source, url, reason in check_markdown(markdown, args.docs_dir, args.site, pages):
+            print(f"{source}: {url}: {reason}", file=sys.stderr)
+            broken.append((source, url, reason))
     checked = sum(len(p.links) for p in pages.values())
     print(f"docs_check_links.py: {len(pages)} pages, {checked} links and images, "
           f"{len(broken)} broken")
