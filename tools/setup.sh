@@ -14,6 +14,7 @@ packages=(
   libopenmpi-dev openmpi-bin ffmpeg python3 python3-matplotlib
   python3-numpy python3-dev pybind11-dev python3-pybind11 python3-pytest
   libssl-dev  # SHA-256 of run-directory manifests (app/common/output_writer.cpp)
+  mkdocs mkdocs-material  # the documentation site (tools/docs.sh)
 )
 
 missing=()

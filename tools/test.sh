@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # The one test command (CI runs it: .ci/run). Stages, each timed (the times are printed at the
-# end, also when a stage fails; README "Reliability -> What the test command runs" has the
-# budget and the cold times measured):
-#   release  set up (install, configure, build Release) and run the whole ctest suite
+# end, also when a stage fails; docs/development.md has the budget and the cold times measured):
+#   release  set up (install, configure, build Release), run the whole ctest suite, and build the
+#            documentation site (tools/docs.sh: strict, links and anchors checked)
 #   asan     build with ASan + UBSan (preset `asan`: -O1 -g1, build-asan-ci/) and run the whole
 #            ctest suite under it, leak checking on (off only in the mpirun'ed ranks: Open MPI's
 #            own allocations at exit, tests/study/batch_cli_test.cpp); any report fails it
 #   tsan     build with TSan (preset `tsan`: -O1 -g1, build-tsan/, no render, only the programs it
 #            runs) and run the threaded and batch tests under it
-#   fuzz     tools/fuzz.sh (the scene and study loaders' libFuzzer targets, bounded time)
+#   fuzz     tools/fuzz.sh (libFuzzer targets of the scene and study loaders and the OBJ parser,
+#            preset `fuzz`, bounded time)
 # Default: all four, in that order. Choose with REGIONTRACK_TEST_STAGES, e.g.
 #   REGIONTRACK_TEST_STAGES="release fuzz" tools/test.sh
 # Extra arguments go to the release stage's ctest (e.g. tools/test.sh -R Cli).
@@ -68,6 +69,7 @@ stage() {  # stage NAME COMMAND...: runs and times one stage; a failure stops th
 release() {
   tools/setup.sh --no-run
   ctest --test-dir build --no-tests=error --output-on-failure -j "$jobs" "$@"
+  tools/docs.sh build  # the documentation site: strict, every link and anchor, the CLI page
 }
 
 # sanitizer_logs DIR: a fresh, empty report directory
