@@ -80,7 +80,7 @@ class NeighborGrid {
     kept_valid_ = false;
   }
   double skin_fraction() const { return skin_fraction_; }
-  /// Measured (callgrind, README "Speed, session 5"): a larger skin builds less often but
+  /// Measured (callgrind): a larger skin builds less often but
   /// filters more candidates. On the 10,000-robot benchmark grid (spacing 0.45, R 0.5) a call
   /// cost 4.01 M instructions at 0.05, 3.11 M at 0.1, 2.72 M at 0.2 and 2.89 M at 0.3 (the
   /// diagonal neighbours at 0.636 become candidates), against 17.7 M without the skin; on

@@ -142,7 +142,7 @@ void Validate(const BulletWorldOptions& options, std::span<const PhysicsRobot> r
 // damped one, one with a CCD threshold) takes Bullet's own code, as does the whole loop when
 // speculative contact restitution is on. So every state is bit for bit Bullet's
 // (BulletWorldTest.ShortcutsAreBitIdenticalToBullet), at about half the instructions of a step
-// (README "Speed, session 7").
+// (docs/performance.md).
 //
 // The loops were read for Bullet 3.24; CMake defines REGIONTRACK_BULLET_FAST_PATH only when the
 // Bullet it finds is that version (physics/CMakeLists.txt). Against another version the shortcuts

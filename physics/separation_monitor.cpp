@@ -115,7 +115,7 @@ bool CollectPair(Object* a, Object* b, void* data) {
 // 23 ms, interval tree 1.9 s. Objects stay at identity rotation: FCL gives a rotated sphere a
 // loose bounding box.
 //
-// Small N (session 4, tests/physics/broadphase_benchmark.cpp, CPU time per Check at load 8 to
+// Small N (tests/physics/broadphase_benchmark.cpp, CPU time per Check at load 8 to
 // 11; "sparse" is paper2d's world monitor, "dense" has every grid neighbour a candidate):
 //   N = 49:    tree 2.8 / 8.8 us (sparse / dense), tree without rebalance 2.6 / 7.7, tree
 //              array 3.4 / 9.5, naive 9.5 / 12.4, SaP 2.7 / 4.3, SSaP 6.3 / 15.1;

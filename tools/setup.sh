@@ -37,7 +37,7 @@ launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DREGIONTRACK_WARNINGS_AS_ERRORS=ON "${launcher[@]}" >/dev/null
 cmake --build build -j "$jobs"
-app/python/install_pth.sh build  # `import regiontrack` for every python3 (README, "Python")
+app/python/install_pth.sh build  # `import regiontrack` for every python3 (docs/reference/python.md)
 
 if [ "${1:-}" != "--no-run" ]; then
   # The main job: the paper's 49-robot 2D scene with the proposed controller.

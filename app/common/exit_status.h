@@ -1,5 +1,5 @@
 #pragma once
-/// The one table of exit statuses of every `regiontrack` command (README, "Exit status").
+/// The one table of exit statuses of every `regiontrack` command (docs/reference/cli.md).
 namespace rt {
 
 inline constexpr int kExitOk = 0;     ///< done (a run's verdict, success or not, is in its summary)

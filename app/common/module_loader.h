@@ -3,7 +3,7 @@
 /// (`run --frames/--video`, app/output/frame_renderer.h) and the MPI cluster (`batch` under
 /// mpirun, app/study/cluster.h). Linking them would make every process pay their start-up:
 /// libOSMesa pulls in libLLVM (about 0.07 s before main() on this machine) and Open MPI its own
-/// libraries (README, "Structure and speed (issue 9)").
+/// libraries (docs/performance.md).
 ///
 /// A module is a CMake MODULE library exporting one extern "C" factory. It is looked for
 ///   1. only in $REGIONTRACK_MODULE_DIR, when that is set (tests, programs linking the

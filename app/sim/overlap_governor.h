@@ -27,8 +27,7 @@
 /// paused for 4,096 steps after 1 late step in 8 of a 256-step window. The worker is absent in
 /// bursts of a few milliseconds (another process takes its core), so such windows came 0 to 5
 /// times a 20 s paper2d run at load 1.3 and 5 times at load 5, each pausing for 4,096 steps
-/// although the waits themselves were 8 ms at most per run (README "Speed, session 5: the
-/// hand-off's load fallback").
+/// although the waits themselves were 8 ms at most per run.
 #include <algorithm>
 
 namespace rt {

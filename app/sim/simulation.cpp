@@ -128,12 +128,12 @@ Simulation::Simulation(Scene scene_in, const SimulationOptions& sim_options)
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const bool split_loops = threads > 1 && n >= sim_options.parallel_min_robots;
   monitor_order_ = sim_options.monitor_order;
-  // with obstacles too (since session 6: the one operator new that kept them on one thread was
-  // the mesh query's per-thread probe shape, made on the worker's first call)
+  // with obstacles too: the mesh query allocates nothing on a thread's first call, so the worker
+  // may take the obstacle monitor's part
   const bool overlap = threads > 1 && n >= sim_options.overlap_monitors_min_robots;
   // the overlap's worker spins across a whole step (about 50 us at 49 robots), so it is awake
   // when the next step posts its task; with the default 5 us spin it slept between every two
-  // steps (README "Speed, session 4: monitors")
+  // steps (docs/performance.md)
   if (split_loops)
     pool_ = std::make_unique<ThreadPool>(threads);
   else if (overlap)

@@ -136,11 +136,11 @@ struct SimulationOptions {
   int parallel_min_robots = 2000;  ///< below this a run stays on one thread (sync costs more)
   /// From this many robots (and threads > 1) the separation monitors run on a second thread
   /// from the start of the step until Bullet has stepped, even when the loops stay serial; a
-  /// study's runs use threads = 1 (measured: README "Performance").
+  /// study's runs use threads = 1 (measured: docs/performance.md).
   int overlap_monitors_min_robots = 1;
   /// Which of the two monitor parts (the world check, the T-space check) the second thread
   /// begins with; the calling thread, after Bullet, takes the other first. kLongerFirst: the
-  /// one that took longer the last time both ran (measured: README "Speed, session 9"). The
+  /// one that took longer the last time both ran (measured: docs/performance.md). The
   /// results never depend on it (tests; benchmarks compare the orders).
   enum class MonitorOrder { kLongerFirst, kWorldFirst, kTSpaceFirst };
   MonitorOrder monitor_order = MonitorOrder::kLongerFirst;

@@ -44,7 +44,7 @@ add_test(NAME BulletOnlyBenchmark.BadSceneIsRefusedWithStatus2
 test $rc -eq 2 && echo \"$out\" | grep -q 'cannot open the scene file'"
                  sh $<TARGET_FILE:bullet_only_benchmark>)
 
-# Issue 8, run-time half: the one output writer, and the reliability of `run` end to end.
+# The one output writer, and the reliability of `run` end to end.
 regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regiontrack_common)
 regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
 target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")

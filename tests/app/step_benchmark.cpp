@@ -45,8 +45,8 @@ void BM_WholeStep(benchmark::State& state) {
 }
 BENCHMARK(BM_WholeStep)->Arg(49)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
-// The same with the worker beginning with the world part whatever the parts take (the order
-// before session 9; the default begins with the longer part).
+// The same with the worker beginning with the world part whatever the parts take (the default
+// begins with the longer part).
 void BM_WholeStepWorldPartFirst(benchmark::State& state) {
   const Scene scene = GridScene(static_cast<int>(state.range(0)));
   SimulationOptions options;
