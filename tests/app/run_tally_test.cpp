@@ -59,6 +59,49 @@ TEST(RunTally, SteppedEqualsRunSceneWithObstacles) {
   EXPECT_EQ(Reproducible(stepped), Reproducible(ran));
 }
 
+// The actuator-limit and input-jump figures against values counted by hand: three robots of
+// max_force 2 N driven by a chosen input through 500 steps (dt 1 ms).
+//   robot 0: 3 N along x for steps [0, 120), 1 N for [120, 200), 3 N along y for [200, 260)
+//   robot 1: 2.5 N for [300, 450): the longest episode, 150 steps
+//   robot 2: 6 N at step 400 alone and 5 N at step 480 alone (a jump of exactly the threshold
+//            is not counted: "exceeds")
+std::vector<Vec3> HandInput(long k) {
+  std::vector<Vec3> tau(3, Vec3::Zero());
+  if (k < 120)
+    tau[0] = Vec3(3, 0, 0);
+  else if (k < 200)
+    tau[0] = Vec3(1, 0, 0);
+  else if (k < 260)
+    tau[0] = Vec3(0, 3, 0);
+  if (k >= 300 && k < 450) tau[1] = Vec3(2.5, 0, 0);
+  if (k == 400) tau[2] = Vec3(6, 0, 0);
+  if (k == 480) tau[2] = Vec3(0, 5, 0);
+  return tau;
+}
+
+TEST(RunTally, SaturationEpisodesAndInputJumpsHaveTheirCountedValues) {
+  const Scene scene = Load("smoke.yaml", {"duration=0.5", "robots.max_force=2.0",
+                                          "disturbance.bound=0", "monitor.check_every=1"});
+  Simulation sim(scene);
+  RunTally tally(scene);
+  while (sim.step_index() < scene.steps()) {
+    ASSERT_TRUE(sim.Step(HandInput(sim.step_index())));
+    tally.OnStep(sim);
+  }
+  const RunSummary s = tally.Finish(sim, 1.0, 0.0);
+  ASSERT_TRUE(s.completed);
+  ASSERT_EQ(s.steps, 500);
+  // saturated robot-steps: 120 + 60 (robot 0) + 150 (robot 1) + 1 + 1 (robot 2), of 3 x 500
+  EXPECT_DOUBLE_EQ(s.saturated_fraction, 332.0 / 1500.0);
+  EXPECT_DOUBLE_EQ(s.longest_saturation_s, 150 * 0.001);
+  // jumps: 2 (step 120), sqrt(10) (200), 3 (260), 2.5 (300, 450), 6 (400, 401), 5 (480, 481)
+  EXPECT_DOUBLE_EQ(s.peak_tau_jump, 6.0);
+  EXPECT_EQ(s.tau_jump_steps, 2);
+  // what the plant received is clipped to 2 N; the commanded peak is 6 N
+  EXPECT_LE(s.peak_tau_applied, 2.0 * (1 + 1e-15));
+  EXPECT_DOUBLE_EQ(s.peak_tau_norm, 6.0);
+}
+
 TEST(RunTally, CountsCollisionStepsOncePerCheckedStep) {
   // a weak, short-range collision potential: robots touch, the monitors check every 3rd step
   const Scene scene =
