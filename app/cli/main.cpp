@@ -24,6 +24,7 @@
 #include "app/common/exit_status.h"
 #include "app/common/module_loader.h"
 #include "app/common/output_writer.h"
+#include "app/common/signal_cleanup.h"
 #include "app/study/batch.h"
 #ifdef REGIONTRACK_HAVE_RENDER
 #include "app/output/frame_recorder.h"
@@ -328,8 +329,19 @@ void CheckVideoIsNotARunFile(const CommandLine& cl) {
                         cl.video_path);
 }
 
+/// Nothing of `run` (its files, frames, a video) goes into a study directory.
+void CheckNotIntoAStudy(const CommandLine& cl) {
+  rt::RefuseStudyDirectory(cl.out_dir, "--out");
+  if (!cl.frames_dir.empty()) rt::RefuseStudyDirectory(cl.frames_dir, "--frames");
+  if (!cl.video_path.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(cl.video_path).parent_path();
+    rt::RefuseStudyDirectory(dir.empty() ? std::filesystem::path(".") : dir, "--video");
+  }
+}
+
 /// `regiontrack run`: options, scene, observers (frames, run directory, progress), the run,
-/// the verdict. Exit 0 completed, 3 stopped.
+/// the verdict. Exit 0 completed, 3 stopped; 2 for --out (or --frames, --video's directory)
+/// in a study directory, nothing written.
 int RunCommand(CommandLine cl) {
   const std::vector<std::string> overrides = RunOverrides(cl);
   const FrameRequest request = CheckFrameOptions(cl);
@@ -338,6 +350,7 @@ int RunCommand(CommandLine cl) {
   if (cl.out_dir.empty())
     cl.out_dir = "runs/" + scene.name + "-" + rt::ControllerName(scene.controller.kind);
   CheckVideoIsNotARunFile(cl);
+  CheckNotIntoAStudy(cl);
   if (!cl.quiet) {
     PrintDescription(scene);
     std::cout.flush();
@@ -380,6 +393,9 @@ int RunCommand(CommandLine cl) {
   }
 #endif
   recorder.Finish(summary, commit_rendered);
+#ifdef REGIONTRACK_HAVE_RENDER
+  if (frames) frames->KeepFrames();  // else a failed run removes the frames it wrote
+#endif
   if (!cl.quiet) std::cout << rt::Verdict(summary, cl.out_dir);
   if (cl.profile) std::cout << rt::StageTable(summary);
   if (render_error) std::rethrow_exception(render_error);
@@ -401,7 +417,7 @@ int WithExitStatus(Command&& command) {
   } catch (const OptionError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
-  } catch (const rt::OutputLockedError& e) {
+  } catch (const rt::OutputDirectoryError& e) {  // locked, a study's, a lock that is a link
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const rt::ModuleError& e) {
@@ -425,6 +441,8 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitBadInput;
   }
+  // SIGINT, SIGTERM, SIGHUP remove this process's temporaries and exit 128 + the signal
+  rt::InstallSignalCleanup();
   if (*commands.check) return CheckCommand(cl.check_dir);
   if (*commands.batch) return BatchCommand(cl);
   if (*commands.validate) return WithExitStatus([&] { return ValidateCommand(cl); });

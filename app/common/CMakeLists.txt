@@ -3,6 +3,7 @@
 # self-describing directories; SHA-256 from OpenSSL).
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(regiontrack_common STATIC thread_pool.cpp task_queue.cpp progress_line.cpp output_writer.cpp
+                                      signal_cleanup.cpp
                                       module_loader.cpp)
 target_link_libraries(regiontrack_common PUBLIC regiontrack_core Threads::Threads
                                          PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})

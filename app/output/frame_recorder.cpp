@@ -11,6 +11,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include <unistd.h>
+
 #include "app/common/output_writer.h"
 #include "app/output/frame_renderer.h"
 #include "core/region_metrics.h"
@@ -125,12 +127,18 @@ FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
     frames_lock_ = std::make_unique<DirectoryLock>(options_.frames_dir);
   camera_ = FitCamera(scene.dim, RunBounds(scene), options_.width, options_.height);
   renderer_ = LoadFrameRenderer(options_.width, options_.height);
-  if (!options_.video_path.empty()) video_ = StartVideo(options_, video_file_);
+  if (!options_.video_path.empty()) {
+    video_ = StartVideo(options_, video_file_);
+    ffmpeg_on_signal_ = std::make_unique<SignalCleanupChild>(video_->pid());
+  }
   image_ = std::make_unique<Image>();
   trails_.resize(scene.n_robots());
 }
 
-FrameRecorder::~FrameRecorder() = default;
+FrameRecorder::~FrameRecorder() {
+  if (keep_frames_) return;
+  for (const std::filesystem::path& frame : written_frames_) ::unlink(frame.c_str());
+}
 
 void FrameRecorder::OnStep(const Simulation& sim) {
   const double t = sim.metrics().time;
@@ -177,9 +185,10 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
 
   renderer_->RenderInto(frame_, *image_);
   if (!options_.frames_dir.empty()) {
-    FileDigest written = WriteFileAtomically(
-        std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_),
-        EncodePng(*image_));
+    const std::filesystem::path path =
+        std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_);
+    FileDigest written = WriteFileAtomically(path, EncodePng(*image_));
+    written_frames_.push_back(path);
     if (options_.frames_dir_locked) run_directory_files_.push_back(std::move(written));
   }
   if (video_) video_->Write(*image_);
@@ -190,6 +199,7 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
 
 void FrameRecorder::Close() {
   if (!video_ || video_closed_) return;
+  ffmpeg_on_signal_.reset();  // before ffmpeg is waited for
   try {
     video_->Close();
   } catch (const std::runtime_error& e) {

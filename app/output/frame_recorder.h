@@ -7,6 +7,7 @@
 /// depend on dt. Only attached when the user asks for frames: a run that does not render pays
 /// nothing.
 #include <deque>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <span>
@@ -72,6 +73,10 @@ class FrameRecorder : public RunObserver {
   /// std::runtime_error naming it. A run commits it together with its own files, after they are
   /// all on disk (app/cli/main.cpp), so a run that fails to write leaves no video either.
   void Commit();
+  /// The run's outputs are committed: the frames stay. Without it, destroying the recorder
+  /// (a run that failed, an exception) removes every frame it wrote, so a failed run leaves no
+  /// partial frames behind, in the run directory or a separate frames directory.
+  void KeepFrames() { keep_frames_ = true; }
   /// The files this recorder committed into the run directory (the frames when frames_dir is
   /// --out, the video after Commit() when it lies in --out), for the run's manifest: a run
   /// directory that holds them is still one run's (`regiontrack check`).
@@ -91,6 +96,7 @@ class FrameRecorder : public RunObserver {
   std::unique_ptr<DirectoryLock> frames_lock_;
   std::unique_ptr<AtomicPath> video_file_;
   std::unique_ptr<VideoWriter> video_;
+  std::unique_ptr<SignalCleanupChild> ffmpeg_on_signal_;  // killed by SIGINT/TERM/HUP cleanup
   std::unique_ptr<Image> image_;
   std::vector<Vec3> previous_;      // positions at the previous step
   std::vector<Vec3> interpolated_;  // positions at the frame time
@@ -100,6 +106,8 @@ class FrameRecorder : public RunObserver {
   std::vector<FileDigest> run_directory_files_;
   std::optional<FileDigest> video_digest_;  // of the closed video (in --out), until committed
   bool video_closed_ = false;
+  std::vector<std::filesystem::path> written_frames_;  // removed unless KeepFrames()
+  bool keep_frames_ = false;
   std::vector<std::deque<Vec3>> trails_;
   std::vector<Vec3> centre_path_;
   FrameDescription frame_;

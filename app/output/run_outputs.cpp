@@ -79,6 +79,7 @@ std::string SummaryJson(const RunSummary& s, const std::string& run_id) {
 
 RunRecorder::RunRecorder(const fs::path& dir, const Scene& scene, bool write_robots)
     : dir_(dir), lock_(dir), run_id_(NewRunId()), scene_(scene), write_robots_(write_robots) {
+  RefuseStudyDirectory(dir_, "--out");  // again under the lock: a study cannot start meanwhile
   timeseries_ = Open(run_files::kTimeseries);
   timeseries_->Write(
       "t,max_tau,mean_tau,max_violation,max_row,n_inside,n_inside_strict,min_sep_T,"

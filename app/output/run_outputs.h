@@ -42,7 +42,8 @@ std::string SummaryJson(const RunSummary& summary, const std::string& run_id = "
 class RunRecorder : public RunObserver {
  public:
   /// Creates and locks the directory (OutputLockedError when another process writes it) and
-  /// opens the temporary files. Throws std::runtime_error. Keeps a reference to `scene`, which
+  /// opens the temporary files. Throws OutputDirectoryError when the directory holds a study
+  /// (nothing of the run written), std::runtime_error. Keeps a reference to `scene`, which
   /// must outlive the recorder (a temporary cannot bind).
   RunRecorder(const std::filesystem::path& dir, const Scene& scene, bool write_robots);
   RunRecorder(const std::filesystem::path& dir, Scene&& scene, bool write_robots) = delete;

@@ -3,6 +3,8 @@
 #include "app/common/output_writer.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -134,25 +136,113 @@ TEST_F(OutputWriterTest, ManifestCheckSaysOkPartialOrMixed) {
   EXPECT_EQ(id.size(), 32u);
   EXPECT_NE(id, rt::NewRunId());
   std::vector<rt::FileDigest> files;
-  files.push_back(rt::WriteFileAtomically(run / "a.csv", "1,2\n"));
+  files.push_back(rt::WriteFileAtomically(run / "timeseries.csv", "1,2\n"));
+  files.push_back(rt::WriteFileAtomically(run / "scene.resolved.yaml", "name: x\n"));
   files.push_back(rt::WriteFileAtomically(run / "summary.json", "{\"run_id\": \"" + id + "\"}\n"));
   rt::WriteManifest(run, id, files);
   rt::RunDirectoryCheck c = rt::CheckRunDirectory(run);
   EXPECT_EQ(c.state, rt::RunDirectoryState::kOk);
   EXPECT_EQ(c.run_id, id);
 
-  std::ofstream(run / "a.csv") << "1,3\n";  // same size, another run's content
+  std::ofstream(run / "timeseries.csv") << "1,3\n";  // same size, another run's content
   c = rt::CheckRunDirectory(run);
   EXPECT_EQ(c.state, rt::RunDirectoryState::kMixed);
   ASSERT_FALSE(c.problems.empty());
-  EXPECT_NE(c.problems.front().find("a.csv"), std::string::npos) << c.problems.front();
+  EXPECT_NE(c.problems.front().find("timeseries.csv"), std::string::npos) << c.problems.front();
 
-  fs::remove(run / "a.csv");
+  fs::remove(run / "timeseries.csv");
   EXPECT_EQ(rt::CheckRunDirectory(run).state, rt::RunDirectoryState::kPartial);
 
-  rt::WriteFileAtomically(run / "a.csv", "1,2\n");
+  rt::WriteFileAtomically(run / "timeseries.csv", "1,2\n");
   std::ofstream(run / "robots.csv") << "left by an earlier run\n";
   EXPECT_EQ(rt::CheckRunDirectory(run).state, rt::RunDirectoryState::kMixed);
+}
+
+TEST_F(OutputWriterTest, TemporaryNamesCarryTheWritersPid) {
+  EXPECT_EQ(rt::TemporaryOwner(".robots.csv.tmp-123-4"), 123);
+  EXPECT_EQ(rt::TemporaryOwner(".v.mp4.tmp-99-0.mp4"), 99);
+  for (const char* not_one : {"robots.csv", ".robots.csv", ".x.tmp-", ".x.tmp-12", ".x.tmp-12-",
+                              ".x.tmp-a-1", "x.tmp-1-2", ".x.tmp-1-2z", ".lock"})
+    EXPECT_FALSE(rt::TemporaryOwner(not_one)) << not_one;
+  rt::AtomicFile file(dir_ / "a.txt");
+  EXPECT_EQ(rt::TemporaryOwner(file.temp_path().filename().string()), ::getpid());
+  rt::AtomicPath video(dir_ / "v.mp4");
+  EXPECT_EQ(rt::TemporaryOwner(video.temp_path().filename().string()), ::getpid());
+}
+
+TEST_F(OutputWriterTest, StaleTemporariesOfDeadProcessesAreRemovedOthersKept) {
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  ::waitpid(dead, nullptr, 0);
+  const std::string gone = ".a.csv.tmp-" + std::to_string(dead) + "-0";
+  const std::string mine = ".a.csv.tmp-" + std::to_string(::getpid()) + "-0";
+  const std::string parent = ".b.csv.tmp-" + std::to_string(::getppid()) + "-1";
+  const std::string linked = ".c.csv.tmp-" + std::to_string(dead) + "-2";
+  for (const std::string& name : {gone, mine, parent, std::string("plain.csv")})
+    std::ofstream(dir_ / name) << "x";
+  fs::create_symlink(dir_ / "plain.csv", dir_ / linked);
+  EXPECT_EQ(rt::RemoveStaleTemporaries(dir_, ".b."), std::vector<std::string>{});
+  EXPECT_EQ(rt::RemoveStaleTemporaries(dir_), std::vector<std::string>{gone});
+  for (const std::string& name : {mine, parent, std::string("plain.csv"), linked})
+    EXPECT_TRUE(fs::exists(fs::symlink_status(dir_ / name))) << name;
+  // a directory lock sweeps its directory
+  std::ofstream(dir_ / gone) << "x";
+  { const rt::DirectoryLock lock(dir_); }
+  EXPECT_FALSE(fs::exists(dir_ / gone));
+}
+
+TEST_F(OutputWriterTest, ALockThatIsALinkADirectoryOrAFifoIsRefusedNeverFollowed) {
+  std::ofstream(dir_ / "target") << "keep";
+  fs::create_directories(dir_ / "link");
+  fs::create_symlink(dir_ / "target", dir_ / "link" / ".lock");
+  EXPECT_THROW(rt::DirectoryLock lock(dir_ / "link"), rt::OutputLockedError);
+  EXPECT_EQ(ReadFile(dir_ / "target"), "keep");
+  fs::create_symlink(dir_ / "absent", dir_ / "dangling");
+  fs::create_directories(dir_ / "d2");
+  fs::create_symlink(dir_ / "absent", dir_ / "d2" / ".lock");
+  EXPECT_THROW(rt::DirectoryLock lock(dir_ / "d2"), rt::OutputLockedError);
+  EXPECT_FALSE(fs::exists(dir_ / "absent")) << "a dangling link's target was created";
+  fs::create_directories(dir_ / "dir" / ".lock");
+  EXPECT_THROW(rt::DirectoryLock lock(dir_ / "dir"), rt::OutputLockedError);
+  fs::create_directories(dir_ / "fifo");
+  ASSERT_EQ(::mkfifo((dir_ / "fifo" / ".lock").c_str(), 0644), 0);
+  EXPECT_THROW(rt::DirectoryLock lock(dir_ / "fifo"), rt::OutputLockedError);
+}
+
+TEST_F(OutputWriterTest, AStudyDirectoryIsRecognisedAndItsJournalCheckedThroughTheHook) {
+  const fs::path study = dir_ / "study";
+  fs::create_directories(study);
+  EXPECT_NO_THROW(rt::RefuseStudyDirectory(study, "--out"));
+  std::vector<rt::FileDigest> files;
+  for (const char* name : {"runs.csv", "summary.json", "timing.csv", "journal.jsonl"})
+    files.push_back(rt::WriteFileAtomically(study / name, "{}\n"));
+  rt::WriteManifest(study, rt::NewRunId(), files);
+  EXPECT_THROW(rt::RefuseStudyDirectory(study, "--out"), rt::OutputDirectoryError);
+  EXPECT_EQ(rt::CheckRunDirectory(study).state, rt::RunDirectoryState::kOk);
+  fs::path seen;
+  const rt::RunDirectoryCheck c = rt::CheckRunDirectory(study, [&](const fs::path& journal) {
+    seen = journal;
+    return std::vector<std::string>{"record 3 is bad"};
+  });
+  EXPECT_EQ(seen, study / "journal.jsonl");
+  EXPECT_EQ(c.state, rt::RunDirectoryState::kMixed);
+  EXPECT_NO_THROW(rt::RefuseRunDirectory(study, "--out"));
+  fs::remove(study / "journal.jsonl");  // the manifest still names it
+  EXPECT_THROW(rt::RefuseStudyDirectory(study, "--out"), rt::OutputDirectoryError);
+  EXPECT_NO_THROW(rt::RefuseRunDirectory(study, "--out"));
+}
+
+TEST_F(OutputWriterTest, ARunDirectoryIsRecognised) {
+  const fs::path run = dir_ / "run";
+  EXPECT_NO_THROW(rt::RefuseRunDirectory(run, "--out"));  // not there yet
+  fs::create_directories(run);
+  EXPECT_NO_THROW(rt::RefuseRunDirectory(run, "--out"));
+  const rt::FileDigest d = rt::WriteFileAtomically(run / "timeseries.csv", "t\n");
+  EXPECT_THROW(rt::RefuseRunDirectory(run, "--out"), rt::OutputDirectoryError);
+  rt::WriteManifest(run, rt::NewRunId(), {d});
+  fs::remove(run / "timeseries.csv");  // the manifest still names it
+  EXPECT_THROW(rt::RefuseRunDirectory(run, "--out"), rt::OutputDirectoryError);
+  EXPECT_NO_THROW(rt::RefuseStudyDirectory(run, "--out"));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/mount.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,6 +31,14 @@ using rt::test::CliResult;
 using rt::test::ReadFile;
 
 CliResult RunCli(const std::string& args) { return rt::test::RunBinary(REGIONTRACK_BINARY, args); }
+
+/// The real ffmpeg on PATH, or "".
+std::string FindFfmpeg() {
+  const CliResult r = rt::test::RunBinary("command", "-v ffmpeg");
+  std::string path = r.output;
+  while (!path.empty() && (path.back() == '\n' || path.back() == ' ')) path.pop_back();
+  return r.status == 0 ? path : "";
+}
 
 std::string Scene(const char* name) {
   return std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/" + name;
@@ -48,6 +58,49 @@ class ReliabilityTest : public rt::test::TempDirTest {
     for (const auto& e : fs::recursive_directory_iterator(dir))
       if (e.path().filename().string().find(".tmp") != std::string::npos) return true;
     return false;
+  }
+  /// Starts `regiontrack ARGS...` in the background, its output to dir_/spawned.log.
+  pid_t Spawn(const std::vector<std::string>& args) {
+    std::vector<std::string> argv_text = {REGIONTRACK_BINARY};
+    argv_text.insert(argv_text.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string log = (dir_ / "spawned.log").string();
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    pid_t pid = -1;
+    if (posix_spawn(&pid, REGIONTRACK_BINARY, &actions, nullptr, argv.data(), environ) != 0)
+      pid = -1;
+    posix_spawn_file_actions_destroy(&actions);
+    return pid;
+  }
+  /// Waits (at most 60 s) until `ready()` or the process ends; true when ready and running.
+  static bool WaitUntil(pid_t pid, const std::function<bool()>& ready, int& status) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (ready()) return true;
+      if (::waitpid(pid, &status, WNOHANG) == pid) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return false;
+  }
+  /// A process id that no process has (a child that has exited and been reaped).
+  static pid_t DeadPid() {
+    const pid_t pid = ::fork();
+    if (pid == 0) ::_exit(0);
+    ::waitpid(pid, nullptr, 0);
+    return pid;
+  }
+  /// An executable `ffmpeg` in dir_/fake_bin running `script` (sh), for PATH=dir_/fake_bin.
+  std::string FakeFfmpeg(const std::string& script) {
+    const fs::path bin = dir_ / "fake_bin";
+    fs::create_directories(bin);
+    std::ofstream(bin / "ffmpeg") << "#!/bin/sh\n" << script << "\n";
+    fs::permissions(bin / "ffmpeg", fs::perms::owner_all);
+    return "PATH=" + bin.string() + ":$PATH";
   }
 };
 
@@ -355,6 +408,309 @@ TEST_F(ReliabilityTest, CollisionStepsCountOncePerCheckedStep) {
   EXPECT_GT(every_5th, 0);
   EXPECT_NEAR(static_cast<double>(every_5th), every_step / 5.0, 0.25 * every_step / 5.0 + 2);
   (void)steps1;
+}
+
+#ifdef REGIONTRACK_HAVE_RENDER
+// ffmpeg's exit status is not the video: one that exits 0 but writes nothing, one whose file is
+// cut off (a full disk: "Error writing trailer", exit 0), one that encodes fewer frames than it
+// was given, and one that fails. Each run exits 1 naming the video and the reason, the earlier
+// video keeps its name and content, and no temporary is left.
+TEST_F(ReliabilityTest, AVideoThatIsNotWholeFailsTheRunAndReplacesNothing) {
+  const fs::path video = dir_ / "v.mp4", out = dir_ / "run";
+  // the output is ffmpeg's last argument; its input is read to the end (no broken pipe)
+  const std::string last = "for a in \"$@\"; do out=$a; done; ";
+  const std::string ffmpeg = FindFfmpeg();
+  ASSERT_FALSE(ffmpeg.empty()) << "the real ffmpeg is needed to make a cut-off file";
+  struct Case {
+    const char* name;
+    std::string script;
+    const char* reason;
+  };
+  const std::vector<Case> cases = {
+      {"writes nothing", last + "cat > /dev/null; exit 0", "is empty"},
+      {"cut off",
+       last + "'" + ffmpeg +
+           "' \"$@\" || exit 9; size=$(stat -c %s \"$out\"); truncate -s $((size / 2)) \"$out\"",
+       "cut off"},
+      {"no moov",
+       last + "cat > /dev/null; printf '\\000\\000\\000\\020ftypisom\\000\\000\\002\\000'"
+              " > \"$out\"",
+       "no 'moov'"},
+      // every frame read, only the first encoded (4096 bytes: one 32x32 RGBA frame)
+      {"one frame",
+       last + "head -c 4096 > \"$out.raw\"; cat > /dev/null; '" + ffmpeg +
+           "' -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgba -s 32x32 -i "
+           "\"$out.raw\" -c:v libx264 -pix_fmt yuv420p -f mp4 \"$out\"; rm \"$out.raw\"",
+       "holds 1 frames, 20 were written"},
+      {"fails", last + "cat > /dev/null; exit 5", "exit status 5"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::ofstream(video) << "previous";
+    const CliResult r = rt::test::RunBinary(REGIONTRACK_BINARY,
+                                            "run " + Scene("smoke.yaml") +
+                                                " --quiet --fps 10 --size 32x32 --video " +
+                                                video.string() + " --out " + out.string(),
+                                            FakeFfmpeg(c.script));
+    EXPECT_EQ(r.status, 1) << r.output;
+    EXPECT_NE(r.output.find(video.string()), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.reason), std::string::npos) << r.output;
+    EXPECT_EQ(ReadFile(video), "previous") << "a failed video replaced the earlier one";
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().filename().string().find(".v.mp4.tmp"), std::string::npos) << e.path();
+  }
+}
+
+// The video onto a full disk: ffmpeg prints "Error writing trailer" and exits 0, its file has
+// no index. The run exits 1 saying so; the earlier video stays, no temporary is left.
+TEST_F(ReliabilityTest, AVideoOntoAFullDiskFailsAndKeepsTheEarlierVideo) {
+  const fs::path mnt = dir_ / "small";
+  fs::create_directories(mnt);
+  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=24k") != 0)
+    GTEST_SKIP() << "cannot mount a 24 KiB tmpfs here (needs root): " << std::strerror(errno);
+  const fs::path video = mnt / "v.mp4";
+  std::ofstream(video) << "previous";
+  const CliResult r = RunCli("run " + Scene("smoke.yaml") + " --quiet --fps 30 --size 256x256" +
+                             " --video " + video.string() + " --out " + (dir_ / "run").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("no 'moov'"), std::string::npos) << r.output;
+  EXPECT_EQ(ReadFile(video), "previous") << "a cut-off video replaced the earlier one";
+  EXPECT_FALSE(AnyTemporary(mnt));
+  ::umount(mnt.c_str());
+}
+
+// A run that fails after writing frames into a separate frames directory (its summary cannot
+// be renamed into place) removes them: no partial frames are left behind.
+TEST_F(ReliabilityTest, AFailedRunRemovesTheFramesItWrote) {
+  const fs::path out = dir_ / "run", frames = dir_ / "frames";
+  fs::create_directories(out / "summary.json");  // a directory: the rename fails
+  const CliResult r = RunCli("run " + Scene("smoke.yaml") + " --quiet --fps 10 --size 32x32" +
+                             " --frames " + frames.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("summary.json"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::is_directory(frames));
+  EXPECT_TRUE(Visible(frames).empty()) << Visible(frames).size() << " frames left";
+  EXPECT_FALSE(AnyTemporary(dir_));
+}
+#endif
+
+// `check` opens regular files inside the directory only and never blocks: a manifest that is a
+// directory or a FIFO, listed names outside the directory (`../x`, an absolute path, a
+// symbolic link), and a manifest that lists none of the run's files, are each "not ok" (exit 1),
+// without a crash, a hang or a size of a file outside.
+TEST_F(ReliabilityTest, CheckOpensOnlyRegularFilesInsideTheDirectory) {
+  const fs::path out = dir_ / "run";
+  ASSERT_EQ(RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + out.string()).status, 0);
+  const std::string manifest = ReadFile(out / "manifest.json");
+  auto check = [&] {
+    return rt::test::RunBinary(REGIONTRACK_BINARY, "check " + out.string(), "timeout 20");
+  };
+  auto expect_not_ok = [&](const char* what, const char* text) {
+    SCOPED_TRACE(what);
+    const CliResult c = check();
+    EXPECT_EQ(c.status, 1) << c.output;  // not 124 (a hang), not 134 (an abort)
+    EXPECT_EQ(c.output.find(": ok"), std::string::npos) << c.output;
+    EXPECT_NE(c.output.find(text), std::string::npos) << c.output;
+  };
+  fs::remove(out / "manifest.json");
+  fs::create_directory(out / "manifest.json");
+  expect_not_ok("a directory", "is a directory");
+  fs::remove(out / "manifest.json");
+  ASSERT_EQ(::mkfifo((out / "manifest.json").c_str(), 0644), 0);
+  expect_not_ok("a FIFO", "is a FIFO");
+  fs::remove(out / "manifest.json");
+  fs::create_symlink(dir_ / "elsewhere.json", out / "manifest.json");
+  std::ofstream(dir_ / "elsewhere.json") << manifest;
+  expect_not_ok("a symbolic link", "symbolic link");
+  fs::remove(out / "manifest.json");
+
+  // names outside the directory: never opened, so their size is never printed
+  std::ofstream(dir_ / "x") << "twelve bytes";
+  for (const std::string& name : {std::string("../x"), (dir_ / "x").string(),
+                                  std::string("/etc/passwd"), std::string("sub/../../x")}) {
+    std::string edited = manifest;
+    const size_t at = edited.find("\"timeseries.csv\"");
+    ASSERT_NE(at, std::string::npos);
+    edited.replace(at, 16, "\"" + name + "\"");
+    std::ofstream(out / "manifest.json", std::ios::trunc) << edited;
+    expect_not_ok(name.c_str(), "not a file name");
+    EXPECT_EQ(check().output.find("size 12"), std::string::npos);
+  }
+  // a listed file that is a symbolic link to a file outside
+  fs::rename(out / "timeseries.csv", dir_ / "timeseries.csv");
+  fs::create_symlink(dir_ / "timeseries.csv", out / "timeseries.csv");
+  std::ofstream(out / "manifest.json", std::ios::trunc) << manifest;
+  expect_not_ok("a listed symbolic link", "symbolic link");
+  fs::remove(out / "timeseries.csv");
+  fs::rename(dir_ / "timeseries.csv", out / "timeseries.csv");
+  EXPECT_EQ(check().status, 0) << check().output;
+
+  // no files listed, or one the run always writes left out
+  std::string empty = manifest;
+  empty.replace(empty.find("\"files\""), std::string::npos, "\"files\": []\n}\n");
+  std::ofstream(out / "manifest.json", std::ios::trunc) << empty;
+  expect_not_ok("files: []", "does not list summary.json");
+}
+
+// DIR/.lock a symbolic link: refused (exit 2, named), never followed, the target untouched
+TEST_F(ReliabilityTest, ALockThatIsASymbolicLinkIsRefusedAndItsTargetUntouched) {
+  const fs::path out = dir_ / "run", target = dir_ / "precious.txt";
+  fs::create_directories(out);
+  std::ofstream(target) << "do not touch";
+  fs::create_symlink(target, out / ".lock");
+  const CliResult r = RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + out.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("symbolic link"), std::string::npos) << r.output;
+  EXPECT_EQ(ReadFile(target), "do not touch");
+  EXPECT_TRUE(Visible(out).empty()) << "the refused run wrote into the directory";
+  // the same for a frames directory
+  const fs::path frames = dir_ / "frames";
+  fs::create_directories(frames);
+  fs::create_symlink(target, frames / ".lock");
+  const CliResult f = RunCli("run " + Scene("smoke.yaml") + " --quiet --fps 5 --size 32x32" +
+                             " --frames " + frames.string() + " --out " + (dir_ / "r2").string());
+#ifdef REGIONTRACK_HAVE_RENDER
+  EXPECT_EQ(f.status, 2) << f.output;
+#endif
+  EXPECT_EQ(ReadFile(target), "do not touch");
+}
+
+// SIGINT, SIGTERM and SIGHUP in the middle of a run (robots.csv and the video being written):
+// exit 128 + the signal, no temporary left, ffmpeg gone with it, the earlier video untouched.
+TEST_F(ReliabilityTest, ACatchableSignalRemovesTheTemporariesAndExits128PlusIt) {
+  const fs::path out = dir_ / "run";
+  std::vector<std::pair<int, bool>> cases = {{SIGTERM, false}, {SIGINT, false}, {SIGHUP, false}};
+#ifdef REGIONTRACK_HAVE_RENDER
+  cases.push_back({SIGTERM, true});
+#endif
+  for (const auto& [signal_number, video] : cases) {
+    SCOPED_TRACE(std::string(strsignal(signal_number)) + (video ? " with a video" : ""));
+    const fs::path mp4 = dir_ / "v.mp4";
+    std::ofstream(mp4) << "previous";
+    std::vector<std::string> args = {"run",   Scene("smoke.yaml"), "--quiet", "--duration", "300",
+                                     "--out", out.string()};
+    if (video)
+      for (const char* a : {"--fps", "5", "--size", "32x32", "--video"}) args.push_back(a);
+    if (video) args.push_back(mp4.string());
+    const pid_t pid = Spawn(args);
+    ASSERT_GT(pid, 0);
+    int status = 0;
+    // until robots.csv's temporary holds data (and ffmpeg has begun the video's)
+    const bool ready = WaitUntil(
+        pid,
+        [&] {
+          bool robots = false, mp4_temp = !video;
+          std::error_code ec;
+          for (const auto& e : fs::directory_iterator(out, ec)) {
+            const std::string name = e.path().filename().string();
+            if (name.rfind(".robots.csv.tmp-", 0) == 0 && fs::file_size(e.path(), ec) > 100000)
+              robots = true;
+          }
+          for (const auto& e : fs::directory_iterator(dir_, ec))
+            if (e.path().filename().string().rfind(".v.mp4.tmp-", 0) == 0 &&
+                fs::file_size(e.path(), ec) > 0)
+              mp4_temp = true;
+          return robots && mp4_temp;
+        },
+        status);
+    if (!ready) ::kill(pid, SIGKILL);
+    ASSERT_TRUE(ready) << "the run ended before the test saw its temporaries: "
+                       << ReadFile(dir_ / "spawned.log");
+    ::kill(pid, signal_number);
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+    EXPECT_EQ(WEXITSTATUS(status), 128 + signal_number);
+    EXPECT_FALSE(AnyTemporary(dir_)) << "a temporary was left behind";
+    EXPECT_EQ(ReadFile(mp4), "previous");
+    EXPECT_NE(RunCli("check " + out.string()).status, 0) << "the stopped run is not a whole one";
+  }
+}
+
+// The same for a study: SIGTERM while `batch` runs exits 143 and leaves no temporary
+TEST_F(ReliabilityTest, ACatchableSignalStopsABatchWith128PlusIt) {
+  const fs::path study = dir_ / "study", yaml = dir_ / "study.yaml";
+  std::ofstream(yaml) << "name: long\nbase: " << Scene("smoke.yaml")
+                      << "\nruns: 2000\nseed: 3\nset:\n  duration: 1.0\n";
+  const pid_t pid =
+      Spawn({"batch", yaml.string(), "--quiet", "--jobs", "1", "--out", study.string()});
+  ASSERT_GT(pid, 0);
+  int status = 0;
+  const bool ready = WaitUntil(
+      pid,
+      [&] {
+        std::error_code ec;
+        return fs::file_size(study / "journal.jsonl", ec) > 2000 && !ec;
+      },
+      status);
+  if (!ready) ::kill(pid, SIGKILL);
+  ASSERT_TRUE(ready) << ReadFile(dir_ / "spawned.log");
+  ::kill(pid, SIGTERM);
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  EXPECT_FALSE(AnyTemporary(dir_));
+}
+
+// What SIGKILL leaves, the next run into the directory removes (the temporaries of processes
+// that are gone; a live writer's are kept), and `check` reports any temporary it finds.
+TEST_F(ReliabilityTest, TheNextRunRemovesADeadProcesssTemporariesAndCheckReportsThem) {
+  const fs::path out = dir_ / "run";
+  ASSERT_EQ(RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + out.string()).status, 0);
+  const std::string dead = ".robots.csv.tmp-" + std::to_string(DeadPid()) + "-0";
+  const std::string alive = ".timeseries.csv.tmp-" + std::to_string(::getpid()) + "-7";
+  std::ofstream(out / dead) << "left by a killed run";
+  CliResult c = RunCli("check " + out.string());
+  EXPECT_EQ(c.status, 1) << c.output;
+  EXPECT_NE(c.output.find("partial"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find(dead), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("no longer running"), std::string::npos) << c.output;
+
+  std::ofstream(out / alive) << "being written";
+  ASSERT_EQ(RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + out.string()).status, 0);
+  EXPECT_FALSE(fs::exists(out / dead)) << "the dead process's temporary was not removed";
+  EXPECT_TRUE(fs::exists(out / alive)) << "a live process's temporary was removed";
+  fs::remove(out / alive);
+  EXPECT_EQ(RunCli("check " + out.string()).status, 0);
+#ifdef REGIONTRACK_HAVE_RENDER
+  // a video's: next to the video, removed by the next run writing that video
+  const std::string video_temp = ".v.mp4.tmp-" + std::to_string(DeadPid()) + "-3.mp4";
+  std::ofstream(dir_ / video_temp) << "half a video";
+  ASSERT_EQ(RunCli("run " + Scene("smoke.yaml") + " --quiet --fps 5 --size 32x32 --video " +
+                   (dir_ / "v.mp4").string() + " --out " + out.string())
+                .status,
+            0);
+  EXPECT_FALSE(fs::exists(dir_ / video_temp));
+#endif
+}
+
+// `run --out` into a study directory is refused (exit 2), and nothing of the study changes
+TEST_F(ReliabilityTest, ARunIntoAStudyDirectoryIsRefused) {
+  const fs::path study = dir_ / "study", yaml = dir_ / "study.yaml";
+  std::ofstream(yaml) << "name: small\nbase: " << Scene("smoke.yaml")
+                      << "\nruns: 2\nseed: 3\nset:\n  duration: 0.2\n";
+  const CliResult b =
+      RunCli("batch " + yaml.string() + " --quiet --jobs 1 --out " + study.string());
+  ASSERT_EQ(b.status, 0) << b.output;
+  ASSERT_EQ(RunCli("check " + study.string()).status, 0);
+  const std::string summary = ReadFile(study / "summary.json");
+  const std::string manifest = ReadFile(study / "manifest.json");
+  for (const std::string& extra : {std::string(""), " --frames " + study.string(),
+                                   " --fps 5 --size 32x32 --video " + (study / "v.mp4").string()}) {
+    SCOPED_TRACE(extra);
+    const fs::path out = extra.empty() ? study : dir_ / "run";
+    const CliResult r =
+        RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + out.string() + extra);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("holds a study"), std::string::npos) << r.output;
+    EXPECT_EQ(ReadFile(study / "summary.json"), summary);
+    EXPECT_EQ(ReadFile(study / "manifest.json"), manifest);
+    EXPECT_FALSE(AnyTemporary(study));
+    EXPECT_EQ(RunCli("check " + study.string()).status, 0);
+  }
+  // the journal gone, the manifest still says it is a study's
+  fs::remove(study / "journal.jsonl");
+  EXPECT_EQ(RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + study.string()).status, 2);
+  EXPECT_EQ(ReadFile(study / "summary.json"), summary);
 }
 
 }  // namespace
