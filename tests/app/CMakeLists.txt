@@ -39,6 +39,7 @@ test $rc -eq 2 && echo \"$out\" | grep -q 'cannot open the scene file'"
 
 # Issue 8, run-time half: the one output writer, and the reliability of `run` end to end.
 regiontrack_add_test(output_writer_test SOURCES output_writer_test.cpp LIBS regiontrack_common)
+regiontrack_add_test(signal_cleanup_test SOURCES signal_cleanup_test.cpp LIBS regiontrack_common)
 regiontrack_add_test(reliability_test SOURCES reliability_test.cpp LIBS regiontrack_common)
 target_compile_definitions(reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
 add_dependencies(reliability_test regiontrack)
