@@ -22,6 +22,15 @@ struct FileSlot {
 };
 
 FileSlot g_files[kFileSlots];
+
+constexpr int kFrameSlots = 4;
+/// A frames directory: kFree, kFilling, kCreated (registered), kClaimed; `count` frames.
+struct FramesSlot {
+  std::atomic<int> state{kFree};
+  std::atomic<long> count{0};
+  char dir[kPathBytes];
+};
+FramesSlot g_frames[kFrameSlots];
 std::atomic<pid_t> g_children[kChildSlots];
 std::atomic<bool> g_exiting{false};
 std::atomic<bool> g_installed{false};
@@ -36,6 +45,29 @@ static_assert(std::atomic<int>::is_always_lock_free && std::atomic<pid_t>::is_al
 void Sleep(long nanoseconds) {
   timespec t{0, nanoseconds};
   ::nanosleep(&t, nullptr);
+}
+
+/// Unlinks dir/frame_NNNNNN.png for every frame of the slot (async-signal-safe formatting).
+void RemoveFrames(FramesSlot& slot) {
+  char path[kPathBytes + 32];
+  size_t n = 0;
+  while (slot.dir[n] != '\0') {
+    path[n] = slot.dir[n];
+    ++n;
+  }
+  const char* prefix = "/frame_";
+  for (const char* p = prefix; *p; ++p) path[n++] = *p;
+  const long count = slot.count.load();
+  for (long k = 0; k < count; ++k) {
+    char digits[24];
+    int d = 0;
+    for (long v = k; v > 0 || d < 6; v /= 10) digits[d++] = static_cast<char>('0' + v % 10);
+    size_t at = n;
+    while (d > 0) path[at++] = digits[--d];
+    for (const char* p = ".png"; *p; ++p) path[at++] = *p;
+    path[at] = '\0';
+    ::unlink(path);
+  }
 }
 
 void Handle(int signal_number) {
@@ -56,6 +88,8 @@ void Handle(int signal_number) {
     const int state = slot.state.exchange(kClaimed);
     if (state == kCreating || state == kCreated) ::unlink(slot.path);
   }
+  for (FramesSlot& slot : g_frames)
+    if (slot.state.exchange(kClaimed) == kCreated) RemoveFrames(slot);
   ::_exit(128 + signal_number);
 }
 
@@ -103,6 +137,31 @@ void SignalCleanupFile::Release() noexcept {
   while ((state == kCreating || state == kCreated) &&
          !g_files[slot_].state.compare_exchange_weak(state, kFree)) {
   }
+  slot_ = -1;
+}
+
+SignalCleanupFrames::SignalCleanupFrames(const char* dir) noexcept {
+  if (std::strlen(dir) >= kPathBytes) return;
+  for (int k = 0; k < kFrameSlots; ++k) {
+    int expected = kFree;
+    if (!g_frames[k].state.compare_exchange_strong(expected, kFilling)) continue;
+    std::strcpy(g_frames[k].dir, dir);
+    g_frames[k].count.store(0);
+    g_frames[k].state.store(kCreated);
+    slot_ = k;
+    break;
+  }
+  if (g_exiting.load()) WaitForExit();
+}
+
+void SignalCleanupFrames::Written(long count) noexcept {
+  if (slot_ >= 0) g_frames[slot_].count.store(count);
+}
+
+void SignalCleanupFrames::Release() noexcept {
+  if (slot_ < 0) return;
+  int expected = kCreated;
+  g_frames[slot_].state.compare_exchange_strong(expected, kFree);
   slot_ = -1;
 }
 

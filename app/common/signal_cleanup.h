@@ -2,9 +2,10 @@
 /// What a catchable signal (SIGINT, SIGTERM, SIGHUP) cleans up before the process exits.
 ///
 /// The output writer (output_writer.h) registers each temporary here before it creates it and
-/// releases it once it is renamed or removed; the frame recorder registers ffmpeg. The handler
-/// kills and reaps the registered children (so that none creates a file afterwards), unlinks
-/// the registered temporaries and exits with 128 + the signal (130, 143, 129). It calls only
+/// releases it once it is renamed or removed; the frame recorder registers ffmpeg and the frames
+/// it wrote. The handler kills and reaps the registered children (so that none creates a file
+/// afterwards), unlinks the registered temporaries and frames and exits with 128 + the signal
+/// (130, 143, 129). It calls only
 /// async-signal-safe functions (kill, waitpid, unlink, nanosleep, _exit) on a fixed table of
 /// atomics and preallocated paths, so it works wherever the signal lands: in a step, in a
 /// worker thread of a study, while the final files are synced and renamed. What a signal
@@ -31,6 +32,24 @@ class SignalCleanupFile {
   /// The file now exists (the handler waits a little for a registered file being created).
   void Created() noexcept;
   /// No longer removed by the handler (renamed into place or removed). Idempotent.
+  void Release() noexcept;
+
+ private:
+  int slot_ = -1;
+};
+
+/// The frames `frame_000000.png` ... `frame_{count - 1}` a run wrote into a directory, removed
+/// by the handler while registered (a run stopped by a signal leaves no partial frames, like a
+/// run that fails). Release() once the run's outputs are committed.
+class SignalCleanupFrames {
+ public:
+  explicit SignalCleanupFrames(const char* dir) noexcept;
+  ~SignalCleanupFrames() { Release(); }
+  SignalCleanupFrames(const SignalCleanupFrames&) = delete;
+  SignalCleanupFrames& operator=(const SignalCleanupFrames&) = delete;
+  /// `count` frames have been written (before the next one is begun).
+  void Written(long count) noexcept;
+  /// Idempotent.
   void Release() noexcept;
 
  private:

@@ -125,6 +125,8 @@ FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
   // creates and locks the directory: a second run writing the same frames is refused
   if (!options_.frames_dir.empty() && !options_.frames_dir_locked)
     frames_lock_ = std::make_unique<DirectoryLock>(options_.frames_dir);
+  if (!options_.frames_dir.empty())
+    frames_on_signal_ = std::make_unique<SignalCleanupFrames>(options_.frames_dir.c_str());
   camera_ = FitCamera(scene.dim, RunBounds(scene), options_.width, options_.height);
   renderer_ = LoadFrameRenderer(options_.width, options_.height);
   if (!options_.video_path.empty()) {
@@ -133,6 +135,11 @@ FrameRecorder::FrameRecorder(const Scene& scene, const FrameOptions& options)
   }
   image_ = std::make_unique<Image>();
   trails_.resize(scene.n_robots());
+}
+
+void FrameRecorder::KeepFrames() {
+  keep_frames_ = true;
+  frames_on_signal_.reset();
 }
 
 FrameRecorder::~FrameRecorder() {
@@ -189,6 +196,7 @@ void FrameRecorder::Render(const Simulation& sim, double time, double weight) {
         std::filesystem::path(options_.frames_dir) / fmt::format("frame_{:06d}.png", frames_);
     FileDigest written = WriteFileAtomically(path, EncodePng(*image_));
     written_frames_.push_back(path);
+    frames_on_signal_->Written(static_cast<long>(written_frames_.size()));
     if (options_.frames_dir_locked) run_directory_files_.push_back(std::move(written));
   }
   if (video_) video_->Write(*image_);

@@ -74,9 +74,10 @@ class FrameRecorder : public RunObserver {
   /// all on disk (app/cli/main.cpp), so a run that fails to write leaves no video either.
   void Commit();
   /// The run's outputs are committed: the frames stay. Without it, destroying the recorder
-  /// (a run that failed, an exception) removes every frame it wrote, so a failed run leaves no
-  /// partial frames behind, in the run directory or a separate frames directory.
-  void KeepFrames() { keep_frames_ = true; }
+  /// (a run that failed, an exception) or a catchable signal (signal_cleanup.h) removes every
+  /// frame it wrote, so a failed or stopped run leaves no partial frames behind, in the run
+  /// directory or a separate frames directory.
+  void KeepFrames();
   /// The files this recorder committed into the run directory (the frames when frames_dir is
   /// --out, the video after Commit() when it lies in --out), for the run's manifest: a run
   /// directory that holds them is still one run's (`regiontrack check`).
@@ -106,7 +107,8 @@ class FrameRecorder : public RunObserver {
   std::vector<FileDigest> run_directory_files_;
   std::optional<FileDigest> video_digest_;  // of the closed video (in --out), until committed
   bool video_closed_ = false;
-  std::vector<std::filesystem::path> written_frames_;  // removed unless KeepFrames()
+  std::vector<std::filesystem::path> written_frames_;      // removed unless KeepFrames()
+  std::unique_ptr<SignalCleanupFrames> frames_on_signal_;  // and on SIGINT/TERM/HUP
   bool keep_frames_ = false;
   std::vector<std::deque<Vec3>> trails_;
   std::vector<Vec3> centre_path_;

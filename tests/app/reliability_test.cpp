@@ -575,8 +575,9 @@ TEST_F(ReliabilityTest, ALockThatIsASymbolicLinkIsRefusedAndItsTargetUntouched) 
   EXPECT_EQ(ReadFile(target), "do not touch");
 }
 
-// SIGINT, SIGTERM and SIGHUP in the middle of a run (robots.csv and the video being written):
-// exit 128 + the signal, no temporary left, ffmpeg gone with it, the earlier video untouched.
+// SIGINT, SIGTERM and SIGHUP in the middle of a run (robots.csv, the video and frames being
+// written): exit 128 + the signal, no temporary left, ffmpeg gone with it, the earlier video
+// untouched, no partial frames.
 TEST_F(ReliabilityTest, ACatchableSignalRemovesTheTemporariesAndExits128PlusIt) {
   const fs::path out = dir_ / "run";
   std::vector<std::pair<int, bool>> cases = {{SIGTERM, false}, {SIGINT, false}, {SIGHUP, false}};
@@ -592,6 +593,8 @@ TEST_F(ReliabilityTest, ACatchableSignalRemovesTheTemporariesAndExits128PlusIt) 
     if (video)
       for (const char* a : {"--fps", "5", "--size", "32x32", "--video"}) args.push_back(a);
     if (video) args.push_back(mp4.string());
+    const fs::path frames = dir_ / "frames";
+    if (video) args.insert(args.end(), {"--frames", frames.string()});
     const pid_t pid = Spawn(args);
     ASSERT_GT(pid, 0);
     int status = 0;
@@ -622,6 +625,10 @@ TEST_F(ReliabilityTest, ACatchableSignalRemovesTheTemporariesAndExits128PlusIt) 
     EXPECT_EQ(WEXITSTATUS(status), 128 + signal_number);
     EXPECT_FALSE(AnyTemporary(dir_)) << "a temporary was left behind";
     EXPECT_EQ(ReadFile(mp4), "previous");
+    if (video) {
+      ASSERT_TRUE(fs::is_directory(frames));
+      EXPECT_TRUE(Visible(frames).empty()) << Visible(frames).size() << " partial frames left";
+    }
     EXPECT_NE(RunCli("check " + out.string()).status, 0) << "the stopped run is not a whole one";
   }
 }

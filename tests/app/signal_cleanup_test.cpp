@@ -79,6 +79,26 @@ TEST_F(SignalCleanupTest, ASignalKillsRegisteredChildren) {
   EXPECT_FALSE(running) << "the registered child is still running";
 }
 
+TEST_F(SignalCleanupTest, ASignalRemovesTheRegisteredFrames) {
+  const fs::path frames = dir_ / "frames";
+  fs::create_directories(frames);
+  for (const char* name : {"frame_000000.png", "frame_000001.png", "frame_000002.png", "other"})
+    std::ofstream(frames / name) << "png";
+  const int status = InChild([&] {
+    rt::InstallSignalCleanup();
+    rt::SignalCleanupFrames written(frames.c_str());
+    written.Written(2);  // frame_000002.png is an earlier run's
+    ::raise(SIGINT);
+    ::_exit(99);
+  });
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_FALSE(fs::exists(frames / "frame_000000.png"));
+  EXPECT_FALSE(fs::exists(frames / "frame_000001.png"));
+  EXPECT_TRUE(fs::exists(frames / "frame_000002.png"));
+  EXPECT_TRUE(fs::exists(frames / "other"));
+}
+
 TEST_F(SignalCleanupTest, AnIgnoredSignalStaysIgnored) {
   const int status = InChild([&] {
     ::signal(SIGHUP, SIG_IGN);  // nohup
