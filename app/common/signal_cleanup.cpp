@@ -12,8 +12,8 @@ namespace rt {
 namespace {
 
 constexpr int kFileSlots = 256, kChildSlots = 16, kPathBytes = 4096;
-/// A file slot: kFree, or being registered (kCreating: the path is written, the file may not
-/// exist yet), kCreated, or taken by the handler (kClaimed, never freed again).
+/// A file slot: kFree, kFilling (its path being copied), kCreating (the path is written, the
+/// file may not exist yet), kCreated, or taken by the handler (kClaimed, never freed again).
 enum SlotState : int { kFree = 0, kCreating = 1, kCreated = 2, kClaimed = 3, kFilling = 4 };
 
 struct FileSlot {
