@@ -1,6 +1,7 @@
 #include "app/common/thread_pool.h"
 
 #include <algorithm>
+#include <string>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -46,19 +47,38 @@ uint32_t EventCounter::AwaitChange(uint32_t old, std::chrono::nanoseconds spin) 
 
 ThreadPool::ThreadPool(int threads, std::chrono::nanoseconds spin)
     : spin_(spin), workers_(threads > 1 ? threads - 1 : 0) {
-  for (int i = 0; i < static_cast<int>(workers_.size()); ++i)
-    workers_[i].thread = std::thread([this, i] { Loop(i); });
+  const int wanted = static_cast<int>(workers_.size());
+  for (int i = 0; i < wanted; ++i) {
+    try {
+      workers_[i].thread = std::thread([this, i] { Loop(i); });
+    } catch (const std::exception& e) {
+      // the workers already started are idle: stop and join them, then say what failed (a
+      // joinable std::thread left behind would call std::terminate)
+      StopWorkers();
+      throw ThreadStartError("cannot start thread " + std::to_string(i + 2) + " of " +
+                             std::to_string(wanted + 1) + " (" + e.what() +
+                             "): ask for fewer threads, or raise the process's thread or "
+                             "address-space limit");
+    }
+  }
 }
 
 ThreadPool::~ThreadPool() {
   for (Worker& w : workers_) {
+    if (!w.thread.joinable()) continue;
     // wait for the started task, if any (its exception is dropped)
     const uint32_t started = w.started.Load();
     for (uint32_t done = w.finished.Load(); done != started;) done = w.finished.AwaitChange(done);
   }
+  StopWorkers();
+}
+
+void ThreadPool::StopWorkers() noexcept {
   stop_.store(true, std::memory_order_relaxed);
-  for (Worker& w : workers_) w.started.Set(w.started.Load() + 1);  // the worker sees stop_
-  for (Worker& w : workers_) w.thread.join();
+  for (Worker& w : workers_)
+    if (w.thread.joinable()) w.started.Set(w.started.Load() + 1);  // the worker sees stop_
+  for (Worker& w : workers_)
+    if (w.thread.joinable()) w.thread.join();
 }
 
 void ThreadPool::Loop(int index) {

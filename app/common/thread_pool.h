@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <type_traits>
 #include <vector>
@@ -73,10 +74,18 @@ class EventCounter {
   std::condition_variable wake;
 };
 
+/// A thread pool that could not start all its threads (the process's thread or address-space
+/// limit): the threads it had started are stopped and joined before this is thrown.
+class ThreadStartError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class ThreadPool {
  public:
   /// `threads` >= 1 threads in all: the caller plus threads - 1 workers. `spin`: how long an
-  /// idle worker, and the caller waiting for a worker, spin before they sleep.
+  /// idle worker, and the caller waiting for a worker, spin before they sleep. Throws
+  /// ThreadStartError when a worker cannot be started.
   explicit ThreadPool(int threads, std::chrono::nanoseconds spin = EventCounter::kDefaultSpin);
   /// Waits for every started task (their exceptions are dropped), then joins the workers.
   ~ThreadPool();
@@ -116,6 +125,8 @@ class ThreadPool {
     EventCounter finished;     // jobs finished
   };
   void Loop(int index);
+  /// Stops and joins every started worker (each idle).
+  void StopWorkers() noexcept;
 
   std::chrono::nanoseconds spin_;
   std::vector<Worker> workers_;  // sized once (atomics do not move)

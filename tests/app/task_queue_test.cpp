@@ -3,7 +3,11 @@
 #include "app/common/task_queue.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -43,6 +47,34 @@ TEST(TaskQueue, AnExceptionFromATaskReachesTheOwner) {
   }
   EXPECT_TRUE(threw);
 }  // the destructor stops the other worker cleanly
+
+/// In a child process with room for a few more thread stacks only (64 MB of address space
+/// beyond what it maps): 0 when a queue of `threads` workers throws ThreadStartError, 1 when it
+/// starts, 2 for any other exception; SIGALRM when it hangs.
+[[noreturn]] void StartQueueUnderLimit(int threads) {
+  alarm(20);
+  long pages = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld", &pages) != 1) pages = 0;
+    std::fclose(f);
+  }
+  const rlim_t limit = static_cast<rlim_t>(pages * sysconf(_SC_PAGE_SIZE) + (64L << 20));
+  const rlimit r{limit, limit};
+  setrlimit(RLIMIT_AS, &r);
+  int status = 1;
+  try {
+    TaskQueue queue(threads, [](int64_t task) { return std::to_string(task); });
+  } catch (const ThreadStartError&) {
+    status = 0;
+  } catch (...) {
+    status = 2;
+  }
+  std::_Exit(status);
+}
+
+TEST(TaskQueueDeathTest, WorkersThatCannotStartAreAnErrorNotAHang) {
+  EXPECT_EXIT(StartQueueUnderLimit(1000), testing::ExitedWithCode(0), "");
+}
 
 }  // namespace
 }  // namespace rt

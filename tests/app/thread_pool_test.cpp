@@ -3,8 +3,13 @@
 #include "app/common/thread_pool.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <thread>
 
 #include <atomic>
@@ -13,6 +18,42 @@
 
 namespace rt {
 namespace {
+
+/// Limits this process's address space to what it maps now plus `extra` bytes, so that only a
+/// few more thread stacks fit (for a death test's child process).
+void LimitAddressSpace(long extra) {
+  long pages = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld", &pages) != 1) pages = 0;
+    std::fclose(f);
+  }
+  const rlim_t limit = static_cast<rlim_t>(pages * sysconf(_SC_PAGE_SIZE) + extra);
+  const rlimit r{limit, limit};
+  setrlimit(RLIMIT_AS, &r);
+}
+
+/// In a child process whose address space holds a few thread stacks only: 0 when a pool of
+/// `threads` throws ThreadStartError (and its started threads are joined), 1 when it starts,
+/// 2 for any other exception; SIGALRM when the constructor hangs.
+[[noreturn]] void StartPoolUnderLimit(int threads) {
+  alarm(20);
+  LimitAddressSpace(64L << 20);
+  int status = 1;
+  try {
+    ThreadPool pool(threads);
+  } catch (const ThreadStartError& e) {
+    status = std::string(e.what()).find("cannot start thread") != std::string::npos ? 0 : 3;
+  } catch (...) {
+    status = 2;
+  }
+  std::_Exit(status);
+}
+
+TEST(ThreadPoolDeathTest, AThreadThatCannotStartIsAnErrorNotAHang) {
+  // a thousand 8 MB stacks do not fit in 64 MB: the constructor must stop the threads it had
+  // started and throw (it deadlocked or called std::terminate)
+  EXPECT_EXIT(StartPoolUnderLimit(1000), testing::ExitedWithCode(0), "");
+}
 
 TEST(ThreadPool, ForCoversEveryIndexOnceForEveryThreadCount) {
   for (int threads : {1, 2, 3, 5}) {
