@@ -19,6 +19,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "core/environment.h"
 #include "core/neighbors.h"
 #include "core/obstacle_field.h"
 #include "core/random.h"
@@ -1544,11 +1545,8 @@ std::string ReadInputFile(const std::string& path, const std::string& what, std:
 }
 
 double MemoryBudgetBytes() {
-  if (const char* limit = std::getenv("REGIONTRACK_MEMORY_LIMIT")) {
-    char* end = nullptr;
-    const double bytes = std::strtod(limit, &end);
-    if (end != limit && *end == '\0' && bytes > 0.0) return bytes;
-  }
+  if (const std::optional<double> bytes = EnvPositiveNumber("REGIONTRACK_MEMORY_LIMIT", "bytes"))
+    return *bytes;
   const long pages = sysconf(_SC_PHYS_PAGES);
   const long page_size = sysconf(_SC_PAGE_SIZE);
   if (pages <= 0 || page_size <= 0) return 1.0e18;  // unknown: no limit

@@ -46,7 +46,9 @@ std::string ReadInputFile(const std::string& path, const std::string& what, std:
 
 /// Memory a scene or study may be estimated to need (bytes): the machine's physical memory, or
 /// the environment variable REGIONTRACK_MEMORY_LIMIT (bytes) when set (tests, fuzzing, a
-/// shared machine). Physical, not available, memory: the same input is accepted on every load.
+/// shared machine); any other value than a finite number > 0 throws EnvironmentError
+/// (core/environment.h). Physical, not available, memory: the same input is accepted on every
+/// load.
 double MemoryBudgetBytes();
 
 /// The scene key path a core ValidationError is about, from its structured fields only (the

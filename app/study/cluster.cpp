@@ -2,10 +2,12 @@
 // regiontrack_mpi.so (app/study/cluster_mpi.cpp), loaded only under mpirun/srun.
 #include "app/study/cluster.h"
 
+#include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
 
 #include "app/common/module_loader.h"
+#include "core/environment.h"
 
 namespace rt {
 namespace {
@@ -15,9 +17,10 @@ const char* Env(const char* name) {
   return value && *value ? value : nullptr;
 }
 
+/// A rank the launcher set (an integer >= 0; anything else throws EnvironmentError).
 int EnvInt(const char* name, int fallback) {
-  const char* value = Env(name);
-  return value ? std::atoi(value) : fallback;
+  if (!Env(name)) return fallback;
+  return static_cast<int>(*EnvCount(name, INT32_MAX));
 }
 
 }  // namespace
