@@ -23,6 +23,7 @@
 #include "app/cli/embedded_scenes.h"
 #include "app/common/exit_status.h"
 #include "app/common/module_loader.h"
+#include "app/common/option_bounds.h"
 #include "app/common/output_writer.h"
 #include "app/study/batch.h"
 #ifdef REGIONTRACK_HAVE_RENDER
@@ -32,6 +33,7 @@
 #include "app/output/run_outputs.h"
 #include "app/sim/scene_checks.h"
 #include "app/sim/simulation.h"
+#include "core/environment.h"
 #include "scenes/scene_loader.h"
 
 namespace {
@@ -49,11 +51,11 @@ class OptionError : public std::runtime_error {
 };
 
 // Bounds of the command-line values (README, "Reliability").
-constexpr int kMinFrameSide = 16, kMaxFrameSide = 8192;  // pixels per side
-constexpr double kMaxFps = 1000.0;                       // frames per simulated second
-constexpr double kMaxFrames = 1e6;                       // frames in one run
-constexpr int64_t kMaxRuns = 1000000000;                 // runs of a study (--runs)
-constexpr int kJobsPerCore = 4;                          // --jobs at most 4 x the cores
+using rt::kMaxFrameSide;  // pixels per side (app/common/option_bounds.h)
+using rt::kMinFrameSide;
+constexpr double kMaxFps = 1000.0;        // frames per simulated second
+constexpr double kMaxFrames = 1e6;        // frames in one run
+constexpr int64_t kMaxRuns = 1000000000;  // runs of a study (--runs)
 
 /// A whole-string decimal number (strtod: also "nan", "inf", which the callers refuse).
 std::optional<double> ParseDouble(const std::string& text) {
@@ -120,8 +122,6 @@ void CheckVideoTarget(const std::string& path) {
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     throw OptionError("--video", "the directory " + dir.string() + " must be writable", path);
 }
-
-int Cores() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
 /// `regiontrack check RUN_DIR`: 0 ok, 1 partial or mixed, 2 not a directory.
 int CheckCommand(const std::string& dir) {
@@ -215,9 +215,9 @@ int BatchCommand(CommandLine& cl) {
   try {
     if (!cl.batch_runs.empty()) cl.batch.runs = IntegerIn("--runs", cl.batch_runs, 1, kMaxRuns);
     if (!cl.batch_jobs.empty())
-      cl.batch.jobs = static_cast<int>(
-          IntegerIn("--jobs", cl.batch_jobs, 1, int64_t{kJobsPerCore} * Cores(),
-                    fmt::format(" ({} x the {} cores of this machine)", kJobsPerCore, Cores())));
+      cl.batch.jobs = static_cast<int>(IntegerIn(
+          "--jobs", cl.batch_jobs, 1, rt::MaxThreads(),
+          fmt::format(" ({} x the {} cores of this machine)", rt::kThreadsPerCore, rt::Cores())));
   } catch (const OptionError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
@@ -407,6 +407,9 @@ int WithExitStatus(Command&& command) {
   } catch (const rt::ModuleError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const rt::EnvironmentError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitError;
@@ -426,7 +429,7 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitBadInput;
   }
   if (*commands.check) return CheckCommand(cl.check_dir);
-  if (*commands.batch) return BatchCommand(cl);
+  if (*commands.batch) return WithExitStatus([&] { return BatchCommand(cl); });
   if (*commands.validate) return WithExitStatus([&] { return ValidateCommand(cl); });
   return WithExitStatus([&] { return RunCommand(cl); });
 }

@@ -1,9 +1,11 @@
 #include "app/python/frame_snapshot.h"
 
-
 #include <memory>
 #include <mutex>
 #include <stdexcept>
+#include <string>
+
+#include "app/common/option_bounds.h"
 
 #include "app/output/frame_recorder.h"
 #include "render/frame.h"
@@ -11,8 +13,17 @@
 
 namespace rt {
 
+void CheckFrameSize(int64_t width, int64_t height) {
+  if (width < kMinFrameSide || width > kMaxFrameSide || height < kMinFrameSide ||
+      height > kMaxFrameSide)
+    throw std::invalid_argument("size must be (width, height), each an integer in [" +
+                                std::to_string(kMinFrameSide) + ", " +
+                                std::to_string(kMaxFrameSide) + "] pixels, not (" +
+                                std::to_string(width) + ", " + std::to_string(height) + ")");
+}
+
 Image RenderSnapshot(const Simulation& sim, int width, int height) {
-  if (width < 16 || height < 16) throw std::invalid_argument("size must be at least 16x16");
+  CheckFrameSize(width, height);  // before the renderer allocates width x height x 4 bytes
   const Scene& s = sim.scene();
   const int n = s.n_robots();
   const double time = sim.time();

@@ -5,8 +5,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -16,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "app/common/option_bounds.h"
 #include "app/output/run_outputs.h"
 #include "app/sim/run_tally.h"
 #include "app/sim/scene_checks.h"
@@ -75,19 +78,48 @@ bool ExternalStep(Sim& sim, const std::vector<Vec3>& tau) {
 
 constexpr bool kHasExternalControl = HasExternalControl<Simulation>;
 
+/// A thread count given from Python (`threads`, `jobs`): 0 (every core) up to MaxThreads(), the
+/// command line's bound of --jobs.
+int CheckedThreads(const char* name, int64_t value) {
+  if (value < 0 || value > MaxThreads())
+    throw py::value_error(std::string(name) + " must be an integer in [0, " +
+                          std::to_string(MaxThreads()) + "] (0: every core; at most " +
+                          std::to_string(kThreadsPerCore) + " x the " + std::to_string(Cores()) +
+                          " cores of this machine), not " + std::to_string(value));
+  return static_cast<int>(value);
+}
+
+/// Marks a Simulation busy for one call: a second call from another thread while one runs
+/// (run() and render_frame() release the GIL) raises instead of racing with it.
+class BusyGuard {
+ public:
+  explicit BusyGuard(std::atomic<bool>& busy) : busy_(busy) {
+    if (busy_.exchange(true, std::memory_order_acquire))
+      throw std::runtime_error(
+          "Simulation is already running in another thread: one Simulation takes one call at a "
+          "time");
+  }
+  ~BusyGuard() { busy_.store(false, std::memory_order_release); }
+  BusyGuard(const BusyGuard&) = delete;
+  BusyGuard& operator=(const BusyGuard&) = delete;
+
+ private:
+  std::atomic<bool>& busy_;
+};
+
 /// A Simulation driven from Python step by step, keeping the figures RunScene keeps (the same
 /// RunTally, app/sim/run_tally.h) and optionally writing a run directory as `regiontrack run` does.
 class PySimulation {
  public:
   PySimulation(ScenePtr scene, bool external_control, const std::optional<std::string>& out,
-               bool robots_csv, int threads)
+               bool robots_csv, int64_t threads)
       : scene_(std::move(scene)), external_(external_control), tally_(*scene_) {
     if (external_ && !kHasExternalControl)
       throw std::logic_error(
           "external_control=True needs Simulation::ComputeControl and Simulation::Step(tau), "
           "which this regiontrack build does not have");
     SimulationOptions options;
-    options.threads = threads;
+    options.threads = CheckedThreads("threads", threads);
     sim_ = std::make_unique<Simulation>(*scene_, options);
     if (out) {
       recorder_ = std::make_unique<RunRecorder>(*out, *scene_, robots_csv);
@@ -96,29 +128,23 @@ class PySimulation {
     }
   }
 
+  /// Held by every call from Python for its duration (BusyGuard).
+  [[nodiscard]] BusyGuard Use() const { return BusyGuard(busy_); }
+
   /// One step with the built-in law (tau empty) or with the given input. False once the run
-  /// has ended (its duration reached) or stopped.
+  /// has ended (its duration reached) or stopped. The first error (a full disk under the run
+  /// directory, a failed step) ends the run: this and every later call rethrow it and advance
+  /// nothing.
   bool Step(const std::optional<std::vector<Vec3>>& tau) {
+    if (failure_) std::rethrow_exception(failure_);
     if (finished_) return false;
-    const auto start = std::chrono::steady_clock::now();
-    bool ok = false;
-    if (tau)
-      ok = ExternalStep(*sim_, *tau);
-    else
-      ok = sim_->Step();
-    if (sim_->step_metrics_fresh()) last_tau_ = sim_->applied_input();
-    wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    tally_.OnStep(*sim_);
-    if (sim_->step_metrics_fresh()) {
-      if (recorder_) {
-        const auto recording = std::chrono::steady_clock::now();
-        recorder_->OnStep(*sim_);
-        recording_ +=
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - recording).count();
-      }
+    try {
+      return Advance(tau);
+    } catch (...) {
+      failure_ = std::current_exception();
+      recorder_.reset();  // its temporaries go; no file of this run is left under a final name
+      throw;
     }
-    if (!ok || sim_->step_index() >= scene_->steps()) Finish();
-    return !finished_;
   }
 
   /// Runs to the end (built-in law), without the GIL.
@@ -129,6 +155,7 @@ class PySimulation {
   }
 
   std::vector<Vec3> Control() {
+    if (failure_) std::rethrow_exception(failure_);
     if (finished_) throw std::logic_error("the run has ended: there is no next step to control");
     return BuiltInControl(*sim_);
   }
@@ -165,7 +192,7 @@ class PySimulation {
   }
 
   RunSummary CurrentSummary() const {
-    if (finished_) return final_summary_;
+    if (finished_ && !failure_) return final_summary_;
     return tally_.Partial(*sim_, wall_, recording_);
   }
 
@@ -192,11 +219,35 @@ class PySimulation {
   const ScenePtr& scene_ptr() const { return scene_; }
   const Simulation& sim() const { return *sim_; }
   bool external() const { return external_; }
-  bool finished() const { return finished_; }
+  /// The run has ended: its duration reached, stopped, or failed (failure()).
+  bool finished() const { return finished_ || failure_; }
   /// The input applied over the last step (zeros before the first).
   const std::vector<Vec3>& last_tau() const { return last_tau_; }
 
  private:
+  /// The step itself: the simulation, the tally, the run directory, the end of the run.
+  bool Advance(const std::optional<std::vector<Vec3>>& tau) {
+    const auto start = std::chrono::steady_clock::now();
+    bool ok = false;
+    if (tau)
+      ok = ExternalStep(*sim_, *tau);
+    else
+      ok = sim_->Step();
+    if (sim_->step_metrics_fresh()) last_tau_ = sim_->applied_input();
+    wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    tally_.OnStep(*sim_);
+    if (sim_->step_metrics_fresh()) {
+      if (recorder_) {
+        const auto recording = std::chrono::steady_clock::now();
+        recorder_->OnStep(*sim_);
+        recording_ +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - recording).count();
+      }
+    }
+    if (!ok || sim_->step_index() >= scene_->steps()) Finish();
+    return !finished_;
+  }
+
   void Finish() {
     finished_ = true;
     if (recorder_) recorder_->OnEnd(*sim_);  // as RunScene: observers hear of the end first
@@ -214,6 +265,8 @@ class PySimulation {
   std::string out_dir_;
   double wall_ = 0.0, recording_ = 0.0;
   bool finished_ = false;
+  std::exception_ptr failure_;  // the error that ended the run, rethrown by every later step
+  mutable std::atomic<bool> busy_{false};  // a call from Python is under way (BusyGuard)
   RunSummary final_summary_;
   std::vector<Vec3> last_tau_ = std::vector<Vec3>(scene_->n_robots(), Vec3::Zero());
 };
@@ -232,12 +285,12 @@ std::string RunSceneJson(const ScenePtr& scene, const std::optional<std::string>
 }
 
 /// `regiontrack batch` into `out`: what it prints on stderr, and its exit status.
-std::pair<int, std::string> RunStudy(const std::string& path, std::optional<int64_t> runs, int jobs,
-                                     const std::string& out, bool resume) {
+std::pair<int, std::string> RunStudy(const std::string& path, std::optional<int64_t> runs,
+                                     int64_t jobs, const std::string& out, bool resume) {
   BatchOptions options;
   options.study_path = path;
   options.runs = runs;
-  options.jobs = jobs;
+  options.jobs = CheckedThreads("jobs", jobs);
   options.out_dir = out;
   options.resume = resume;
   options.quiet = true;
@@ -278,6 +331,8 @@ PYBIND11_MODULE(_regiontrack, m) {
   m.attr("version") = REGIONTRACK_VERSION;
   m.attr("source_dir") = REGIONTRACK_SOURCE_DIR;
   m.attr("has_external_control") = kHasExternalControl;
+  m.attr("max_threads") = MaxThreads();
+  m.attr("frame_side_range") = py::make_tuple(kMinFrameSide, kMaxFrameSide);
 #ifdef REGIONTRACK_HAVE_RENDER
   m.attr("has_render") = true;
 #else
@@ -337,7 +392,7 @@ PYBIND11_MODULE(_regiontrack, m) {
 
   py::class_<PySimulation>(m, "Simulation")
       .def(py::init([](std::shared_ptr<Scene> scene, bool external_control,
-                       std::optional<std::string> out, bool robots_csv, int threads) {
+                       std::optional<std::string> out, bool robots_csv, int64_t threads) {
              return std::make_unique<PySimulation>(scene, external_control, out, robots_csv,
                                                    threads);
            }),
@@ -346,6 +401,7 @@ PYBIND11_MODULE(_regiontrack, m) {
       .def(
           "step",
           [](PySimulation& self, std::optional<py::array_t<double, py::array::forcecast>> tau) {
+            const BusyGuard busy = self.Use();
             if (tau && !self.external())
               throw py::value_error(
                   "step(tau) needs Simulation(scene, external_control=True); this simulation "
@@ -359,30 +415,61 @@ PYBIND11_MODULE(_regiontrack, m) {
             return self.Step(std::move(input));
           },
           py::arg("tau") = py::none())
-      .def("run", &PySimulation::RunToEnd)
+      .def("run",
+           [](PySimulation& self) {
+             const BusyGuard busy = self.Use();
+             self.RunToEnd();
+           })
       .def("control",
-           [](PySimulation& self) { return RobotArray(self.Control(), self.scene().dim); })
-      .def("summary_json", &PySimulation::SummaryJsonText)
+           [](PySimulation& self) {
+             const BusyGuard busy = self.Use();
+             return RobotArray(self.Control(), self.scene().dim);
+           })
+      .def("summary_json",
+           [](const PySimulation& self) {
+             const BusyGuard busy = self.Use();
+             return self.SummaryJsonText();
+           })
       .def_property_readonly("scene", &PySimulation::scene_ptr)
       .def_property_readonly("external_control", &PySimulation::external)
-      .def_property_readonly("finished", &PySimulation::finished)
-      .def_property_readonly("time", [](const PySimulation& self) { return self.sim().time(); })
+      .def_property_readonly("finished",
+                             [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
+                               return self.finished();
+                             })
+      .def_property_readonly("time",
+                             [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
+                               return self.sim().time();
+                             })
       .def_property_readonly("step_index",
-                             [](const PySimulation& self) { return self.sim().step_index(); })
+                             [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
+                               return self.sim().step_index();
+                             })
       .def_property_readonly("positions",
                              [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
                                return RobotArray(self.sim().current_positions(), self.scene().dim);
                              })
       .def_property_readonly("velocities",
                              [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
                                return RobotArray(self.sim().current_velocities(), self.scene().dim);
                              })
-      .def_property_readonly(
-          "tau",
-          [](const PySimulation& self) { return RobotArray(self.last_tau(), self.scene().dim); })
-      .def_property_readonly("metrics", &PySimulation::Metrics)
+      .def_property_readonly("tau",
+                             [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
+                               return RobotArray(self.last_tau(), self.scene().dim);
+                             })
+      .def_property_readonly("metrics",
+                             [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
+                               return self.Metrics();
+                             })
       .def("terms",
            [](const PySimulation& self) {
+             const BusyGuard busy = self.Use();
              // the built-in law's terms where it was last evaluated (sim.control(): the current
              // state; after step(): the step's start)
              const ControllerData& c = self.sim().controller();
@@ -407,15 +494,20 @@ PYBIND11_MODULE(_regiontrack, m) {
              return d;
            })
       .def_property_readonly("stop_reason",
-                             [](const PySimulation& self) { return self.sim().stop_reason(); })
+                             [](const PySimulation& self) {
+                               const BusyGuard busy = self.Use();
+                               return self.sim().stop_reason();
+                             })
 #ifdef REGIONTRACK_HAVE_RENDER
       .def(
           "render_frame",
-          [](const PySimulation& self, int width, int height) {
+          [](const PySimulation& self, int64_t width, int64_t height) {
+            CheckFrameSize(width, height);  // before anything is allocated
+            const BusyGuard busy = self.Use();
             Image image;
             {
               py::gil_scoped_release release;
-              image = RenderSnapshot(self.sim(), width, height);
+              image = RenderSnapshot(self.sim(), static_cast<int>(width), static_cast<int>(height));
             }
             py::array_t<uint8_t> out({image.height, image.width, 3});
             auto view = out.mutable_unchecked<3>();

@@ -31,6 +31,9 @@ __all__ = [
 ]
 
 __version__ = _rt.version
+#: the most threads one process may ask for (Simulation's threads, run_study's jobs): the
+#: command line's bound of ``batch --jobs``, 4 x the cores
+max_threads = _rt.max_threads
 Scene = _rt.Scene
 SceneError = _rt.SceneError
 has_external_control = _rt.has_external_control
@@ -51,15 +54,22 @@ class StudyInputError(StudyError, ValueError):
 
 
 def shipped_scenes_dir():
-    """The directory of the shipped scenes (source tree or installed share/regiontrack/scenes)."""
+    """The directory of the shipped scenes (source tree or installed share/regiontrack/scenes),
+    or REGIONTRACK_SCENES when set (ValueError when it does not name them)."""
+    named = _os.environ.get("REGIONTRACK_SCENES")
+    if named is not None:  # when set, it must be right (never passed over in silence)
+        if _os.path.isfile(_os.path.join(named, "paper2d.yaml")):
+            return _os.path.normpath(named)
+        raise ValueError("environment variable REGIONTRACK_SCENES=%r: must name the directory "
+                         "of the shipped scenes (it has no paper2d.yaml; unset it for the "
+                         "default)" % named)
     here = _os.path.dirname(_os.path.abspath(__file__))
-    for candidate in (_os.environ.get("REGIONTRACK_SCENES"),
-                      # installed: P/lib/python3/dist-packages/regiontrack -> P/share/...
-                      _os.path.join(here, "..", "..", "..", "..", "share", "regiontrack",
+    # installed: P/lib/python3/dist-packages/regiontrack -> P/share/regiontrack/scenes
+    for candidate in (_os.path.join(here, "..", "..", "..", "..", "share", "regiontrack",
                                     "scenes"),
                       _os.path.join(here, "..", "..", "scenes"),
                       _os.path.join(_rt.source_dir, "scenes")):
-        if candidate and _os.path.isfile(_os.path.join(candidate, "paper2d.yaml")):
+        if _os.path.isfile(_os.path.join(candidate, "paper2d.yaml")):
             return _os.path.normpath(candidate)
     raise FileNotFoundError("the shipped scenes were not found; set REGIONTRACK_SCENES")
 
@@ -73,6 +83,15 @@ def load_scene(path, overrides=()):
 def load_scene_string(text, overrides=(), source="<string>"):
     """Loads a scene from YAML text; `source` names it in errors. Raises SceneError."""
     return _rt.load_scene_string(text, list(overrides), source)
+
+
+def _thread_count(name, value, error=ValueError):
+    """`value` as an int in [0, max_threads] (0: every core), else `error` naming `name`."""
+    count = int(value)
+    if not 0 <= count <= max_threads:
+        raise error("%s must be an integer in [0, %d] (0: every core; at most max_threads, the "
+                    "bound of `regiontrack batch --jobs`), not %d" % (name, max_threads, count))
+    return count
 
 
 def _as_scene(scene):
@@ -115,13 +134,14 @@ def run_study(path, runs=None, jobs=0, out=None, resume=False):
     otherwise, with the text the command line prints."""
     if runs is not None and int(runs) < 1:
         raise StudyInputError("runs must be >= 1", 2)
+    jobs = _thread_count("jobs", jobs, lambda message: StudyInputError(message, 2))
     temporary = None
     if out is None:
         temporary = _tempfile.mkdtemp(prefix="regiontrack-study-")
         out = _os.path.join(temporary, "study")
     try:
         status, errors = _rt.run_study(_os.fspath(path), None if runs is None else int(runs),
-                                       int(jobs), _os.fspath(out), bool(resume))
+                                       jobs, _os.fspath(out), bool(resume))
         message = errors.strip()
         if message.startswith("error: "):
             message = message[len("error: "):]
@@ -154,19 +174,28 @@ class Simulation(_rt.Simulation):
     summary()   dict as summary.json (so far, while the run has not ended)
     stop_reason why the run stopped, or None
     With `out`, the run directory (CSV files, summary.json) is written as the run goes.
+
+    threads is at most max_threads. One call at a time: a call while another thread's call on
+    the same Simulation is under way (run() releases the GIL) raises RuntimeError. The first
+    error of a step (a full disk under `out`) ends the run: every later step(), run() and
+    control() raises the same error and advances nothing; `finished` is then True.
     """
 
     def __init__(self, scene, external_control=False, out=None, robots_csv=True, threads=0):
         super().__init__(_as_scene(scene), bool(external_control),
-                         None if out is None else _os.fspath(out), bool(robots_csv), int(threads))
+                         None if out is None else _os.fspath(out), bool(robots_csv),
+                         _thread_count("threads", threads))
 
     def summary(self):
         return _json.loads(self.summary_json())
 
     def __repr__(self):
-        return "<regiontrack.Simulation %s: t = %g s, step %d of %d%s>" % (
-            self.scene.name, self.time, self.step_index, self.scene.steps,
-            ", external control" if self.external_control else "")
+        try:
+            where = "t = %g s, step %d of %d" % (self.time, self.step_index, self.scene.steps)
+        except RuntimeError:  # a call from another thread is under way
+            where = "busy in another thread"
+        return "<regiontrack.Simulation %s: %s%s>" % (
+            self.scene.name, where, ", external control" if self.external_control else "")
 
 
 def render_frame(sim, size=(1280, 720)):
@@ -175,4 +204,8 @@ def render_frame(sim, size=(1280, 720)):
     if not _rt.has_render:
         raise RuntimeError("this regiontrack was built without render/ (REGIONTRACK_BUILD_RENDER)")
     width, height = (int(v) for v in size)
+    low, high = _rt.frame_side_range  # the command line's --size bound
+    if not (low <= width <= high and low <= height <= high):
+        raise ValueError("size must be (width, height), each an integer in [%d, %d] pixels, not "
+                         "(%d, %d)" % (low, high, width, height))
     return sim.render_frame(width, height)
