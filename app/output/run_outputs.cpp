@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <exception>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -111,6 +112,16 @@ std::unique_ptr<AtomicFile> RunRecorder::Open(const std::string& name) {
 }
 
 void RunRecorder::OnStep(const Simulation& sim) {
+  if (failure_) std::rethrow_exception(failure_);
+  try {
+    WriteStep(sim);
+  } catch (...) {
+    failure_ = std::current_exception();
+    throw;
+  }
+}
+
+void RunRecorder::WriteStep(const Simulation& sim) {
   // every number is its shortest round-trip text (deterministic and exact), appended with
   // std::to_chars to a reused buffer (app/output/csv_text.h): no formatting library per number
   const StepMetrics& m = sim.metrics();
@@ -184,6 +195,7 @@ void RunRecorder::OnStep(const Simulation& sim) {
 
 void RunRecorder::Finish(const RunSummary& summary,
                          const std::function<std::vector<FileDigest>()>& commit_also) {
+  if (failure_) std::rethrow_exception(failure_);
   std::unique_ptr<AtomicFile> resolved = Open(run_files::kResolvedScene);
   resolved->Write(scene_.resolved_yaml);
   std::unique_ptr<AtomicFile> summary_file = Open(run_files::kSummary);

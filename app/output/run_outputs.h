@@ -6,6 +6,7 @@
 /// temporary name, every write checked, fsynced, renamed into place only once every file of
 /// the run is on disk; the directory is locked while the run writes it, summary.json carries
 /// the run id and manifest.json (written last) lists every file with its size and SHA-256.
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -47,6 +48,8 @@ class RunRecorder : public RunObserver {
   RunRecorder(const std::filesystem::path& dir, const Scene& scene, bool write_robots);
   RunRecorder(const std::filesystem::path& dir, Scene&& scene, bool write_robots) = delete;
   ~RunRecorder() override;
+  /// Appends the step's rows. The first error (a full disk) is rethrown by every later OnStep
+  /// and Finish, which write nothing more.
   void OnStep(const Simulation& sim) override;
   /// Writes summary.json and scene.resolved.yaml, syncs every file, then renames them all
   /// into place and writes manifest.json last. A failure (disk full) leaves no temporary and
@@ -60,6 +63,8 @@ class RunRecorder : public RunObserver {
 
  private:
   std::unique_ptr<AtomicFile> Open(const std::string& name);
+  void WriteStep(const Simulation& sim);
+  std::exception_ptr failure_;  // the first error of OnStep
   std::filesystem::path dir_;
   DirectoryLock lock_;
   std::string run_id_;

@@ -5,8 +5,12 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -119,6 +123,47 @@ TEST_F(RunOutputsTest, CsvFilesEqualFmtRowsWithSaturation) {
   const auto [summary, timeseries] =
       ExpectFmtRows("smoke.yaml", {"robots.max_force=5", "output.record_every=1"});
   EXPECT_GT(summary.saturated_fraction, 0.0);
+}
+
+/// In a child process whose files may not grow past 256 kB (EFBIG, as a full disk's ENOSPC):
+/// steps paper2d with a recorder until OnStep throws, then calls OnStep and Finish again.
+/// 0 when both rethrow the first error, 1 when no error came, 2 when a later call said
+/// something else or nothing.
+[[noreturn]] void RecordPastAWriteError(const std::filesystem::path& out) {
+  std::signal(SIGXFSZ, SIG_IGN);
+  const Scene scene = LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml");
+  Simulation sim(scene);
+  RunRecorder recorder(out, scene, true);
+  const rlimit limit{256 << 10, 256 << 10};
+  setrlimit(RLIMIT_FSIZE, &limit);
+  std::string first;
+  while (first.empty() && sim.Step()) {
+    try {
+      recorder.OnStep(sim);
+    } catch (const std::runtime_error& e) {
+      first = e.what();
+    }
+  }
+  if (first.empty() || first.find("robots.csv") == std::string::npos) std::_Exit(1);
+  int status = 0;
+  sim.Step();
+  try {
+    recorder.OnStep(sim);
+    status = 2;
+  } catch (const std::runtime_error& e) {
+    if (e.what() != first) status = 2;  // was "cannot write robots.csv: closed"
+  }
+  try {
+    recorder.Finish(RunSummary{});
+    status = 2;
+  } catch (const std::runtime_error& e) {
+    if (e.what() != first) status = 2;
+  }
+  std::_Exit(status);
+}
+
+TEST_F(RunOutputsTest, TheFirstWriteErrorIsRethrownByEveryLaterCall) {
+  EXPECT_EXIT(RecordPastAWriteError(dir_ / "run"), testing::ExitedWithCode(0), "");
 }
 
 }  // namespace
