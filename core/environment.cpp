@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <system_error>
 
 namespace rt {
@@ -37,6 +38,17 @@ std::optional<int64_t> EnvCount(const char* name, int64_t max) {
   if (value.empty() || value.front() == '-' || error != std::errc() || stop != end || number > max)
     throw EnvironmentError(name, value, "must be an integer in [0, " + std::to_string(max) + "]");
   return number;
+}
+
+std::optional<std::string> EnvDirectory(const char* name) {
+  const char* text = std::getenv(name);
+  if (!text) return std::nullopt;
+  const std::string value(text);
+  std::error_code ec;
+  if (value.empty() || !std::filesystem::is_directory(value, ec))
+    throw EnvironmentError(name, value,
+                           "must name an existing directory (unset it for the default)");
+  return value;
 }
 
 }  // namespace rt

@@ -24,4 +24,8 @@ std::optional<double> EnvPositiveNumber(const char* name, const char* unit);
 /// it is unset. Any other value, the empty string included, throws EnvironmentError.
 std::optional<int64_t> EnvCount(const char* name, int64_t max);
 
+/// Environment variable `name` as the path of an existing directory, or nullopt when it is
+/// unset. Any other value, the empty string included, throws EnvironmentError.
+std::optional<std::string> EnvDirectory(const char* name);
+
 }  // namespace rt

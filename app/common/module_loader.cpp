@@ -5,8 +5,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <system_error>
 #include <vector>
+
+#include "core/environment.h"
 
 #ifndef REGIONTRACK_MODULE_DIR_FROM_BIN
 #define REGIONTRACK_MODULE_DIR_FROM_BIN "../lib/regiontrack"
@@ -19,8 +23,13 @@ namespace fs = std::filesystem;
 
 /// Where `file` is looked for, in order.
 std::vector<fs::path> Candidates(const std::string& file) {
-  if (const char* dir = std::getenv("REGIONTRACK_MODULE_DIR"); dir && *dir)
-    return {fs::path(dir) / file};
+  std::optional<std::string> dir;
+  try {
+    dir = EnvDirectory("REGIONTRACK_MODULE_DIR");
+  } catch (const EnvironmentError& e) {
+    throw ModuleError(e.what());  // an installation problem, as a missing module
+  }
+  if (dir) return {fs::path(*dir) / file};
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (ec) return {};

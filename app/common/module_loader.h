@@ -7,7 +7,7 @@
 ///
 /// A module is a CMake MODULE library exporting one extern "C" factory. It is looked for
 ///   1. only in $REGIONTRACK_MODULE_DIR, when that is set (tests, programs linking the
-///      installed libraries);
+///      installed libraries); set, it must name an existing directory (else ModuleError);
 ///   2. otherwise next to the executable (the build tree: build/app/), then in the install
 ///      prefix's module directory relative to the executable (bin/../lib/regiontrack).
 #include <stdexcept>

@@ -50,6 +50,16 @@ TEST_F(ModuleLoaderTest, AFileThatIsNoSharedObjectIsRefusedWithTheLoadersReason)
       << message;
 }
 
+TEST_F(ModuleLoaderTest, AModuleDirectoryThatIsNoDirectoryIsAnErrorNamingTheVariable) {
+  // set but empty, missing or a file: never passed over for the default places
+  std::ofstream(dir_ / "file") << "x";
+  for (const fs::path& bad : {fs::path(), dir_ / "missing", dir_ / "file"}) {
+    const std::string message = ErrorOf(bad, "regiontrack_osmesa.so", "factory");
+    EXPECT_EQ(message, "environment variable REGIONTRACK_MODULE_DIR='" + bad.string() +
+                           "': must name an existing directory (unset it for the default)");
+  }
+}
+
 #ifdef REGIONTRACK_MODULE_BUILD_DIR
 TEST_F(ModuleLoaderTest, FindsTheRendererModuleAndItsFactory) {
   ::setenv("REGIONTRACK_MODULE_DIR", REGIONTRACK_MODULE_BUILD_DIR, 1);

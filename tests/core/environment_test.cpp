@@ -76,5 +76,16 @@ TEST(EnvCount, EveryOtherValueIsAnError) {
         << bad;
 }
 
+TEST(EnvDirectory, AnExistingDirectoryOrAnError) {
+  unsetenv(kName);
+  EXPECT_FALSE(EnvDirectory(kName).has_value());
+  setenv(kName, "/", 1);
+  EXPECT_EQ(EnvDirectory(kName), "/");
+  for (const char* bad : {"", "/nonexistent-regiontrack-directory", "/dev/null"}) {
+    setenv(kName, bad, 1);
+    EXPECT_THROW(EnvDirectory(kName), EnvironmentError) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace rt
