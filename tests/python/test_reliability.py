@@ -3,6 +3,7 @@ pool that cannot start, two threads on one Simulation, a huge frame, bad environ
 an I/O error in the middle of a recorded run. Each raises a clear Python exception; none
 crashes, hangs or keeps going."""
 import os
+import resource
 import subprocess
 import sys
 import textwrap
@@ -16,11 +17,20 @@ from conftest import ROOT, scene_path
 STUDY = scene_path("studies/disturbance2d.yaml")
 
 
+def eight_megabyte_stacks():
+    """In a child before exec: threads get 8 MB stacks (the usual default, whatever the
+    parent's stack limit), so that the address-space margins below hold a known few."""
+    hard = resource.getrlimit(resource.RLIMIT_STACK)[1]
+    soft = 8 << 20 if hard == resource.RLIM_INFINITY else min(8 << 20, hard)
+    resource.setrlimit(resource.RLIMIT_STACK, (soft, hard))
+
+
 def run_python(code, timeout=120, preamble=""):
     """Runs `preamble` and then `code` in a fresh interpreter (with this module on its path);
     its result."""
     return subprocess.run([sys.executable, "-c", preamble + textwrap.dedent(code)],
-                          capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+                          capture_output=True, text=True, cwd=ROOT, timeout=timeout,
+                          preexec_fn=eight_megabyte_stacks)
 
 
 # the preamble of a child process whose address space is what it maps now plus EXTRA bytes
