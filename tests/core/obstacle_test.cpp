@@ -5,6 +5,9 @@
 //    it, and the gradient is a unit vector;
 //  - a moving, rotating obstacle: the partial time derivatives of the distance and its gradient
 //    against central time differences at a fixed point;
+//  - every row of the distance table in docs/obstacles.md section 1, written out in the test
+//    from the table (shape coordinates, rotated box axes O, box-frame gradient w / |w|), equals
+//    the code and central differences at a point in each nearest-feature region;
 //  - a mesh through an injected DistanceQuery is placed by the obstacle's motion;
 //  - world bounds contain the shape; convexity and orientation of polygons; validation.
 #include "core/obstacle.h"
@@ -16,6 +19,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/triangle_mesh.h"
 #include "tests/core/test_util.h"
 
 namespace rt {
@@ -165,6 +169,157 @@ TEST(Obstacle, GradientAndHessianMatchCentralDifferencesForEveryShape) {
       }
       EXPECT_GT(tested, 30) << ObstacleShapeName(o.shape);
     }
+  }
+}
+
+/// One row of the table: the formulas of docs/obstacles.md section 1 at a point.
+struct TableRow {
+  const char* feature;
+  Obstacle obstacle;
+  Vec3 y;
+  double d;
+  Vec3 g;
+  Mat3 H;
+};
+
+/// The table's rows in 2D and 3D, each at a point inside its nearest-feature region.
+std::vector<TableRow> DistanceTableRows() {
+  std::vector<TableRow> rows;
+  const Mat3 I = Mat3::Identity();
+  auto outer = [](const Vec3& a) -> Mat3 { return a * a.transpose(); };
+  auto flat = [](Mat3 m) {  // 2D: no z row or column
+    m.row(2).setZero();
+    m.col(2).setZero();
+    return m;
+  };
+  // sphere / circle: d = |u| - rho, g = u/|u|, H = (I - g g^T)/|u|
+  for (const Vec3& y : {Vec3(1.9, 0.7, -0.4), Vec3(0.5, -0.1, 0.2)}) {  // outside, inside
+    const Vec3 c(0.3, -0.2, 0.1);
+    const Vec3 u = y - c, g = u.normalized();
+    rows.push_back({"sphere", Sphere(3, c, 0.6), y, u.norm() - 0.6, g, (I - outer(g)) / u.norm()});
+    const Vec3 y2(y.x(), y.y(), 0.0), c2(c.x(), c.y(), 0.0);
+    const Vec3 u2 = y2 - c2, g2 = u2.normalized();
+    rows.push_back(
+        {"circle", Sphere(2, c2, 0.6), y2, u2.norm() - 0.6, g2, flat((I - outer(g2)) / u2.norm())});
+  }
+  // capsule: interior of the segment (I - e e^T - g g^T)/|u|, or a sphere at an end point
+  {
+    const Vec3 a(-1.0, 0.2, -0.3), b(1.5, 0.8, 0.5);
+    const Vec3 e = (b - a).normalized();
+    const Vec3 y(0.1, 1.6, -0.2);
+    const Vec3 u = (y - a) - (y - a).dot(e) * e, g = u.normalized();
+    rows.push_back({"capsule interior", Capsule(3, a, b, 0.3), y, u.norm() - 0.3, g,
+                    (I - outer(e) - outer(g)) / u.norm()});
+    const Vec3 y_end = b + 0.9 * e + Vec3(0.1, -0.2, 0.3);
+    const Vec3 u_end = y_end - b, g_end = u_end.normalized();
+    rows.push_back({"capsule end", Capsule(3, a, b, 0.3), y_end, u_end.norm() - 0.3, g_end,
+                    (I - outer(g_end)) / u_end.norm()});
+    const Vec3 a2(-1.0, 0.2, 0.0), b2(1.5, 0.8, 0.0), e2 = (b2 - a2).normalized();
+    const Vec3 y2(0.1, 1.6, 0.0);
+    const Vec3 u2 = (y2 - a2) - (y2 - a2).dot(e2) * e2, g2 = u2.normalized();
+    rows.push_back({"2D capsule interior", Capsule(2, a2, b2, 0.3), y2, u2.norm() - 0.3, g2,
+                    flat((I - outer(e2) - outer(g2)) / u2.norm())});
+  }
+  // box (centre c, half extents h, axes O): q = O^T (y - c), e_k = |q_k| - h_k; outside
+  // w_k = sign(q_k) max(e_k, 0), d = |w|, g_y = O w/|w|, H_y = O (P - g_b g_b^T) O^T / |w| with
+  // the box-frame gradient g_b = w/|w| and P = diag(e_k > 0); inside d = max_k e_k,
+  // g_y = sign(q_k*) O u_k* (u_k the unit vector of axis k), H_y = 0
+  for (int dim : {2, 3}) {
+    const Mat3 O = dim == 2 ? AxisAngleRotation(Vec3::UnitZ(), 0.7)
+                            : AxisAngleRotation(Vec3(0.2, -0.4, 1.0).normalized(), 0.9);
+    const Vec3 c = dim == 2 ? Vec3(-0.2, 0.4, 0.0) : Vec3(-0.2, 0.4, 0.3);
+    const Vec3 h(0.5, 1.2, dim == 2 ? 0.0 : 0.4);
+    const Obstacle box = Box(dim, c, h, O);
+    struct Local {
+      const char* feature;
+      Vec3 q;
+    };
+    std::vector<Local> points = {{"box face", Vec3(0.9, 0.3, 0.1)},
+                                 {"box vertex", Vec3(-0.8, 1.6, 0.7)},
+                                 {"box inside", Vec3(0.1, -1.0, 0.05)}};
+    if (dim == 3) points.push_back({"box edge", Vec3(0.8, -1.5, 0.1)});
+    for (Local p : points) {
+      if (dim == 2) p.q.z() = 0.0;
+      Vec3 e = Vec3::Zero(), w = Vec3::Zero();
+      Mat3 P = Mat3::Zero();
+      bool outside = false;
+      for (int k = 0; k < dim; ++k) {
+        e[k] = std::abs(p.q[k]) - h[k];
+        if (e[k] > 0.0) {
+          w[k] = (p.q[k] >= 0.0 ? 1.0 : -1.0) * e[k];
+          P(k, k) = 1.0;
+          outside = true;
+        }
+      }
+      TableRow row{p.feature, box, c + O * p.q, 0.0, Vec3::Zero(), Mat3::Zero()};
+      if (outside) {
+        const Vec3 g_b = w / w.norm();
+        row.d = w.norm();
+        row.g = O * g_b;
+        row.H = O * (P - outer(g_b)) * O.transpose() / w.norm();
+      } else {
+        int k_star = 0;
+        for (int k = 1; k < dim; ++k)
+          if (e[k] > e[k_star]) k_star = k;
+        row.d = e[k_star];
+        row.g = (p.q[k_star] >= 0.0 ? 1.0 : -1.0) * O.col(k_star);
+      }
+      if (dim == 2) row.H = flat(row.H);
+      rows.push_back(row);
+    }
+  }
+  // convex polygon: inside the nearest edge line max_k n_k . (y - v_k), g = n_k*, H = 0;
+  // outside the nearest edge segment as a capsule of radius 0
+  {
+    const Obstacle poly = Polygon({{-1.0, -0.5}, {1.2, -0.7}, {1.5, 0.6}, {-0.2, 1.4}});
+    const Vec3 v1(1.2, -0.7, 0.0), v2(1.5, 0.6, 0.0);
+    const Vec3 edge = (v2 - v1).normalized(), n(edge.y(), -edge.x(), 0.0);
+    rows.push_back({"polygon inside", poly, Vec3(1.1, 0.1, 0.0), n.dot(Vec3(1.1, 0.1, 0.0) - v1), n,
+                    Mat3::Zero()});
+    const Vec3 y_edge = v1 + 0.4 * (v2 - v1) + 0.7 * n;
+    rows.push_back(
+        {"polygon edge", poly, y_edge, 0.7, n, flat((I - outer(edge) - outer(n)) / 0.7)});
+    const Vec3 y_vertex = v2 + Vec3(0.5, 0.3, 0.0), g_v = (y_vertex - v2).normalized();
+    rows.push_back({"polygon vertex", poly, y_vertex, (y_vertex - v2).norm(), g_v,
+                    flat((I - outer(g_v)) / (y_vertex - v2).norm())});
+  }
+  // closed mesh (the unit tetrahedron, outward counter-clockwise faces): the nearest triangle's
+  // face (H = 0), edge ((I - e e^T - g g^T)/d) or vertex ((I - g g^T)/d), d = |y - p|
+  {
+    TriangleMesh tet;
+    tet.vertices = {Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()};
+    tet.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    Obstacle mesh;
+    mesh.shape = ObstacleShape::kMesh;
+    mesh.dim = 3;
+    mesh.mesh = std::make_shared<TriangleMeshDistance>(tet);
+    const Vec3 n = Vec3::Ones().normalized();
+    rows.push_back({"mesh face", mesh, Vec3::Constant(1.0 / 3.0) + 0.5 * n, 0.5, n, Mat3::Zero()});
+    const Vec3 u_edge(0.0, -0.4, -0.3), g_edge = u_edge.normalized();  // nearest (0.5, 0, 0)
+    rows.push_back({"mesh edge", mesh, Vec3(0.5, 0.0, 0.0) + u_edge, 0.5, g_edge,
+                    (I - outer(Vec3::UnitX()) - outer(g_edge)) / 0.5});
+    const Vec3 y_vertex(-0.3, -0.2, -0.4), g_vertex = y_vertex.normalized();
+    rows.push_back({"mesh vertex", mesh, y_vertex, y_vertex.norm(), g_vertex,
+                    (I - outer(g_vertex)) / y_vertex.norm()});
+    rows.push_back({"mesh inside", mesh, Vec3(0.1, 0.2, 0.15), -0.1, -Vec3::UnitX(), Mat3::Zero()});
+  }
+  return rows;
+}
+
+TEST(Obstacle, EveryRowOfTheDistanceTableEqualsTheCodeAndCentralDifferences) {
+  const double h = 1e-5;
+  for (const TableRow& row : DistanceTableRows()) {
+    const int dim = row.obstacle.dim;
+    const DistanceSample s = ShapeDistance(row.obstacle, row.y);
+    EXPECT_NEAR(s.distance, row.d, 1e-12) << row.feature;
+    EXPECT_LT(RelErr(s.gradient, row.g), 1e-12) << row.feature;
+    EXPECT_LT(RelErr(s.hessian, row.H), 1e-12) << row.feature << "\n"
+                                               << s.hessian << "\nvs the table\n"
+                                               << row.H;
+    auto f = [&](const Vec3& p) { return ShapeDistance(row.obstacle, p).distance; };
+    auto grad = [&](const Vec3& p) { return ShapeDistance(row.obstacle, p).gradient; };
+    EXPECT_LT(RelErr(row.g, testing::FdGradient(f, row.y, dim, h)), 1e-6) << row.feature;
+    EXPECT_LT(RelErr(row.H, testing::FdJacobian(grad, row.y, dim, h)), 1e-5) << row.feature;
   }
 }
 
