@@ -1,5 +1,6 @@
 #include "core/obstacle_field.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -186,6 +187,40 @@ ObstacleRobotTerms EvaluateObstacleTerms(const ObstacleField& field,
     terms.force_rate += (b.curvature * c_dot) * d.gradient + b.slope * gradient_dot;
   }
   return terms;
+}
+
+Mat3 BarrierVelocityFeedback(const ObstacleGains& gains, double clearance,
+                             const ObstacleDistance& distance) {
+  if (clearance >= gains.R || clearance <= gains.r) return Mat3::Zero();
+  const BarrierSample b = ObstacleBarrier(gains, clearance);
+  return b.curvature * distance.gradient * distance.gradient.transpose() +
+         b.slope * distance.hessian;
+}
+
+double RegionBarrierStiffnessRatio(const Mat3& feedback, const Mat3& A_bar, int dim,
+                                   double mass_estimate, double mass, double dt) {
+  if (!feedback.allFinite()) return std::numeric_limits<double>::infinity();
+  const Mat3 m = A_bar.transpose() * feedback * A_bar;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig2(m.topLeftCorner<2, 2>(),
+                                                            Eigen::EigenvaluesOnly);
+  const double radius = dim == 2 ? eig2.eigenvalues().cwiseAbs().maxCoeff()
+                                 : Eigen::SelfAdjointEigenSolver<Mat3>(m, Eigen::EigenvaluesOnly)
+                                       .eigenvalues()
+                                       .cwiseAbs()
+                                       .maxCoeff();
+  return mass_estimate * radius * dt / mass;
+}
+
+Mat3 ObstacleVelocityFeedback(const ObstacleField& field, const ObstacleBroadphase& broadphase,
+                              int i, const Vec3& x) {
+  Mat3 feedback = Mat3::Zero();
+  const double rho = field.robot_radius[i];
+  for (const int k : broadphase.Candidates(x)) {
+    if (!broadphase.Near(k, x)) continue;
+    const ObstacleDistance d = DistanceToObstacle(field.obstacles[k], broadphase.Pose(k), x);
+    feedback += BarrierVelocityFeedback(field.gains, d.distance - rho, d);
+  }
+  return feedback;
 }
 
 void ObstacleData::Resize(int n) {

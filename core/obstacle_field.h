@@ -86,6 +86,26 @@ class ObstacleBroadphase {
   std::vector<int> offsets_, cells_;               // obstacles per key, compressed rows
 };
 
+/// The obstacle barrier's velocity feedback in the reference acceleration, docs/obstacles.md
+/// section 4: the world force's rate is Fdot_i = J_i xdot_i + (terms of the obstacles' motion)
+/// with the symmetric J_i = sum_o U''(c_io) g_io g_io^T + U'(c_io) Hess_x d_io (g = grad_x d),
+/// and xddot_r carries -Abar Abar^T J_i xdot_i.
+Mat3 BarrierVelocityFeedback(const ObstacleGains& gains, double clearance,
+                             const ObstacleDistance& distance);
+
+/// Sampled-data stiffness of that feedback in the region's frame: M_hat dt / M times the
+/// spectral radius of Abar^T J Abar (the eigenvalues of Abar Abar^T J), which for one face is
+/// M_hat U''(c) |Abar^T grad_x d|^2 dt / M. With Abar = I and one obstacle's face it is
+/// BarrierStiffnessRatio. +infinity when J is not finite.
+double RegionBarrierStiffnessRatio(const Mat3& feedback, const Mat3& A_bar, int dim,
+                                   double mass_estimate, double mass, double dt);
+
+/// J_i of robot i at x (m) (BarrierVelocityFeedback summed over the obstacles within R_o),
+/// obstacles placed by `broadphase`. Terms at or below r_o are left out, as in
+/// EvaluateObstacleTerms.
+Mat3 ObstacleVelocityFeedback(const ObstacleField& field, const ObstacleBroadphase& broadphase,
+                              int i, const Vec3& x);
+
 /// One robot's obstacle terms: potential, world gradient and its total time derivative.
 struct ObstacleRobotTerms {
   double potential = 0.0;          ///< sum_o U_io

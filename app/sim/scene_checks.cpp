@@ -5,10 +5,112 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <tuple>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
 
 #include "core/controller.h"
 
 namespace rt {
+
+namespace {
+
+/// Largest sigma_max(Abar(t))^2 over the run, sampled at 1001 evenly spaced times in
+/// [0, duration], and the time it is reached.
+std::pair<double, double> LargestRegionStretch(const Scene& scene) {
+  double worst = 0.0, worst_time = 0.0;
+  const int dim = scene.dim;
+  constexpr int kSamples = 1000;
+  for (int k = 0; k <= kSamples; ++k) {
+    const double t = scene.duration * k / kSamples;
+    Mat3 A_bar;
+    try {
+      A_bar = EvaluateMotion(scene.controller.motion, t).A_bar;
+    } catch (const SingularTransformError&) {
+      continue;  // refused at load; nothing to bound here
+    }
+    const Mat3 gram = A_bar.transpose() * A_bar;
+    const double stretch = dim == 2
+                               ? Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(
+                                     gram.topLeftCorner<2, 2>(), Eigen::EigenvaluesOnly)
+                                     .eigenvalues()
+                                     .maxCoeff()
+                               : Eigen::SelfAdjointEigenSolver<Mat3>(gram, Eigen::EigenvaluesOnly)
+                                     .eigenvalues()
+                                     .maxCoeff();
+    if (stretch > worst) {
+      worst = stretch;
+      worst_time = t;
+    }
+  }
+  return {worst, worst_time};
+}
+
+/// The obstacle barrier's sampled-data stiffness M_hat |eig(Abar^T J Abar)| dt / M at the
+/// robots' start positions (RegionBarrierStiffnessRatio, docs/obstacles.md section 4): with the
+/// region's frame at t = 0, and bounded over the run by sigma_max(Abar(t))^2 |eig(J)| sampled
+/// over the duration. A warning when either exceeds 1 for some robot.
+std::optional<std::string> ObstacleStiffnessWarning(const Scene& scene,
+                                                    const ControllerData& data) {
+  const ObstacleField& field = scene.controller.obstacles;
+  if (field.empty()) return std::nullopt;
+  const int n = std::min(scene.n_robots(), static_cast<int>(data.obstacles.clearance.size()));
+  const Mat3 identity = Mat3::Identity();
+  double worst = 0.0, worst_bound = 0.0, stretch = 0.0, stretch_time = 0.0;
+  int worst_robot = -1, bound_robot = -1;
+  double worst_clearance = 0.0, bound_clearance = 0.0, worst_unstretched = 0.0;
+  bool stretch_known = false;
+  for (int i = 0; i < n; ++i) {
+    const double c = data.obstacles.clearance[i];
+    if (!std::isfinite(c) || c >= field.gains.R) continue;
+    const double m_hat = scene.controller.gains[i].theta_hat0.x(), mass = scene.robots[i].mass;
+    const Mat3 J =
+        ObstacleVelocityFeedback(field, data.obstacles.broadphase, i, scene.robots[i].position);
+    const double ratio =
+        c <= field.gains.r
+            ? std::numeric_limits<double>::infinity()
+            : RegionBarrierStiffnessRatio(J, data.frame.A_bar, scene.dim, m_hat, mass, scene.dt);
+    if (ratio > worst) {
+      worst = ratio;
+      worst_robot = i;
+      worst_clearance = c;
+      worst_unstretched =
+          RegionBarrierStiffnessRatio(J, identity, scene.dim, m_hat, mass, scene.dt);
+    }
+    if (!stretch_known) {
+      std::tie(stretch, stretch_time) = LargestRegionStretch(scene);
+      stretch_known = true;
+    }
+    const double bound =
+        stretch * RegionBarrierStiffnessRatio(J, identity, scene.dim, m_hat, mass, scene.dt);
+    if (bound > worst_bound) {
+      worst_bound = bound;
+      bound_robot = i;
+      bound_clearance = c;
+    }
+  }
+  if (worst > 1.0)
+    return fmt::format(
+        "robot {}: obstacle barrier stiffness M_hat |eig(Abar^T J Abar)| dt / M = {:.3g} at its "
+        "start clearance {:.3g} m (M_hat U''(c) |Abar^T grad d|^2 dt / M for one face; {:.3g} "
+        "without the region's stretch); the sampled loop is only stable below about 2, so a "
+        "robot this deep in the barrier can be flung (reduce controller.obstacle.k or dt, or "
+        "start farther from the obstacles)",
+        worst_robot, worst, worst_clearance, worst_unstretched);
+  if (worst_bound > 1.0)
+    return fmt::format(
+        "robot {}: obstacle barrier stiffness M_hat |eig(Abar^T J Abar)| dt / M at its start "
+        "clearance {:.3g} m can reach {:.3g} when the region stretches to sigma_max(Abar)^2 = "
+        "{:.3g} (at t = {:.3g} s) across a face normal to its most stretched direction; the "
+        "sampled loop is only stable below about 2 (reduce "
+        "controller.obstacle.k or dt, or start farther from the obstacles)",
+        bound_robot, bound_clearance, worst_bound, stretch, stretch_time);
+  return std::nullopt;
+}
+
+}  // namespace
 
 std::vector<std::string> SceneWarnings(const Scene& scene) {
   std::vector<std::string> warnings;
@@ -49,29 +151,7 @@ std::vector<std::string> SceneWarnings(const Scene& scene) {
         "adaptive law is stable below about 4 (reduce k_theta or dt)",
         worst_ratio_robot, worst_ratio));
   // the obstacle barrier's sampled-data stiffness at the start (docs/obstacles.md section 4)
-  if (!scene.controller.obstacles.empty()) {
-    double worst = 0.0, worst_clearance = 0.0;
-    int worst_robot = -1;
-    for (int i = 0; i < n && i < static_cast<int>(data.obstacles.clearance.size()); ++i) {
-      const double c = data.obstacles.clearance[i];
-      if (!std::isfinite(c)) continue;
-      const double ratio = BarrierStiffnessRatio(scene.controller.obstacles.gains, c,
-                                                 scene.controller.gains[i].theta_hat0.x(),
-                                                 scene.robots[i].mass, scene.dt);
-      if (ratio > worst) {
-        worst = ratio;
-        worst_robot = i;
-        worst_clearance = c;
-      }
-    }
-    if (worst > 1.0)
-      warnings.push_back(fmt::format(
-          "robot {}: obstacle barrier stiffness M_hat U''(c) dt / M = {:.3g} at its start "
-          "clearance {:.3g} m; the sampled loop is only stable below about 2, so a robot this "
-          "deep in the barrier can be flung (reduce controller.obstacle.k or dt, or start "
-          "farther from the obstacles)",
-          worst_robot, worst, worst_clearance));
-  }
+  if (std::optional<std::string> w = ObstacleStiffnessWarning(scene, data)) warnings.push_back(*w);
   return warnings;
 }
 

@@ -2,6 +2,10 @@
 //  - the barrier U(c) and its first two derivatives against central differences, its domain;
 //  - the barrier's sampled-data stiffness ratio M_hat U''(c) dt / M, and the estimate of
 //    docs/obstacles.md (about 25 in the step benchmark's dense grid);
+//  - the barrier's velocity feedback J is the velocity derivative of the force's rate (central
+//    differences), enters xddot_r of the controller as -Abar Abar^T J (central differences in
+//    the robots' velocities), and the region-frame stiffness ratio is M_hat |eig(Abar^T J
+//    Abar)| dt / M: |Abar^T grad d|^2 times the unstretched ratio at a box face;
 //  - the broadphase returns every obstacle within reach (against all pairs) and few others,
 //    and follows moving obstacles;
 //  - a robot's obstacle force is the gradient of its obstacle potential, and its rate the time
@@ -17,6 +21,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -539,6 +544,96 @@ TEST(ControllerObstaclesLoop, MovingRegionPastObstaclesKeepsClearance) {
     EXPECT_LT(out.min_clearance, model.obstacles.gains.R);
     EXPECT_LT(out.final_max_row, 0.05) << out.min_clearance;  // at x_o = 6 m, past both
   }
+}
+
+TEST(ObstacleTerms, VelocityFeedbackIsTheVelocityDerivativeOfTheForceRate) {
+  const double h = 1e-5;
+  for (int dim : {2, 3}) {
+    SplitMix64 rng(950 + dim);
+    const ObstacleField f = MakeField(dim, true, 1);
+    int active = 0;
+    for (int trial = 0; trial < 4000 && active < 40; ++trial) {
+      const Vec3 x = RandomVec(rng, -3.5, 3.5, dim);
+      const double t = rng.Uniform(0.0, 5.0);
+      const double c = BruteClearance(f, t, 0, x, nullptr);
+      if (!(c > f.gains.r + 0.03 && c < f.gains.R - 0.03)) continue;
+      ++active;
+      ObstacleBroadphase b;
+      b.Build(f, t, dim);
+      const Vec3 v = RandomVec(rng, -0.5, 0.5, dim);
+      auto rate = [&](const Vec3& u) { return EvaluateObstacleTerms(f, b, 0, x, u).force_rate; };
+      const Mat3 J = ObstacleVelocityFeedback(f, b, 0, x);
+      EXPECT_LT(RelErr(J, testing::FdJacobian(rate, v, dim, h)), 1e-6);
+      EXPECT_LT((J - J.transpose()).cwiseAbs().maxCoeff(),
+                1e-14 * std::max(1.0, J.cwiseAbs().maxCoeff()));
+    }
+    EXPECT_EQ(active, 40);
+  }
+}
+
+TEST(ControllerObstacles, BarrierFeedbackEntersTheReferenceAccelerationThroughAbarAbarT) {
+  const double h = 1e-5;
+  for (int dim : {2, 3}) {
+    for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
+      SCOPED_TRACE("dim " + std::to_string(dim) + " " + ControllerName(kind));
+      SplitMix64 rng(1900 + dim);
+      const int n = 4;
+      const ControllerModel model = MakeObstacleModel(dim, kind, n);
+      ControllerModel free_model = model;
+      free_model.obstacles = ObstacleField{};
+      const double t = 1.3;
+      const std::vector<Vec3> x = PlaceRobots(model, t, n, rng);
+      std::vector<Vec3> v(n);
+      for (int i = 0; i < n; ++i) v[i] = RandomVec(rng, -0.4, 0.4, dim);
+      // the obstacle part of xddot_r, as a function of robot i's velocity
+      auto obstacle_part = [&](int i, const Vec3& u) {
+        std::vector<Vec3> vv = v;
+        vv[i] = u;
+        ControllerData with = MakeControllerData(model), without = MakeControllerData(free_model);
+        ComputeTrackingTerms(model, t, x, vv, with);
+        ComputeTrackingTerms(free_model, t, x, vv, without);
+        return Vec3(with.xddot_r[i] - without.xddot_r[i]);
+      };
+      ControllerData d = MakeControllerData(model);
+      ComputeTrackingTerms(model, t, x, v, d);
+      for (int i = 0; i < n; ++i) {
+        const Mat3 J = ObstacleVelocityFeedback(model.obstacles, d.obstacles.broadphase, i, x[i]);
+        const Mat3 expected = -d.frame.A_bar * d.frame.A_bar.transpose() * J;
+        const Mat3 fd =
+            testing::FdJacobian([&](const Vec3& u) { return obstacle_part(i, u); }, v[i], dim, h);
+        EXPECT_LT(RelErr(expected, fd), 1e-6) << "robot " << i << "\n"
+                                              << expected << "\nvs FD\n"
+                                              << fd;
+      }
+    }
+  }
+}
+
+TEST(ObstacleBarrier, RegionStiffnessRatioIsTheStretchTimesTheUnstretchedRatio) {
+  const ObstacleGains gains{0.5, 0.6, 0.25};
+  const double c = 0.5;
+  // one robot facing a box face whose normal is x: J = U''(c) e_x e_x^T
+  Obstacle box = MakeBox(2, Vec3(1.1, 0.0, 0.0), Vec3(0.5, 2.0, 0.0), 0.0);
+  const ObstacleDistance d = DistanceToObstacle(box, ObstaclePose{}, Vec3(0.0, 0.0, 0.0));
+  ASSERT_NEAR(d.distance - 0.1, c, 1e-12);
+  const Mat3 J = BarrierVelocityFeedback(gains, c, d);
+  const double plain = BarrierStiffnessRatio(gains, c, 1.0, 1.0, 1e-3);
+  EXPECT_NEAR(RegionBarrierStiffnessRatio(J, Mat3::Identity(), 2, 1.0, 1.0, 1e-3), plain, 1e-15);
+  // the region scaled [3, 1]: |Abar^T grad d|^2 = 9, the ratio 0.115 becomes 1.03
+  const Mat3 stretched = Vec3(3.0, 1.0, 1.0).asDiagonal();
+  EXPECT_NEAR(RegionBarrierStiffnessRatio(J, stretched, 2, 1.0, 1.0, 1e-3), 9.0 * plain, 1e-12);
+  EXPECT_NEAR(plain, 0.115, 5e-4);
+  // scaled along the face instead: unchanged; rotated: the stretch seen along the normal
+  EXPECT_NEAR(
+      RegionBarrierStiffnessRatio(J, Mat3(Vec3(1.0, 3.0, 1.0).asDiagonal()), 2, 1.0, 1.0, 1e-3),
+      plain, 1e-12);
+  const Mat3 rot = AxisAngleRotation(Vec3::UnitZ(), 0.4);
+  const Mat3 A_bar = rot * stretched;
+  const double along = (A_bar.transpose() * d.gradient).squaredNorm();
+  EXPECT_NEAR(RegionBarrierStiffnessRatio(J, A_bar, 2, 1.0, 1.0, 1e-3), along * plain, 1e-12);
+  // beyond R and at r
+  EXPECT_EQ(BarrierVelocityFeedback(gains, 0.6, d), Mat3::Zero());
+  EXPECT_EQ(BarrierVelocityFeedback(gains, 0.25, d), Mat3::Zero());
 }
 
 TEST(ObstacleBarrier, StiffnessRatioIsMassEstimateTimesCurvatureTimesDtOverMass) {
