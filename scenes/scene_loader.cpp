@@ -25,6 +25,7 @@
 #include "core/region.h"
 #include "core/region_motion.h"
 #include "core/time_function.h"
+#include "core/obstacle_mesh_check.h"
 #include "core/triangle_mesh.h"
 #include "core/validation_error.h"
 #include "scenes/obj_mesh.h"
@@ -1062,6 +1063,12 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
     }
     const std::string closed = CheckClosed(mesh);
     if (!closed.empty()) file_ref.Fail("mesh '" + o.mesh_file + "' " + closed);
+    const std::string convex = CheckConvex(mesh);
+    if (!convex.empty())
+      file_ref.Fail("mesh '" + o.mesh_file + "' " + convex +
+                    "; mesh obstacles must be convex, since above a concavity the distance's "
+                    "gradient flips and the barrier is not C1 (docs/obstacles.md section 1a): "
+                    "split the shape into convex meshes");
     o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
     canonical.Add("file", yaml::StringNode(file));
   }

@@ -12,11 +12,18 @@
 //  - obstacles (meshes too) keep a run bit-identical across thread counts, also with the
 //    monitors on the second core;
 //  - SceneWarnings warns of a stiff barrier (robots starting deep in it) and not for the
-//    shipped obstacle scenes.
+//    shipped obstacle scenes; the stiffness includes the region's stretch |Abar^T grad d|^2,
+//    at the start and bounded over the run;
+//  - a concave mesh (a bipyramid with a dent) is refused at load naming the file key and a
+//    reflex edge.
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
 #include <string>
 
 #include "app/sim/scene_checks.h"
@@ -212,6 +219,103 @@ TEST(ObstacleScenes, AStiffBarrierAtTheStartIsWarnedOf) {
   // a small gain is not stiff
   EXPECT_FALSE(stiff(SceneWarnings(
       LoadSceneString(yaml, "stiff.yaml", {"controller.obstacle={k: 0.0001, R: 0.3, r: 0.05}"}))));
+}
+
+// A robot at rest at clearance 0.5 m from a box face (R_o 0.6 m) in a static region: scaled
+// [3, 1] the barrier's loop gain along the face normal is 9 times M_hat U''(c) dt / M = 0.115.
+std::string StretchedRegionScene(const std::string& scale) {
+  return "name: stretched\ndim: 2\nduration: 1.0\ndt: 0.001\nrobots:\n"
+         "  layout: {type: list, positions: [[0.0, 0.0]]}\n  radius: 0.1\n  mass: 1.0\n"
+         "  damping: 1.0\n"
+         "region:\n  rows: [{shape: ellipse, semi_axes: [2.0, 2.0]}]\n"
+         "  motion: {scale: " +
+         scale +
+         "}\n"
+         "obstacles:\n  - {shape: box, center: [1.1, 0.0], half_extents: [0.5, 2.0], rotation: "
+         "0.0}\n"
+         "controller: {theta_hat0: [1.0, 1.0], obstacle: {k: 0.5, R: 0.6, r: 0.25}}\n";
+}
+
+std::string StiffnessWarning(const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings)
+    if (w.find("obstacle barrier stiffness") != std::string::npos) return w;
+  return "";
+}
+
+TEST(ObstacleScenes, ARegionStretchedAcrossAnObstacleIsWarnedOfWithItsStiffness) {
+  const std::string stretched = StiffnessWarning(
+      SceneWarnings(LoadSceneString(StretchedRegionScene("[3.0, 1.0]"), "stretched.yaml")));
+  EXPECT_NE(stretched.find("= 1.03 at its start clearance 0.5 m"), std::string::npos) << stretched;
+  EXPECT_NE(stretched.find("0.115 without the region's stretch"), std::string::npos) << stretched;
+  // unscaled: no warning
+  EXPECT_EQ(StiffnessWarning(SceneWarnings(
+                LoadSceneString(StretchedRegionScene("[1.0, 1.0]"), "stretched.yaml"))),
+            "");
+  // stretched along the face: not stiff at the start, but the bound over the run (any face
+  // direction) is the largest stretch sigma_max(Abar)^2 = 9
+  const std::string along = StiffnessWarning(
+      SceneWarnings(LoadSceneString(StretchedRegionScene("[1.0, 3.0]"), "stretched.yaml")));
+  EXPECT_EQ(along.find("at its start clearance 0.5 m ("), std::string::npos) << along;
+  EXPECT_NE(along.find("can reach 1.03 when the region stretches to sigma_max(Abar)^2 = 9"),
+            std::string::npos)
+      << along;
+  // stretching later in the run: bounded by the largest sigma_max(Abar)^2 over the duration
+  const std::string later = StiffnessWarning(SceneWarnings(LoadSceneString(
+      StretchedRegionScene("[{smooth_step: {from: 1.0, to: 3.0, t0: 0.2, t1: 0.8}}, 1.0]"),
+      "stretched.yaml")));
+  EXPECT_NE(later.find("can reach 1.03 when the region stretches to sigma_max(Abar)^2 = 9"),
+            std::string::npos)
+      << later;
+  // the warned case does go wrong: the robot is flung (without the stretch it is not)
+  const RunSummary flung =
+      RunScene(LoadSceneString(StretchedRegionScene("[3.0, 1.0]"), "stretched.yaml"));
+  const RunSummary held =
+      RunScene(LoadSceneString(StretchedRegionScene("[1.0, 1.0]"), "stretched.yaml"));
+  EXPECT_GT(flung.peak_tau_norm, 1e4);
+  EXPECT_LT(held.peak_tau_norm, 100.0);
+}
+
+/// A bipyramid over a hexagon of radius 1 m (bottom apex at z = -1 m, top apex at z = top) as an
+/// OBJ file; top < 0 pushes the top apex in, a dent.
+std::string WriteBipyramid(const std::string& name, double top) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / name;
+  std::ofstream out(path);
+  for (int k = 0; k < 6; ++k)
+    out << "v " << std::cos(std::numbers::pi * k / 3.0) << " "
+        << std::sin(std::numbers::pi * k / 3.0) << " 0\n";
+  out << "v 0 0 -1\nv 0 0 " << top << "\n";
+  for (int k = 0; k < 6; ++k) {
+    const int a = k + 1, b = (k + 1) % 6 + 1;
+    out << "f " << a << " " << b << " 8\nf " << b << " " << a << " 7\n";
+  }
+  return path.string();
+}
+
+/// One robot dragged by a small region across the top of the mesh at a height within R_o.
+std::string AcrossTheMeshScene(const std::string& mesh_file) {
+  return "name: across\ndim: 3\nduration: 6.0\ndt: 0.001\nrobots:\n"
+         "  layout: {type: list, positions: [[-1.5, 0.0, 1.2]]}\n  radius: 0.1\n  mass: 1.0\n"
+         "  damping: 1.0\n"
+         "region:\n  rows: [{shape: ellipsoid, semi_axes: [0.3, 0.3, 0.3]}]\n"
+         "  motion: {origin: [{ramp: {initial: -1.5, rate: 0.5}}, 0.0, 1.2]}\n"
+         "obstacles:\n  - shape: mesh\n    file: " +
+         mesh_file +
+         "\ncontroller: {theta_hat0: [1.0, 1.0], obstacle: {k: 0.5, R: 0.8, r: 0.25}}\n";
+}
+
+TEST(ObstacleScenes, AConcaveMeshIsRefusedAtLoadNamingAReflexEdge) {
+  const std::string dented = WriteBipyramid("regiontrack_obstacle_scenes_dented.obj", -0.4);
+  try {
+    LoadSceneString(AcrossTheMeshScene(dented), "across.yaml");
+    FAIL() << "a concave mesh was accepted";
+  } catch (const SceneError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.line, 15) << what;  // the file key
+    EXPECT_GT(e.column, 0) << what;
+    EXPECT_NE(what.find("across.yaml:15:"), std::string::npos) << what;
+    EXPECT_NE(what.find("is not convex: the edge ("), std::string::npos) << what;
+    EXPECT_NE(what.find("is reflex"), std::string::npos) << what;
+  }
 }
 
 }  // namespace
