@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <vector>
 
 namespace rt {
 namespace {
@@ -120,6 +121,118 @@ DistanceSample PolygonDistance(const Obstacle& o, const Vec3& y) {
   return best;
 }
 
+/// C2 positive part of width w (docs/obstacles.md section 2a): s(e) = 0 for e <= 0,
+/// w (u^3 - u^4/2) with u = e/w on (0, w), e - w/2 beyond; s' = 3u^2 - 2u^3 (smoothstep),
+/// s'' = 6u(1 - u)/w. 0 <= s(e) <= max(e, 0) and max(e, 0) - s(e) <= w/2.
+struct SmoothPart {
+  double value = 0.0, slope = 0.0, curvature = 0.0;
+};
+SmoothPart SmoothPositivePart(double e, double w) {
+  SmoothPart p;
+  if (e <= 0.0) return p;
+  if (e >= w) {
+    p.value = e - 0.5 * w;
+    p.slope = 1.0;
+    return p;
+  }
+  const double u = e / w;
+  p.value = w * u * u * u * (1.0 - 0.5 * u);
+  p.slope = u * u * (3.0 - 2.0 * u);
+  p.curvature = 6.0 * u * (1.0 - u) / w;
+  return p;
+}
+
+/// Smooth box distance outside: |w_s| with w_s,k = sign(q_k) s(e_k); exact inside.
+DistanceSample SmoothBoxDistance(const Obstacle& o, const Vec3& y, double width) {
+  const int dim = o.dim;
+  const Vec3 q = o.orientation.transpose() * (y - o.center);
+  Vec3 value = Vec3::Zero(), slope = Vec3::Zero(), curvature = Vec3::Zero();
+  bool outside = false;
+  for (int k = 0; k < dim; ++k) {
+    const double excess = std::abs(q[k]) - o.half_extents[k];
+    outside = outside || excess > 0.0;
+    const SmoothPart p = SmoothPositivePart(excess, width);
+    const double sign = q[k] >= 0.0 ? 1.0 : -1.0;
+    value[k] = p.value;
+    slope[k] = sign * p.slope;  // d s(e_k) / d q_k
+    curvature[k] = p.slope * p.slope + p.value * p.curvature;
+  }
+  if (!outside) return BoxDistance(o, y);
+  DistanceSample s;
+  s.distance = value.norm();
+  // d = |s|, grad_q d = s s' sign / d, Hess_q d = (diag(s'^2 + s s'') - g g^T) / d
+  const Vec3 g_local = value.cwiseProduct(slope) / s.distance;
+  const Mat3 h_local = (Mat3(curvature.asDiagonal()) - g_local * g_local.transpose()) / s.distance;
+  s.gradient = o.orientation * g_local;
+  s.hessian = o.orientation * h_local * o.orientation.transpose();
+  ProjectToDim(dim, s.gradient);
+  ProjectToDim(dim, s.hessian);
+  return s;
+}
+
+/// Smooth distance to the segment [a, b]: sqrt(|u_perp|^2 + s(e)^2) with the excess along the
+/// segment e = |t - L/2| - L/2 (t the coordinate along it from a).
+DistanceSample SmoothSegmentDistance(const Vec3& y, const Vec3& a, const Vec3& b, int dim,
+                                     double width) {
+  const Vec3 axis = b - a;
+  const double length = axis.norm();
+  const Vec3 e_unit = axis / length;
+  const double t = (y - a).dot(e_unit);
+  const Vec3 u = (y - a) - t * e_unit;
+  const double sign = t >= 0.5 * length ? 1.0 : -1.0;
+  const SmoothPart p = SmoothPositivePart(std::abs(t - 0.5 * length) - 0.5 * length, width);
+  DistanceSample s;
+  s.distance = std::sqrt(u.squaredNorm() + p.value * p.value);
+  s.gradient = (u + (p.value * p.slope * sign) * e_unit) / s.distance;
+  s.hessian = (Mat3::Identity() - e_unit * e_unit.transpose() +
+               (p.slope * p.slope + p.value * p.curvature) * e_unit * e_unit.transpose() -
+               s.gradient * s.gradient.transpose()) /
+              s.distance;
+  ProjectToDim(dim, s.gradient);
+  ProjectToDim(dim, s.hessian);
+  return s;
+}
+
+/// Soft minimum -mu log sum_k exp(-d_k / mu) of the polygon's smooth edge-segment distances
+/// outside (mu = width / 4); exact inside.
+DistanceSample SmoothPolygonDistance(const Obstacle& o, const Vec3& y, double width) {
+  const DistanceSample exact = PolygonDistance(o, y);
+  if (exact.distance <= 0.0) return exact;
+  const size_t n = o.vertices.size();
+  auto vertex = [&](size_t k) {
+    const Vec2& v = o.vertices[k % n];
+    return Vec3(v.x(), v.y(), 0.0);
+  };
+  const double mu = 0.25 * width;
+  std::vector<DistanceSample> edges(n);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < n; ++k) {
+    edges[k] = SmoothSegmentDistance(y, vertex(k), vertex(k + 1), 2, width);
+    nearest = std::min(nearest, edges[k].distance);
+  }
+  // weights pi_k = exp(-(d_k - min)/mu) / Z; d = min - mu log Z; grad = sum pi g;
+  // Hess = sum pi H - (sum pi g g^T - grad grad^T) / mu
+  double z = 0.0;
+  std::vector<double> weight(n);
+  for (size_t k = 0; k < n; ++k) {
+    weight[k] = std::exp(-(edges[k].distance - nearest) / mu);
+    z += weight[k];
+  }
+  DistanceSample s;
+  s.distance = nearest - mu * std::log(z);
+  Mat3 second = Mat3::Zero();
+  for (size_t k = 0; k < n; ++k) {
+    const double pi = weight[k] / z;
+    s.gradient += pi * edges[k].gradient;
+    s.hessian += pi * edges[k].hessian;
+    second += pi * edges[k].gradient * edges[k].gradient.transpose();
+  }
+  s.hessian -= (second - s.gradient * s.gradient.transpose()) / mu;
+  ProjectToDim(2, s.gradient);
+  ProjectToDim(2, s.hessian);
+  return s;
+}
+
 void Extend(const Vec3& p, int dim, Vec3& lo, Vec3& hi) {
   for (int k = 0; k < dim; ++k) {
     lo[k] = std::min(lo[k], p[k]);
@@ -199,11 +312,54 @@ DistanceSample ShapeDistance(const Obstacle& obstacle, const Vec3& y) {
   return {};
 }
 
+DistanceSample SmoothShapeDistance(const Obstacle& obstacle, const Vec3& y, double width) {
+  if (!(width > 0.0)) return ShapeDistance(obstacle, y);
+  const int dim = obstacle.dim;
+  switch (obstacle.shape) {
+    case ObstacleShape::kBox:
+      return SmoothBoxDistance(obstacle, y, width);
+    case ObstacleShape::kCapsule: {
+      DistanceSample s = SmoothSegmentDistance(y, obstacle.from, obstacle.to, dim, width);
+      s.distance -= obstacle.radius;
+      return s;
+    }
+    case ObstacleShape::kPolygon:
+      return SmoothPolygonDistance(obstacle, y, width);
+    case ObstacleShape::kSphere:
+    case ObstacleShape::kMesh:
+      break;
+  }
+  return ShapeDistance(obstacle, y);
+}
+
+double SmoothDistanceErrorBound(const Obstacle& obstacle, double width) {
+  if (!(width > 0.0)) return 0.0;
+  switch (obstacle.shape) {
+    case ObstacleShape::kBox:
+      return 0.5 * width * std::sqrt(static_cast<double>(obstacle.dim));
+    case ObstacleShape::kCapsule:
+      return 0.5 * width;
+    case ObstacleShape::kPolygon:
+      return 0.5 * width + 0.25 * width * std::log(static_cast<double>(obstacle.vertices.size()));
+    case ObstacleShape::kSphere:
+    case ObstacleShape::kMesh:
+      break;
+  }
+  return 0.0;
+}
+
 ObstacleDistance DistanceToObstacle(const Obstacle& obstacle, const ObstaclePose& pose,
                                     const Vec3& x) {
+  return DistanceToObstacle(obstacle, pose, x, 0.0);
+}
+
+ObstacleDistance DistanceToObstacle(const Obstacle& obstacle, const ObstaclePose& pose,
+                                    const Vec3& x, double smoothing_width) {
   const Mat3& R = pose.rotation;
   const Vec3 rel = x - pose.origin;
-  const DistanceSample s = ShapeDistance(obstacle, R.transpose() * rel);
+  const DistanceSample s = smoothing_width > 0.0
+                               ? SmoothShapeDistance(obstacle, R.transpose() * rel, smoothing_width)
+                               : ShapeDistance(obstacle, R.transpose() * rel);
   ObstacleDistance out;
   out.distance = s.distance;
   out.gradient = R * s.gradient;

@@ -100,6 +100,17 @@ ObstaclePose EvaluateObstaclePose(const Obstacle& obstacle, double t);
 /// Signed distance of a point in shape coordinates (m) with gradient and Hessian.
 DistanceSample ShapeDistance(const Obstacle& obstacle, const Vec3& y);
 
+/// A smooth (C2 outside the shape) distance that never exceeds the exact one, for the smooth
+/// obstacle potential (docs/obstacles.md section 2a), width w > 0 (m): a box's and a capsule's
+/// excesses go through a C2 positive part of width w, a polygon takes the soft minimum
+/// (temperature w/4) of its edges' smooth segment distances; spheres and meshes are exact.
+/// Inside the shape it is the exact signed distance. w <= 0: ShapeDistance.
+DistanceSample SmoothShapeDistance(const Obstacle& obstacle, const Vec3& y, double width);
+
+/// Largest amount by which SmoothShapeDistance falls short of the exact distance outside (m):
+/// w sqrt(dim)/2 (box), w/2 (capsule), w/2 + (w/4) ln(vertices) (polygon), 0 (sphere, mesh).
+double SmoothDistanceErrorBound(const Obstacle& obstacle, double width);
+
 /// World distance at (x, t) with its partial time derivatives at fixed x.
 struct ObstacleDistance {
   double distance = 0.0;              ///< d, m
@@ -112,6 +123,10 @@ struct ObstacleDistance {
 /// Distance from the world point x (m) to the obstacle placed at `pose`.
 ObstacleDistance DistanceToObstacle(const Obstacle& obstacle, const ObstaclePose& pose,
                                     const Vec3& x);
+
+/// As above, with SmoothShapeDistance of width `smoothing_width` (0: exact, the same code).
+ObstacleDistance DistanceToObstacle(const Obstacle& obstacle, const ObstaclePose& pose,
+                                    const Vec3& x, double smoothing_width);
 
 /// World axis-aligned bounds of the obstacle placed at `pose` (m).
 void ObstacleBounds(const Obstacle& obstacle, const ObstaclePose& pose, Vec3& lo, Vec3& hi);

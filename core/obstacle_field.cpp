@@ -9,11 +9,34 @@
 
 namespace rt {
 
+std::string ObstaclePotentialName(ObstaclePotentialKind kind) {
+  return kind == ObstaclePotentialKind::kSmooth ? "smooth" : "paper";
+}
+
+ObstaclePotentialKind ParseObstaclePotential(const std::string& name) {
+  if (name == "paper") return ObstaclePotentialKind::kPaper;
+  if (name == "smooth") return ObstaclePotentialKind::kSmooth;
+  throw std::invalid_argument("unknown obstacle potential '" + name + "' (paper or smooth)");
+}
+
 BarrierSample ObstacleBarrier(const ObstacleGains& gains, double clearance) {
   BarrierSample b;
   if (clearance >= gains.R) return b;
   if (clearance <= gains.r) {
     b.potential = std::numeric_limits<double>::infinity();
+    return b;
+  }
+  if (gains.potential == ObstaclePotentialKind::kSmooth) {
+    // U = k W^3 / (Delta D^2), W = R^2 - q, D = q - r^2, Delta = R^2 - r^2, q = c^2:
+    // dU/dq = -k W^2 (3D + 2W) / (Delta D^3), d2U/dq2 = 6 k Delta W / D^4
+    const double q = clearance * clearance;
+    const double delta = gains.R * gains.R - gains.r * gains.r;
+    const double W = gains.R * gains.R - q, D = q - gains.r * gains.r;
+    const double dU_dq = -gains.k * W * W * (3.0 * D + 2.0 * W) / (delta * D * D * D);
+    const double d2U_dq2 = 6.0 * gains.k * delta * W / (D * D * D * D);
+    b.potential = gains.k * W * W * W / (delta * D * D);
+    b.slope = 2.0 * clearance * dU_dq;
+    b.curvature = 2.0 * dU_dq + 4.0 * q * d2U_dq2;
     return b;
   }
   // U = k w^2 with w = (q - R^2) / (q - r^2), q = c^2
@@ -47,6 +70,7 @@ void ValidateObstacleField(const ObstacleField& field, int dim, int n_robots) {
   positive(g.r, "safe clearance r");
   positive(g.R, "sensing clearance R");
   if (!(g.r < g.R)) throw std::invalid_argument("obstacle r must be smaller than R");
+  if (g.potential == ObstaclePotentialKind::kSmooth) positive(g.smoothing_width, "smoothing width");
   for (size_t k = 0; k < field.obstacles.size(); ++k) {
     const Obstacle& o = field.obstacles[k];
     const std::string which = "obstacle " + std::to_string(k) + ": ";
@@ -91,7 +115,14 @@ void ObstacleBroadphase::Build(const ObstacleField& field, double t, int dim) {
   dim_ = dim;
   double max_radius = 0.0;
   for (double rho : field.robot_radius) max_radius = std::max(max_radius, rho);
-  const double reach = field.gains.R + max_radius;
+  double reach = field.gains.R + max_radius;
+  // the smooth distance falls short of the exact one by at most its error bound
+  if (const double width = field.gains.DistanceSmoothing(); width > 0.0) {
+    double error = 0.0;
+    for (const Obstacle& o : field.obstacles)
+      error = std::max(error, SmoothDistanceErrorBound(o, width));
+    reach += error;
+  }
 
   // placed obstacles and their inflated bounds
   poses_.resize(n);
@@ -168,7 +199,8 @@ ObstacleRobotTerms EvaluateObstacleTerms(const ObstacleField& field,
   const ObstacleGains& gains = field.gains;
   for (const int k : broadphase.Candidates(x)) {
     if (!broadphase.Near(k, x)) continue;
-    const ObstacleDistance d = DistanceToObstacle(field.obstacles[k], broadphase.Pose(k), x);
+    const ObstacleDistance d =
+        DistanceToObstacle(field.obstacles[k], broadphase.Pose(k), x, gains.DistanceSmoothing());
     const double c = d.distance - rho;
     if (c < terms.min_clearance) {
       terms.min_clearance = c;
@@ -217,7 +249,8 @@ Mat3 ObstacleVelocityFeedback(const ObstacleField& field, const ObstacleBroadpha
   const double rho = field.robot_radius[i];
   for (const int k : broadphase.Candidates(x)) {
     if (!broadphase.Near(k, x)) continue;
-    const ObstacleDistance d = DistanceToObstacle(field.obstacles[k], broadphase.Pose(k), x);
+    const ObstacleDistance d = DistanceToObstacle(field.obstacles[k], broadphase.Pose(k), x,
+                                                  field.gains.DistanceSmoothing());
     feedback += BarrierVelocityFeedback(field.gains, d.distance - rho, d);
   }
   return feedback;

@@ -15,6 +15,7 @@
 ///   dzeta_dot_i += Abardot^T sum_o grad_x U_io + Abar^T sum_o d/dt grad_x U_io
 #include <cstdint>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -23,11 +24,28 @@
 
 namespace rt {
 
+/// The obstacle barrier's form (docs/obstacles.md section 2a).
+enum class ObstaclePotentialKind {
+  kPaper,   ///< U = k w^2 on the exact distance: C1 at R_o, Hessian jumps at feature changes
+  kSmooth,  ///< U = k (R^2 - c^2)^3 / ((R^2 - r^2)(c^2 - r^2)^2) on SmoothShapeDistance: C2
+};
+
+/// "paper" or "smooth".
+std::string ObstaclePotentialName(ObstaclePotentialKind kind);
+/// Parses an obstacle potential name; throws std::invalid_argument on anything else.
+ObstaclePotentialKind ParseObstaclePotential(const std::string& name);
+
 /// Gains of the obstacle barrier (world clearances, m).
 struct ObstacleGains {
   double k = 0.5;   ///< barrier gain k_o > 0
   double R = 0.6;   ///< sensing clearance R_o > r_o, m
   double r = 0.25;  ///< safe clearance r_o > 0, m
+  ObstaclePotentialKind potential = ObstaclePotentialKind::kPaper;
+  double smoothing_width = 0.05;  ///< w of SmoothShapeDistance (smooth only), m
+  /// The distance smoothing width in use: smoothing_width when smooth, else 0 (exact).
+  double DistanceSmoothing() const {
+    return potential == ObstaclePotentialKind::kSmooth ? smoothing_width : 0.0;
+  }
 };
 
 /// U(c), U'(c) and U''(c) of the barrier at clearance c (m).
@@ -37,7 +55,8 @@ struct BarrierSample {
   double curvature = 0.0;  ///< d^2U/dc^2
 };
 
-/// The barrier at clearance c: zero for c >= R; +infinity potential for c <= r.
+/// The barrier at clearance c: zero for c >= R; +infinity potential for c <= r. The paper's
+/// form or the smooth one (gains.potential).
 BarrierSample ObstacleBarrier(const ObstacleGains& gains, double clearance);
 
 /// Sampled-data stiffness of the barrier at clearance c (m), docs/obstacles.md section 4:

@@ -21,11 +21,11 @@
 
 #include "core/neighbors.h"
 #include "core/obstacle_field.h"
+#include "core/obstacle_mesh_check.h"
 #include "core/random.h"
 #include "core/region.h"
 #include "core/region_motion.h"
 #include "core/time_function.h"
-#include "core/obstacle_mesh_check.h"
 #include "core/triangle_mesh.h"
 #include "core/validation_error.h"
 #include "scenes/obj_mesh.h"
@@ -935,11 +935,15 @@ void SceneCompiler::ReadDisturbance(const Ref& ref) {
 // ---- obstacles ----
 
 void SceneCompiler::ReadObstacleGains(const Ref& ref) {
-  const MapReader m(ref, {"k", "R", "r"});
+  const MapReader m(ref, {"k", "R", "r", "potential", "smoothing_width"});
   ObstacleGains& g = scene_.controller.obstacles.gains;
   g.k = m.Positive("k", g.k);
   g.R = m.Positive("R", g.R);
   g.r = m.Positive("r", g.r);
+  // the smooth (C2) barrier and distance, docs/obstacles.md section 2a
+  if (const std::optional<Ref> kind = m.Get("potential"))
+    g.potential = ParseObstaclePotential(yaml::ReadChoice(*kind, {"paper", "smooth"}));
+  g.smoothing_width = m.Positive("smoothing_width", g.smoothing_width);
   if (!(g.r < g.R))
     FailAt(ChildPath(ref.path, "r"), "must be smaller than R = " + Num(g.R) + ", got " + Num(g.r));
 }
@@ -1430,6 +1434,10 @@ Node SceneCompiler::Resolve() const {
     obstacle.Add("k", yaml::NumberNode(og.k));
     obstacle.Add("R", yaml::NumberNode(og.R));
     obstacle.Add("r", yaml::NumberNode(og.r));
+    if (og.potential != ObstaclePotentialKind::kPaper) {
+      obstacle.Add("potential", yaml::WordNode(ObstaclePotentialName(og.potential)));
+      obstacle.Add("smoothing_width", yaml::NumberNode(og.smoothing_width));
+    }
     controller.Add("obstacle", std::move(obstacle));
   }
   root.Add("controller", std::move(controller));

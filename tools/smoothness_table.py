@@ -5,8 +5,13 @@ README's smoothness table (markdown). Run directories go to runs/smoothness/<sce
     tools/smoothness_table.py [--bin build/app/cli/regiontrack] [--set key=value ...] [scenes ...]
 
 Variants: the paper's potentials; controller.collision_potential=smooth; and that with
-controller.region_smoothing=cubic_blend (width 0.1, docs/smooth_potentials.md). A one-step input jump is max_i |tau_i(k) - tau_i(k-1)| over a step;
+controller.region_smoothing=cubic_blend (width 0.1, docs/smooth_potentials.md). For a scene with
+obstacles also that with controller.obstacle.potential=smooth (the C2 obstacle barrier on the
+smooth distance, docs/obstacles.md section 2a): the rows before and after it are the obstacle
+barrier's before and after. A one-step input jump is max_i |tau_i(k) - tau_i(k-1)| over a step;
 the table counts the steps where it exceeds 5 N (summary.json: tau_jump_steps, peak_tau_jump).
+
+    tools/smoothness_table.py corridor2d forest2d gate3d paper2d_obstacles   # the obstacle scenes
 """
 import argparse
 import json
@@ -20,6 +25,17 @@ VARIANTS = {
     "smooth collision + cubic blend": ["controller.collision_potential=smooth",
                                        "controller.region_smoothing=cubic_blend"],
 }
+# only for scenes with obstacles
+OBSTACLE_VARIANTS = {
+    "smooth collision + cubic blend + smooth obstacles": [
+        "controller.collision_potential=smooth", "controller.region_smoothing=cubic_blend",
+        "controller.obstacle.potential=smooth"],
+}
+
+
+def has_obstacles(path):
+    with open(path) as f:
+        return any(line.startswith("obstacles:") for line in f)
 
 
 def main():
@@ -36,8 +52,11 @@ def main():
 
     rows = []
     for scene in args.scenes:
+        variants = dict(VARIANTS)
+        if has_obstacles(os.path.join(root, "scenes", scene + ".yaml")):
+            variants.update(OBSTACLE_VARIANTS)
         for controller in ("proposed", "conventional"):
-            for variant, keys in VARIANTS.items():
+            for variant, keys in variants.items():
                 out = os.path.join(args.out,
                                    f"{scene}-{controller}-{variant.replace(' + ', '-').replace(' ', '_')}")
                 cmd = [args.bin, "run", os.path.join(root, "scenes", scene + ".yaml"),

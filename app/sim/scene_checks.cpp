@@ -191,6 +191,10 @@ std::string DescribeScene(const Scene& s) {
     text += fmt::format("  potentials: collision {}, region smoothing {} (width {})\n",
                         CollisionPotentialName(c.collision_potential),
                         RegionSmoothingName(c.region_smoothing), c.region_smoothing_width);
+  if (c.obstacles.gains.potential != ObstaclePotentialKind::kPaper)
+    text += fmt::format("  obstacle potential {} (distance smoothing width {} m)\n",
+                        ObstaclePotentialName(c.obstacles.gains.potential),
+                        c.obstacles.gains.smoothing_width);
   text += fmt::format("  disturbance {} with bound {} N; inside tolerance {} m\n",
                       DisturbanceName(s.disturbance.kind), s.disturbance.bound, s.inside_tolerance);
   return text;

@@ -15,7 +15,10 @@
 //    shipped obstacle scenes; the stiffness includes the region's stretch |Abar^T grad d|^2,
 //    at the start and bounded over the run;
 //  - a concave mesh (a bipyramid with a dent) is refused at load naming the file key and a
-//    reflex edge.
+//    reflex edge;
+//  - controller.obstacle.potential: smooth removes the obstacle barrier's input jumps on
+//    corridor2d (with the smooth pair and region potentials: 6 steps above 5 N, up to 20 N,
+//    become none, below 1 N), keeps every clearance above r; bad values are refused.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -315,6 +318,43 @@ TEST(ObstacleScenes, AConcaveMeshIsRefusedAtLoadNamingAReflexEdge) {
     EXPECT_NE(what.find("across.yaml:15:"), std::string::npos) << what;
     EXPECT_NE(what.find("is not convex: the edge ("), std::string::npos) << what;
     EXPECT_NE(what.find("is reflex"), std::string::npos) << what;
+  }
+}
+
+TEST(ObstacleScenes, TheSmoothObstaclePotentialRemovesTheBarriersInputJumps) {
+  const std::vector<std::string> smooth_pair_and_region = {
+      "controller.collision_potential=smooth", "controller.region_smoothing=cubic_blend"};
+  std::vector<std::string> all_smooth = smooth_pair_and_region;
+  all_smooth.push_back("controller.obstacle.potential=smooth");
+  const Scene before_scene = LoadShipped("corridor2d", smooth_pair_and_region);
+  const Scene after_scene = LoadShipped("corridor2d", all_smooth);
+  EXPECT_EQ(after_scene.controller.obstacles.gains.potential, ObstaclePotentialKind::kSmooth);
+  EXPECT_EQ(after_scene.controller.obstacles.gains.smoothing_width, 0.05);
+  const RunSummary before = RunScene(before_scene);
+  const RunSummary after = RunScene(after_scene);
+  EXPECT_GT(before.tau_jump_steps, 0);
+  EXPECT_GT(before.peak_tau_jump, 5.0);
+  EXPECT_EQ(after.tau_jump_steps, 0);
+  EXPECT_LT(after.peak_tau_jump, 1.0);
+  EXPECT_TRUE(after.success) << after.failure_reason.value_or("");
+  ExpectClearOfObstacles(after_scene, after);
+  // the resolved scene names the option only when it is on
+  EXPECT_NE(after_scene.resolved_yaml.find("r: 0.25, potential: smooth, smoothing_width: 0.05}"),
+            std::string::npos);
+  EXPECT_NE(before_scene.resolved_yaml.find("obstacle: {k: 0.5, R: 0.6, r: 0.25}"),
+            std::string::npos);
+}
+
+TEST(ObstacleScenes, BadObstaclePotentialValuesAreRefusedWithTheirPlace) {
+  for (const std::string bad :
+       {"controller.obstacle.potential=cubic", "controller.obstacle.smoothing_width=0",
+        "controller.obstacle.smoothing_width=-0.1"}) {
+    try {
+      LoadShipped("corridor2d", {bad});
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find("controller.obstacle."), std::string::npos) << e.what();
+    }
   }
 }
 

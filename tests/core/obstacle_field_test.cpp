@@ -1,5 +1,8 @@
 // Tests for core/obstacle_field and the obstacle terms of core/controller:
 //  - the barrier U(c) and its first two derivatives against central differences, its domain;
+//    the smooth barrier too, C2 at R and the same barrier at r;
+//  - force, rate, velocity feedback and the controller's dzeta, xddot_r and dzeta_dot checks
+//    below run for the paper's and the smooth potential (smooth distance of width 0.15 m);
 //  - the barrier's sampled-data stiffness ratio M_hat U''(c) dt / M, and the estimate of
 //    docs/obstacles.md (about 25 in the step benchmark's dense grid);
 //  - the barrier's velocity feedback J is the velocity derivative of the force's rate (central
@@ -15,7 +18,8 @@
 //    dzeta with moving obstacles in a moving, rotating, scaling, shearing region (2D, 3D, both
 //    potentials); obstacles out of reach leave every term bit-identical;
 //  - closed loops on point masses: with a static region and static obstacles the Lyapunov
-//    function with the obstacle potential never increases (the proven case); a moving region
+//    function with the obstacle potential never increases (the proven case; the smooth
+//    potential too); a moving region
 //    past obstacles is tracked with every clearance above r (measured).
 #include "core/obstacle_field.h"
 
@@ -105,7 +109,8 @@ double BruteClearance(const ObstacleField& f, double t, int i, const Vec3& x, in
   for (size_t k = 0; k < f.obstacles.size(); ++k) {
     const Obstacle& o = f.obstacles[k];
     const double c =
-        DistanceToObstacle(o, EvaluateObstaclePose(o, t), x).distance - f.robot_radius[i];
+        DistanceToObstacle(o, EvaluateObstaclePose(o, t), x, f.gains.DistanceSmoothing()).distance -
+        f.robot_radius[i];
     if (c < best) {
       best = c;
       if (which) *which = static_cast<int>(k);
@@ -115,6 +120,39 @@ double BruteClearance(const ObstacleField& f, double t, int i, const Vec3& x, in
 }
 
 // ---- barrier ----
+
+TEST(ObstacleBarrier, SmoothDerivativesMatchCentralDifferencesAndItIsC2AtR) {
+  ObstacleGains g{0.5, 0.6, 0.25};
+  g.potential = ObstaclePotentialKind::kSmooth;
+  const ObstacleGains paper{0.5, 0.6, 0.25};
+  const double h = 1e-6;
+  for (double c = 0.26; c < 0.6; c += 0.013) {
+    const BarrierSample b = ObstacleBarrier(g, c);
+    const double slope_fd =
+        (ObstacleBarrier(g, c + h).potential - ObstacleBarrier(g, c - h).potential) / (2 * h);
+    const double curv_fd =
+        (ObstacleBarrier(g, c + h).slope - ObstacleBarrier(g, c - h).slope) / (2 * h);
+    EXPECT_LT(RelErr(b.slope, slope_fd), 1e-6) << c;
+    EXPECT_LT(std::abs(b.curvature - curv_fd) / std::max(1.0, std::abs(b.curvature)), 1e-5) << c;
+    EXPECT_LT(b.slope, 0.0);
+    EXPECT_GT(b.potential, 0.0);
+    // the paper's potential times (R^2 - c^2)/(R^2 - r^2)
+    EXPECT_NEAR(b.potential, ObstacleBarrier(paper, c).potential * (0.36 - c * c) / (0.36 - 0.0625),
+                1e-12 * std::max(1.0, b.potential));
+  }
+  // C2 at R: U, U' and U'' vanish (the paper's U'' jumps to 8 k R^2 / (R^2 - r^2)^2 = 16.3)
+  const BarrierSample at_R = ObstacleBarrier(g, 0.6 - 1e-7);
+  EXPECT_LT(at_R.potential, 1e-18);
+  EXPECT_LT(std::abs(at_R.slope), 1e-11);
+  EXPECT_LT(std::abs(at_R.curvature), 1e-4);
+  EXPECT_NEAR(ObstacleBarrier(paper, 0.6 - 1e-7).curvature, 16.3, 0.1);
+  // the same barrier at r: the ratio to the paper's tends to 1
+  EXPECT_NEAR(
+      ObstacleBarrier(g, 0.25 + 1e-6).potential / ObstacleBarrier(paper, 0.25 + 1e-6).potential,
+      1.0, 1e-5);
+  EXPECT_TRUE(std::isinf(ObstacleBarrier(g, 0.25).potential));
+  EXPECT_EQ(ObstacleBarrier(g, 0.7).curvature, 0.0);
+}
 
 TEST(ObstacleBarrier, DerivativesMatchCentralDifferencesAndDomain) {
   const ObstacleGains g{0.5, 0.6, 0.25};
@@ -201,9 +239,15 @@ TEST(ObstacleBroadphase, FollowsMovingObstacles) {
 
 TEST(ObstacleTerms, ForceIsTheGradientAndRateTheTimeDerivative) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     SplitMix64 rng(900 + dim);
-    const ObstacleField f = MakeField(dim, true, 1);
+    ObstacleField f = MakeField(dim, true, 1);
+    f.gains.potential = potential;
+    f.gains.smoothing_width = 0.15;
     ObstacleBroadphase bp;
     int active = 0;
     for (int trial = 0; trial < 4000 && active < 40; ++trial) {
@@ -240,7 +284,8 @@ TEST(ObstacleTerms, ForceIsTheGradientAndRateTheTimeDerivative) {
 
 // ---- in the controller ----
 
-ControllerModel MakeObstacleModel(int dim, ControllerKind kind, int n) {
+ControllerModel MakeObstacleModel(int dim, ControllerKind kind, int n,
+                                  ObstaclePotentialKind potential = ObstaclePotentialKind::kPaper) {
   ControllerModel model;
   model.kind = kind;
   model.dim = dim;
@@ -266,6 +311,8 @@ ControllerModel MakeObstacleModel(int dim, ControllerKind kind, int n) {
   g.r = 0.15;
   model.gains.assign(n, g);
   model.obstacles = MakeField(dim, true, n);
+  model.obstacles.gains.potential = potential;
+  model.obstacles.gains.smoothing_width = 0.15;
   return model;
 }
 
@@ -282,7 +329,10 @@ std::vector<Vec3> PlaceRobots(const ControllerModel& model, double t, int n, Spl
     // every obstacle clear of the sensing switch c = R
     bool clear = true;
     for (const Obstacle& o : f.obstacles) {
-      const double ck = DistanceToObstacle(o, EvaluateObstaclePose(o, t), p).distance - 0.1;
+      const double ck =
+          DistanceToObstacle(o, EvaluateObstaclePose(o, t), p, f.gains.DistanceSmoothing())
+              .distance -
+          0.1;
       if (std::abs(ck - f.gains.R) < 0.03) clear = false;
     }
     for (const RegionRow& row : model.region.rows)
@@ -296,10 +346,14 @@ std::vector<Vec3> PlaceRobots(const ControllerModel& model, double t, int n, Spl
 
 TEST(ControllerObstacles, DzetaPartIsTheGradientInT) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     SplitMix64 rng(1300 + dim);
     const int n = 6;
-    ControllerModel model = MakeObstacleModel(dim, ControllerKind::kProposed, n);
+    ControllerModel model = MakeObstacleModel(dim, ControllerKind::kProposed, n, potential);
     ASSERT_NO_THROW(ValidateControllerModel(model));
     ControllerModel bare = model;
     bare.obstacles = ObstacleField();
@@ -327,11 +381,15 @@ TEST(ControllerObstacles, DzetaPartIsTheGradientInT) {
 
 TEST(ControllerObstacles, ReferenceAccelerationIsTheTimeDerivativeOfReferenceVelocity) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
       SplitMix64 rng(1700 + dim);
       const int n = 6;
-      const ControllerModel model = MakeObstacleModel(dim, kind, n);
+      const ControllerModel model = MakeObstacleModel(dim, kind, n, potential);
       for (double t0 : {0.4, 2.2, 4.9}) {
         SCOPED_TRACE("dim " + std::to_string(dim) + " " + ControllerName(kind) + " t0 " +
                      std::to_string(t0));
@@ -532,6 +590,30 @@ TEST(ControllerObstaclesLoop, LyapunovNeverIncreasesWithStaticRegionAndObstacles
   }
 }
 
+TEST(ControllerObstaclesLoop, LyapunovNeverIncreasesWithTheSmoothObstaclePotential) {
+  for (int dim : {2, 3}) {
+    SCOPED_TRACE("dim " + std::to_string(dim));
+    ControllerModel model = LoopModel(dim, ControllerKind::kProposed, false);
+    model.obstacles.gains.potential = ObstaclePotentialKind::kSmooth;
+    model.obstacles.gains.smoothing_width = 0.1;
+    // C2 everywhere: a pair entering R or a robot entering the region does not jump either
+    model.collision_potential = CollisionPotentialKind::kSmooth;
+    model.region_smoothing = RegionSmoothing::kCubicBlend;
+    const std::vector<double> mass = {1.0, 1.5, 0.8};
+    for (int i = 0; i < 3; ++i) model.gains[i].theta_hat0 = Vec2(mass[i], 0.5);
+    ASSERT_NO_THROW(ValidateControllerModel(model));
+    const std::vector<Vec3> x = {Vec3(-2.0, 1.2, 0.0), Vec3(-2.5, -0.7, 0.0),
+                                 Vec3(-2.0, -1.9, 0.0)};
+    const LoopOutcome out = RunPointMasses(model, x, mass, 2e-4, 60000);
+    EXPECT_FALSE(out.violated);
+    EXPECT_GT(out.min_clearance, model.obstacles.gains.r);
+    EXPECT_LT(out.min_clearance, model.obstacles.gains.R);
+    EXPECT_LT(out.worst_increase, 1e-9) << out.V_first << " " << out.V_last;
+    EXPECT_LT(out.V_last, 0.5 * out.V_first);
+    EXPECT_LT(out.final_max_row, 0.05);
+  }
+}
+
 TEST(ControllerObstaclesLoop, MovingRegionPastObstaclesKeepsClearance) {
   for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
     SCOPED_TRACE(ControllerName(kind));
@@ -548,9 +630,15 @@ TEST(ControllerObstaclesLoop, MovingRegionPastObstaclesKeepsClearance) {
 
 TEST(ObstacleTerms, VelocityFeedbackIsTheVelocityDerivativeOfTheForceRate) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     SplitMix64 rng(950 + dim);
-    const ObstacleField f = MakeField(dim, true, 1);
+    ObstacleField f = MakeField(dim, true, 1);
+    f.gains.potential = potential;
+    f.gains.smoothing_width = 0.15;
     int active = 0;
     for (int trial = 0; trial < 4000 && active < 40; ++trial) {
       const Vec3 x = RandomVec(rng, -3.5, 3.5, dim);
@@ -573,12 +661,16 @@ TEST(ObstacleTerms, VelocityFeedbackIsTheVelocityDerivativeOfTheForceRate) {
 
 TEST(ControllerObstacles, BarrierFeedbackEntersTheReferenceAccelerationThroughAbarAbarT) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
       SCOPED_TRACE("dim " + std::to_string(dim) + " " + ControllerName(kind));
       SplitMix64 rng(1900 + dim);
       const int n = 4;
-      const ControllerModel model = MakeObstacleModel(dim, kind, n);
+      const ControllerModel model = MakeObstacleModel(dim, kind, n, potential);
       ControllerModel free_model = model;
       free_model.obstacles = ObstacleField{};
       const double t = 1.3;

@@ -8,12 +8,17 @@
 //  - every row of the distance table in docs/obstacles.md section 1, written out in the test
 //    from the table (shape coordinates, rotated box axes O, box-frame gradient w / |w|), equals
 //    the code and central differences at a point in each nearest-feature region;
+//  - the smooth distance (box, capsule, polygon): gradient and Hessian against central
+//    differences, never above the exact distance and below it by at most the documented bound,
+//    its Hessian continuous across the feature changes where the exact one jumps, and its time
+//    derivatives on a moving, rotating obstacle against central time differences;
 //  - a mesh through an injected DistanceQuery is placed by the obstacle's motion;
 //  - world bounds contain the shape; convexity and orientation of polygons; validation.
 #include "core/obstacle.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -365,6 +370,133 @@ TEST(Obstacle, MovingObstacleTimeDerivativesMatchCentralDifferences) {
       }
       EXPECT_GT(tested, 15);
     }
+  }
+}
+
+// ---- smooth distance ----
+
+TEST(SmoothObstacleDistance, DerivativesMatchCentralDifferencesAndItNeverExceedsTheDistance) {
+  const double h = 1e-5;
+  for (const double width : {0.05, 0.3}) {
+    for (int dim : {2, 3}) {
+      SplitMix64 rng(17 + dim);
+      for (const Obstacle& o : AllShapes(dim)) {
+        const double bound = SmoothDistanceErrorBound(o, width);
+        int tested = 0;
+        double largest_shortfall = 0.0;
+        for (int trial = 0; trial < 3000 && tested < 200; ++trial) {
+          const Vec3 y = RandomVec(rng, -3.0, 3.0, dim);
+          const DistanceSample exact = ShapeDistance(o, y);
+          if (exact.distance < 0.05) continue;  // outside, off the surface
+          ++tested;
+          const DistanceSample s = SmoothShapeDistance(o, y, width);
+          EXPECT_LE(s.distance, exact.distance + 1e-12) << ObstacleShapeName(o.shape);
+          EXPECT_GE(s.distance, exact.distance - bound - 1e-12) << ObstacleShapeName(o.shape);
+          largest_shortfall = std::max(largest_shortfall, exact.distance - s.distance);
+          if (s.distance < 0.02) continue;  // the FD stencil must stay off the shape
+          auto f = [&](const Vec3& p) { return SmoothShapeDistance(o, p, width).distance; };
+          auto grad = [&](const Vec3& p) { return SmoothShapeDistance(o, p, width).gradient; };
+          EXPECT_LT(RelErr(s.gradient, testing::FdGradient(f, y, dim, h)), 1e-6)
+              << ObstacleShapeName(o.shape) << " dim " << dim << " at " << y.transpose();
+          EXPECT_LT(RelErr(s.hessian, testing::FdJacobian(grad, y, dim, h)), 1e-4)
+              << ObstacleShapeName(o.shape) << " dim " << dim << " at " << y.transpose();
+          EXPECT_LE(s.gradient.norm(), 1.0 + 1e-12);
+          if (dim == 2) {
+            EXPECT_EQ(s.hessian.row(2).norm() + s.hessian.col(2).norm(), 0.0);
+          }
+        }
+        EXPECT_GT(tested, 100) << ObstacleShapeName(o.shape);
+        // the bound is reached within a factor of three (it is not loose), or the shape is exact
+        if (bound > 0.0) {
+          EXPECT_GT(largest_shortfall, bound / 3.0) << ObstacleShapeName(o.shape);
+        } else {
+          EXPECT_EQ(largest_shortfall, 0.0) << ObstacleShapeName(o.shape);
+        }
+      }
+    }
+  }
+}
+
+TEST(SmoothObstacleDistance, HessianIsContinuousAcrossFeatureChangesWhereTheExactOneJumps) {
+  const double width = 0.1, eps = 1e-7;
+  struct Crossing {
+    const char* where;
+    Obstacle o;
+    Vec3 y, across;  // a point on a feature border and the direction across it
+  };
+  const Mat3 rot = AxisAngleRotation(Vec3::UnitZ(), 0.5);
+  const Obstacle box2 = Box(2, Vec3(0.3, -0.2, 0.0), Vec3(1.0, 0.5, 0.0), rot);
+  const Obstacle box3 = Box(3, Vec3::Zero(), Vec3(1.0, 0.5, 0.7), Mat3::Identity());
+  const Obstacle capsule = Capsule(3, Vec3(-1.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0), 0.2);
+  const Obstacle pentagon =
+      Polygon({{1.0, 0.0}, {0.309, 0.951}, {-0.809, 0.588}, {-0.809, -0.588}, {0.309, -0.951}});
+  const Vec3 v1(1.0, 0.0, 0.0), v2(0.309, 0.951, 0.0);
+  const Vec3 edge = (v2 - v1).normalized(), n(edge.y(), -edge.x(), 0.0);
+  const std::vector<Crossing> crossings = {
+      // face to vertex region of a rotated 2D box: q = (1.4, 0.5) in its axes
+      {"2D box face/vertex", box2, Vec3(0.3, -0.2, 0.0) + rot * Vec3(1.4, 0.5, 0.0),
+       rot * Vec3(0.0, 1.0, 0.0)},
+      // face to edge region of a 3D box
+      {"3D box face/edge", box3, Vec3(1.4, 0.5, 0.2), Vec3(0.0, 1.0, 0.0)},
+      // segment interior to end cap of a capsule
+      {"capsule side/cap", capsule, Vec3(1.0, 0.5, 0.3), Vec3(1.0, 0.0, 0.0)},
+      // edge strip to vertex wedge of a pentagon
+      {"pentagon edge/vertex", pentagon, v2 + 0.4 * n, edge},
+  };
+  for (const Crossing& c : crossings) {
+    const Mat3 exact_jump = ShapeDistance(c.o, c.y + eps * c.across).hessian -
+                            ShapeDistance(c.o, c.y - eps * c.across).hessian;
+    const Mat3 smooth_jump = SmoothShapeDistance(c.o, c.y + eps * c.across, width).hessian -
+                             SmoothShapeDistance(c.o, c.y - eps * c.across, width).hessian;
+    EXPECT_GT(exact_jump.cwiseAbs().maxCoeff(), 0.5) << c.where;  // 1/d: the exact one jumps
+    EXPECT_LT(smooth_jump.cwiseAbs().maxCoeff(), 1e-5) << c.where;
+  }
+}
+
+TEST(SmoothObstacleDistance, MovingObstacleTimeDerivativesMatchCentralDifferences) {
+  const double h = 1e-5, width = 0.2;
+  for (int dim : {2, 3}) {
+    SplitMix64 rng(140 + dim);
+    for (Obstacle o : AllShapes(dim)) {
+      o.motion.origin[0] = TimeFunction::Ramp(0.3, 0.4);
+      o.motion.origin[1] = TimeFunction::Sinusoid(-0.2, 0.7, 0.1, 0.4);
+      if (dim == 3) o.motion.rotation_axis = Vec3(-0.3, 0.8, 0.5).normalized();
+      o.motion.rotation_angle = TimeFunction::Ramp(0.2, 0.6);
+      int tested = 0;
+      for (int trial = 0; trial < 400 && tested < 30; ++trial) {
+        const Vec3 x = RandomVec(rng, -3.5, 3.5, dim);
+        const double t = rng.Uniform(0.0, 4.0);
+        const ObstacleDistance d = DistanceToObstacle(o, EvaluateObstaclePose(o, t), x, width);
+        if (d.distance < 0.05) continue;
+        ++tested;
+        auto dist = [&](double tt) {
+          return DistanceToObstacle(o, EvaluateObstaclePose(o, tt), x, width).distance;
+        };
+        auto grad = [&](double tt) {
+          return DistanceToObstacle(o, EvaluateObstaclePose(o, tt), x, width).gradient;
+        };
+        EXPECT_LT(RelErr(d.distance_rate, testing::CentralDiff(dist, t, h)), 1e-6)
+            << ObstacleShapeName(o.shape) << " dim " << dim;
+        EXPECT_LT(RelErr(d.gradient_rate, testing::CentralDiffVec(grad, t, h)), 1e-5)
+            << ObstacleShapeName(o.shape) << " dim " << dim;
+      }
+      EXPECT_GT(tested, 15);
+    }
+  }
+}
+
+TEST(SmoothObstacleDistance, ZeroWidthIsTheExactDistanceBitForBit) {
+  for (int dim : {2, 3}) {
+    SplitMix64 rng(77 + dim);
+    for (const Obstacle& o : AllShapes(dim))
+      for (int trial = 0; trial < 50; ++trial) {
+        const Vec3 x = RandomVec(rng, -3.0, 3.0, dim);
+        const ObstacleDistance a = DistanceToObstacle(o, ObstaclePose{}, x);
+        const ObstacleDistance b = DistanceToObstacle(o, ObstaclePose{}, x, 0.0);
+        EXPECT_EQ(a.distance, b.distance);
+        EXPECT_EQ(a.gradient, b.gradient);
+        EXPECT_EQ(a.hessian, b.hessian);
+      }
   }
 }
 
