@@ -16,11 +16,14 @@
 //    at the start and bounded over the run;
 //  - a concave mesh (a bipyramid with a dent) is refused at load naming the file key and a
 //    reflex edge;
+//  - squeeze2d: the walls hold robots out of the region (max f above 0.5 for both controllers),
+//    both complete, tracked and clear of the walls, and the two controllers' runs differ;
 //  - controller.obstacle.potential: smooth removes the obstacle barrier's input jumps on
 //    corridor2d (with the smooth pair and region potentials: 6 steps above 5 N, up to 20 N,
 //    become none, below 1 N), keeps every clearance above r; bad values are refused.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -356,6 +359,34 @@ TEST(ObstacleScenes, BadObstaclePotentialValuesAreRefusedWithTheirPlace) {
       EXPECT_NE(std::string(e.what()).find("controller.obstacle."), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(ObstacleScenes, SqueezeHoldsRobotsOutOfTheRegionAndSeparatesTheControllers) {
+  struct Outcome {
+    double max_row = -1e300, peak_tau = 0.0;
+  };
+  auto run = [](const std::string& kind) {
+    const Scene scene = LoadShipped("squeeze2d", {"controller.type=" + kind});
+    Outcome out;
+    Simulation sim(scene);
+    while (sim.step_index() < scene.steps() && sim.Step()) {
+      out.max_row = std::max(out.max_row, sim.metrics().max_row);
+      out.peak_tau = std::max(out.peak_tau, sim.metrics().max_tau);
+    }
+    EXPECT_EQ(sim.step_index(), scene.steps()) << kind;
+    const RunSummary s = RunScene(scene);
+    EXPECT_TRUE(s.success) << kind << ": " << s.failure_reason.value_or("");
+    ExpectClearOfObstacles(scene, s);
+    EXPECT_EQ(s.final_n_inside, scene.n_robots()) << kind;
+    return out;
+  };
+  const Outcome proposed = run("proposed"), conventional = run("conventional");
+  // the region potential is active: robots held well outside (corridor2d stays below 0.06)
+  EXPECT_GT(proposed.max_row, 0.5);
+  EXPECT_GT(conventional.max_row, 0.5);
+  // and the laws differ: ln cosh against the quadratic
+  EXPECT_GT(std::abs(proposed.max_row - conventional.max_row), 0.01);
+  EXPECT_GT(std::abs(proposed.peak_tau - conventional.peak_tau), 0.1 * proposed.peak_tau);
 }
 
 }  // namespace
