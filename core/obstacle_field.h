@@ -15,6 +15,7 @@
 ///   dzeta_dot_i += Abardot^T sum_o grad_x U_io + Abar^T sum_o d/dt grad_x U_io
 #include <cstdint>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -23,11 +24,28 @@
 
 namespace rt {
 
+/// The obstacle barrier's form (docs/obstacles.md section 2a).
+enum class ObstaclePotentialKind {
+  kPaper,   ///< U = k w^2 on the exact distance: C1 at R_o, Hessian jumps at feature changes
+  kSmooth,  ///< U = k (R^2 - c^2)^3 / ((R^2 - r^2)(c^2 - r^2)^2) on SmoothShapeDistance: C2
+};
+
+/// "paper" or "smooth".
+std::string ObstaclePotentialName(ObstaclePotentialKind kind);
+/// Parses an obstacle potential name; throws std::invalid_argument on anything else.
+ObstaclePotentialKind ParseObstaclePotential(const std::string& name);
+
 /// Gains of the obstacle barrier (world clearances, m).
 struct ObstacleGains {
   double k = 0.5;   ///< barrier gain k_o > 0
   double R = 0.6;   ///< sensing clearance R_o > r_o, m
   double r = 0.25;  ///< safe clearance r_o > 0, m
+  ObstaclePotentialKind potential = ObstaclePotentialKind::kPaper;
+  double smoothing_width = 0.05;  ///< w of SmoothShapeDistance (smooth only), m
+  /// The distance smoothing width in use: smoothing_width when smooth, else 0 (exact).
+  double DistanceSmoothing() const {
+    return potential == ObstaclePotentialKind::kSmooth ? smoothing_width : 0.0;
+  }
 };
 
 /// U(c), U'(c) and U''(c) of the barrier at clearance c (m).
@@ -37,7 +55,8 @@ struct BarrierSample {
   double curvature = 0.0;  ///< d^2U/dc^2
 };
 
-/// The barrier at clearance c: zero for c >= R; +infinity potential for c <= r.
+/// The barrier at clearance c: zero for c >= R; +infinity potential for c <= r. The paper's
+/// form or the smooth one (gains.potential).
 BarrierSample ObstacleBarrier(const ObstacleGains& gains, double clearance);
 
 /// Sampled-data stiffness of the barrier at clearance c (m), docs/obstacles.md section 4:
@@ -85,6 +104,26 @@ class ObstacleBroadphase {
   std::vector<uint64_t> keys_;                     // cell key of each run in cells_
   std::vector<int> offsets_, cells_;               // obstacles per key, compressed rows
 };
+
+/// The obstacle barrier's velocity feedback in the reference acceleration, docs/obstacles.md
+/// section 4: the world force's rate is Fdot_i = J_i xdot_i + (terms of the obstacles' motion)
+/// with the symmetric J_i = sum_o U''(c_io) g_io g_io^T + U'(c_io) Hess_x d_io (g = grad_x d),
+/// and xddot_r carries -Abar Abar^T J_i xdot_i.
+Mat3 BarrierVelocityFeedback(const ObstacleGains& gains, double clearance,
+                             const ObstacleDistance& distance);
+
+/// Sampled-data stiffness of that feedback in the region's frame: M_hat dt / M times the
+/// spectral radius of Abar^T J Abar (the eigenvalues of Abar Abar^T J), which for one face is
+/// M_hat U''(c) |Abar^T grad_x d|^2 dt / M. With Abar = I and one obstacle's face it is
+/// BarrierStiffnessRatio. +infinity when J is not finite.
+double RegionBarrierStiffnessRatio(const Mat3& feedback, const Mat3& A_bar, int dim,
+                                   double mass_estimate, double mass, double dt);
+
+/// J_i of robot i at x (m) (BarrierVelocityFeedback summed over the obstacles within R_o),
+/// obstacles placed by `broadphase`. Terms at or below r_o are left out, as in
+/// EvaluateObstacleTerms.
+Mat3 ObstacleVelocityFeedback(const ObstacleField& field, const ObstacleBroadphase& broadphase,
+                              int i, const Vec3& x);
 
 /// One robot's obstacle terms: potential, world gradient and its total time derivative.
 struct ObstacleRobotTerms {

@@ -22,6 +22,7 @@
 #include "core/environment.h"
 #include "core/neighbors.h"
 #include "core/obstacle_field.h"
+#include "core/obstacle_mesh_check.h"
 #include "core/random.h"
 #include "core/region.h"
 #include "core/region_motion.h"
@@ -935,11 +936,15 @@ void SceneCompiler::ReadDisturbance(const Ref& ref) {
 // ---- obstacles ----
 
 void SceneCompiler::ReadObstacleGains(const Ref& ref) {
-  const MapReader m(ref, {"k", "R", "r"});
+  const MapReader m(ref, {"k", "R", "r", "potential", "smoothing_width"});
   ObstacleGains& g = scene_.controller.obstacles.gains;
   g.k = m.Positive("k", g.k);
   g.R = m.Positive("R", g.R);
   g.r = m.Positive("r", g.r);
+  // the smooth (C2) barrier and distance, docs/obstacles.md section 2a
+  if (const std::optional<Ref> kind = m.Get("potential"))
+    g.potential = ParseObstaclePotential(yaml::ReadChoice(*kind, {"paper", "smooth"}));
+  g.smoothing_width = m.Positive("smoothing_width", g.smoothing_width);
   if (!(g.r < g.R))
     FailAt(ChildPath(ref.path, "r"), "must be smaller than R = " + Num(g.R) + ", got " + Num(g.r));
 }
@@ -1063,6 +1068,12 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
     }
     const std::string closed = CheckClosed(mesh);
     if (!closed.empty()) file_ref.Fail("mesh '" + o.mesh_file + "' " + closed);
+    const std::string convex = CheckConvex(mesh);
+    if (!convex.empty())
+      file_ref.Fail("mesh '" + o.mesh_file + "' " + convex +
+                    "; mesh obstacles must be convex, since above a concavity the distance's "
+                    "gradient flips and the barrier is not C1 (docs/obstacles.md section 1a): "
+                    "split the shape into convex meshes");
     o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
     canonical.Add("file", yaml::StringNode(file));
   }
@@ -1424,6 +1435,10 @@ Node SceneCompiler::Resolve() const {
     obstacle.Add("k", yaml::NumberNode(og.k));
     obstacle.Add("R", yaml::NumberNode(og.R));
     obstacle.Add("r", yaml::NumberNode(og.r));
+    if (og.potential != ObstaclePotentialKind::kPaper) {
+      obstacle.Add("potential", yaml::WordNode(ObstaclePotentialName(og.potential)));
+      obstacle.Add("smoothing_width", yaml::NumberNode(og.smoothing_width));
+    }
     controller.Add("obstacle", std::move(obstacle));
   }
   root.Add("controller", std::move(controller));

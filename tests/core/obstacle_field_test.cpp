@@ -1,7 +1,14 @@
 // Tests for core/obstacle_field and the obstacle terms of core/controller:
 //  - the barrier U(c) and its first two derivatives against central differences, its domain;
+//    the smooth barrier too, C2 at R and the same barrier at r;
+//  - force, rate, velocity feedback and the controller's dzeta, xddot_r and dzeta_dot checks
+//    below run for the paper's and the smooth potential (smooth distance of width 0.15 m);
 //  - the barrier's sampled-data stiffness ratio M_hat U''(c) dt / M, and the estimate of
 //    docs/obstacles.md (about 25 in the step benchmark's dense grid);
+//  - the barrier's velocity feedback J is the velocity derivative of the force's rate (central
+//    differences), enters xddot_r of the controller as -Abar Abar^T J (central differences in
+//    the robots' velocities), and the region-frame stiffness ratio is M_hat |eig(Abar^T J
+//    Abar)| dt / M: |Abar^T grad d|^2 times the unstretched ratio at a box face;
 //  - the broadphase returns every obstacle within reach (against all pairs) and few others,
 //    and follows moving obstacles;
 //  - a robot's obstacle force is the gradient of its obstacle potential, and its rate the time
@@ -11,12 +18,14 @@
 //    dzeta with moving obstacles in a moving, rotating, scaling, shearing region (2D, 3D, both
 //    potentials); obstacles out of reach leave every term bit-identical;
 //  - closed loops on point masses: with a static region and static obstacles the Lyapunov
-//    function with the obstacle potential never increases (the proven case); a moving region
+//    function with the obstacle potential never increases (the proven case; the smooth
+//    potential too); a moving region
 //    past obstacles is tracked with every clearance above r (measured).
 #include "core/obstacle_field.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -100,7 +109,8 @@ double BruteClearance(const ObstacleField& f, double t, int i, const Vec3& x, in
   for (size_t k = 0; k < f.obstacles.size(); ++k) {
     const Obstacle& o = f.obstacles[k];
     const double c =
-        DistanceToObstacle(o, EvaluateObstaclePose(o, t), x).distance - f.robot_radius[i];
+        DistanceToObstacle(o, EvaluateObstaclePose(o, t), x, f.gains.DistanceSmoothing()).distance -
+        f.robot_radius[i];
     if (c < best) {
       best = c;
       if (which) *which = static_cast<int>(k);
@@ -110,6 +120,39 @@ double BruteClearance(const ObstacleField& f, double t, int i, const Vec3& x, in
 }
 
 // ---- barrier ----
+
+TEST(ObstacleBarrier, SmoothDerivativesMatchCentralDifferencesAndItIsC2AtR) {
+  ObstacleGains g{0.5, 0.6, 0.25};
+  g.potential = ObstaclePotentialKind::kSmooth;
+  const ObstacleGains paper{0.5, 0.6, 0.25};
+  const double h = 1e-6;
+  for (double c = 0.26; c < 0.6; c += 0.013) {
+    const BarrierSample b = ObstacleBarrier(g, c);
+    const double slope_fd =
+        (ObstacleBarrier(g, c + h).potential - ObstacleBarrier(g, c - h).potential) / (2 * h);
+    const double curv_fd =
+        (ObstacleBarrier(g, c + h).slope - ObstacleBarrier(g, c - h).slope) / (2 * h);
+    EXPECT_LT(RelErr(b.slope, slope_fd), 1e-6) << c;
+    EXPECT_LT(std::abs(b.curvature - curv_fd) / std::max(1.0, std::abs(b.curvature)), 1e-5) << c;
+    EXPECT_LT(b.slope, 0.0);
+    EXPECT_GT(b.potential, 0.0);
+    // the paper's potential times (R^2 - c^2)/(R^2 - r^2)
+    EXPECT_NEAR(b.potential, ObstacleBarrier(paper, c).potential * (0.36 - c * c) / (0.36 - 0.0625),
+                1e-12 * std::max(1.0, b.potential));
+  }
+  // C2 at R: U, U' and U'' vanish (the paper's U'' jumps to 8 k R^2 / (R^2 - r^2)^2 = 16.3)
+  const BarrierSample at_R = ObstacleBarrier(g, 0.6 - 1e-7);
+  EXPECT_LT(at_R.potential, 1e-18);
+  EXPECT_LT(std::abs(at_R.slope), 1e-11);
+  EXPECT_LT(std::abs(at_R.curvature), 1e-4);
+  EXPECT_NEAR(ObstacleBarrier(paper, 0.6 - 1e-7).curvature, 16.3, 0.1);
+  // the same barrier at r: the ratio to the paper's tends to 1
+  EXPECT_NEAR(
+      ObstacleBarrier(g, 0.25 + 1e-6).potential / ObstacleBarrier(paper, 0.25 + 1e-6).potential,
+      1.0, 1e-5);
+  EXPECT_TRUE(std::isinf(ObstacleBarrier(g, 0.25).potential));
+  EXPECT_EQ(ObstacleBarrier(g, 0.7).curvature, 0.0);
+}
 
 TEST(ObstacleBarrier, DerivativesMatchCentralDifferencesAndDomain) {
   const ObstacleGains g{0.5, 0.6, 0.25};
@@ -196,9 +239,15 @@ TEST(ObstacleBroadphase, FollowsMovingObstacles) {
 
 TEST(ObstacleTerms, ForceIsTheGradientAndRateTheTimeDerivative) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     SplitMix64 rng(900 + dim);
-    const ObstacleField f = MakeField(dim, true, 1);
+    ObstacleField f = MakeField(dim, true, 1);
+    f.gains.potential = potential;
+    f.gains.smoothing_width = 0.15;
     ObstacleBroadphase bp;
     int active = 0;
     for (int trial = 0; trial < 4000 && active < 40; ++trial) {
@@ -235,7 +284,8 @@ TEST(ObstacleTerms, ForceIsTheGradientAndRateTheTimeDerivative) {
 
 // ---- in the controller ----
 
-ControllerModel MakeObstacleModel(int dim, ControllerKind kind, int n) {
+ControllerModel MakeObstacleModel(int dim, ControllerKind kind, int n,
+                                  ObstaclePotentialKind potential = ObstaclePotentialKind::kPaper) {
   ControllerModel model;
   model.kind = kind;
   model.dim = dim;
@@ -261,6 +311,8 @@ ControllerModel MakeObstacleModel(int dim, ControllerKind kind, int n) {
   g.r = 0.15;
   model.gains.assign(n, g);
   model.obstacles = MakeField(dim, true, n);
+  model.obstacles.gains.potential = potential;
+  model.obstacles.gains.smoothing_width = 0.15;
   return model;
 }
 
@@ -277,7 +329,10 @@ std::vector<Vec3> PlaceRobots(const ControllerModel& model, double t, int n, Spl
     // every obstacle clear of the sensing switch c = R
     bool clear = true;
     for (const Obstacle& o : f.obstacles) {
-      const double ck = DistanceToObstacle(o, EvaluateObstaclePose(o, t), p).distance - 0.1;
+      const double ck =
+          DistanceToObstacle(o, EvaluateObstaclePose(o, t), p, f.gains.DistanceSmoothing())
+              .distance -
+          0.1;
       if (std::abs(ck - f.gains.R) < 0.03) clear = false;
     }
     for (const RegionRow& row : model.region.rows)
@@ -291,10 +346,14 @@ std::vector<Vec3> PlaceRobots(const ControllerModel& model, double t, int n, Spl
 
 TEST(ControllerObstacles, DzetaPartIsTheGradientInT) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     SplitMix64 rng(1300 + dim);
     const int n = 6;
-    ControllerModel model = MakeObstacleModel(dim, ControllerKind::kProposed, n);
+    ControllerModel model = MakeObstacleModel(dim, ControllerKind::kProposed, n, potential);
     ASSERT_NO_THROW(ValidateControllerModel(model));
     ControllerModel bare = model;
     bare.obstacles = ObstacleField();
@@ -322,11 +381,15 @@ TEST(ControllerObstacles, DzetaPartIsTheGradientInT) {
 
 TEST(ControllerObstacles, ReferenceAccelerationIsTheTimeDerivativeOfReferenceVelocity) {
   const double h = 1e-5;
-  for (int dim : {2, 3}) {
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
     for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
       SplitMix64 rng(1700 + dim);
       const int n = 6;
-      const ControllerModel model = MakeObstacleModel(dim, kind, n);
+      const ControllerModel model = MakeObstacleModel(dim, kind, n, potential);
       for (double t0 : {0.4, 2.2, 4.9}) {
         SCOPED_TRACE("dim " + std::to_string(dim) + " " + ControllerName(kind) + " t0 " +
                      std::to_string(t0));
@@ -527,6 +590,30 @@ TEST(ControllerObstaclesLoop, LyapunovNeverIncreasesWithStaticRegionAndObstacles
   }
 }
 
+TEST(ControllerObstaclesLoop, LyapunovNeverIncreasesWithTheSmoothObstaclePotential) {
+  for (int dim : {2, 3}) {
+    SCOPED_TRACE("dim " + std::to_string(dim));
+    ControllerModel model = LoopModel(dim, ControllerKind::kProposed, false);
+    model.obstacles.gains.potential = ObstaclePotentialKind::kSmooth;
+    model.obstacles.gains.smoothing_width = 0.1;
+    // C2 everywhere: a pair entering R or a robot entering the region does not jump either
+    model.collision_potential = CollisionPotentialKind::kSmooth;
+    model.region_smoothing = RegionSmoothing::kCubicBlend;
+    const std::vector<double> mass = {1.0, 1.5, 0.8};
+    for (int i = 0; i < 3; ++i) model.gains[i].theta_hat0 = Vec2(mass[i], 0.5);
+    ASSERT_NO_THROW(ValidateControllerModel(model));
+    const std::vector<Vec3> x = {Vec3(-2.0, 1.2, 0.0), Vec3(-2.5, -0.7, 0.0),
+                                 Vec3(-2.0, -1.9, 0.0)};
+    const LoopOutcome out = RunPointMasses(model, x, mass, 2e-4, 60000);
+    EXPECT_FALSE(out.violated);
+    EXPECT_GT(out.min_clearance, model.obstacles.gains.r);
+    EXPECT_LT(out.min_clearance, model.obstacles.gains.R);
+    EXPECT_LT(out.worst_increase, 1e-9) << out.V_first << " " << out.V_last;
+    EXPECT_LT(out.V_last, 0.5 * out.V_first);
+    EXPECT_LT(out.final_max_row, 0.05);
+  }
+}
+
 TEST(ControllerObstaclesLoop, MovingRegionPastObstaclesKeepsClearance) {
   for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
     SCOPED_TRACE(ControllerName(kind));
@@ -539,6 +626,106 @@ TEST(ControllerObstaclesLoop, MovingRegionPastObstaclesKeepsClearance) {
     EXPECT_LT(out.min_clearance, model.obstacles.gains.R);
     EXPECT_LT(out.final_max_row, 0.05) << out.min_clearance;  // at x_o = 6 m, past both
   }
+}
+
+TEST(ObstacleTerms, VelocityFeedbackIsTheVelocityDerivativeOfTheForceRate) {
+  const double h = 1e-5;
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
+    SplitMix64 rng(950 + dim);
+    ObstacleField f = MakeField(dim, true, 1);
+    f.gains.potential = potential;
+    f.gains.smoothing_width = 0.15;
+    int active = 0;
+    for (int trial = 0; trial < 4000 && active < 40; ++trial) {
+      const Vec3 x = RandomVec(rng, -3.5, 3.5, dim);
+      const double t = rng.Uniform(0.0, 5.0);
+      const double c = BruteClearance(f, t, 0, x, nullptr);
+      if (!(c > f.gains.r + 0.03 && c < f.gains.R - 0.03)) continue;
+      ++active;
+      ObstacleBroadphase b;
+      b.Build(f, t, dim);
+      const Vec3 v = RandomVec(rng, -0.5, 0.5, dim);
+      auto rate = [&](const Vec3& u) { return EvaluateObstacleTerms(f, b, 0, x, u).force_rate; };
+      const Mat3 J = ObstacleVelocityFeedback(f, b, 0, x);
+      EXPECT_LT(RelErr(J, testing::FdJacobian(rate, v, dim, h)), 1e-6);
+      EXPECT_LT((J - J.transpose()).cwiseAbs().maxCoeff(),
+                1e-14 * std::max(1.0, J.cwiseAbs().maxCoeff()));
+    }
+    EXPECT_EQ(active, 40);
+  }
+}
+
+TEST(ControllerObstacles, BarrierFeedbackEntersTheReferenceAccelerationThroughAbarAbarT) {
+  const double h = 1e-5;
+  for (int case_index = 0; case_index < 4; ++case_index) {
+    const int dim = 2 + case_index % 2;  // 2D and 3D, the paper's and the smooth potential
+    const ObstaclePotentialKind potential =
+        case_index < 2 ? ObstaclePotentialKind::kPaper : ObstaclePotentialKind::kSmooth;
+    SCOPED_TRACE(ObstaclePotentialName(potential));
+    for (ControllerKind kind : {ControllerKind::kProposed, ControllerKind::kConventional}) {
+      SCOPED_TRACE("dim " + std::to_string(dim) + " " + ControllerName(kind));
+      SplitMix64 rng(1900 + dim);
+      const int n = 4;
+      const ControllerModel model = MakeObstacleModel(dim, kind, n, potential);
+      ControllerModel free_model = model;
+      free_model.obstacles = ObstacleField{};
+      const double t = 1.3;
+      const std::vector<Vec3> x = PlaceRobots(model, t, n, rng);
+      std::vector<Vec3> v(n);
+      for (int i = 0; i < n; ++i) v[i] = RandomVec(rng, -0.4, 0.4, dim);
+      // the obstacle part of xddot_r, as a function of robot i's velocity
+      auto obstacle_part = [&](int i, const Vec3& u) {
+        std::vector<Vec3> vv = v;
+        vv[i] = u;
+        ControllerData with = MakeControllerData(model), without = MakeControllerData(free_model);
+        ComputeTrackingTerms(model, t, x, vv, with);
+        ComputeTrackingTerms(free_model, t, x, vv, without);
+        return Vec3(with.xddot_r[i] - without.xddot_r[i]);
+      };
+      ControllerData d = MakeControllerData(model);
+      ComputeTrackingTerms(model, t, x, v, d);
+      for (int i = 0; i < n; ++i) {
+        const Mat3 J = ObstacleVelocityFeedback(model.obstacles, d.obstacles.broadphase, i, x[i]);
+        const Mat3 expected = -d.frame.A_bar * d.frame.A_bar.transpose() * J;
+        const Mat3 fd =
+            testing::FdJacobian([&](const Vec3& u) { return obstacle_part(i, u); }, v[i], dim, h);
+        EXPECT_LT(RelErr(expected, fd), 1e-6) << "robot " << i << "\n"
+                                              << expected << "\nvs FD\n"
+                                              << fd;
+      }
+    }
+  }
+}
+
+TEST(ObstacleBarrier, RegionStiffnessRatioIsTheStretchTimesTheUnstretchedRatio) {
+  const ObstacleGains gains{0.5, 0.6, 0.25};
+  const double c = 0.5;
+  // one robot facing a box face whose normal is x: J = U''(c) e_x e_x^T
+  Obstacle box = MakeBox(2, Vec3(1.1, 0.0, 0.0), Vec3(0.5, 2.0, 0.0), 0.0);
+  const ObstacleDistance d = DistanceToObstacle(box, ObstaclePose{}, Vec3(0.0, 0.0, 0.0));
+  ASSERT_NEAR(d.distance - 0.1, c, 1e-12);
+  const Mat3 J = BarrierVelocityFeedback(gains, c, d);
+  const double plain = BarrierStiffnessRatio(gains, c, 1.0, 1.0, 1e-3);
+  EXPECT_NEAR(RegionBarrierStiffnessRatio(J, Mat3::Identity(), 2, 1.0, 1.0, 1e-3), plain, 1e-15);
+  // the region scaled [3, 1]: |Abar^T grad d|^2 = 9, the ratio 0.115 becomes 1.03
+  const Mat3 stretched = Vec3(3.0, 1.0, 1.0).asDiagonal();
+  EXPECT_NEAR(RegionBarrierStiffnessRatio(J, stretched, 2, 1.0, 1.0, 1e-3), 9.0 * plain, 1e-12);
+  EXPECT_NEAR(plain, 0.115, 5e-4);
+  // scaled along the face instead: unchanged; rotated: the stretch seen along the normal
+  EXPECT_NEAR(
+      RegionBarrierStiffnessRatio(J, Mat3(Vec3(1.0, 3.0, 1.0).asDiagonal()), 2, 1.0, 1.0, 1e-3),
+      plain, 1e-12);
+  const Mat3 rot = AxisAngleRotation(Vec3::UnitZ(), 0.4);
+  const Mat3 A_bar = rot * stretched;
+  const double along = (A_bar.transpose() * d.gradient).squaredNorm();
+  EXPECT_NEAR(RegionBarrierStiffnessRatio(J, A_bar, 2, 1.0, 1.0, 1e-3), along * plain, 1e-12);
+  // beyond R and at r
+  EXPECT_EQ(BarrierVelocityFeedback(gains, 0.6, d), Mat3::Zero());
+  EXPECT_EQ(BarrierVelocityFeedback(gains, 0.25, d), Mat3::Zero());
 }
 
 TEST(ObstacleBarrier, StiffnessRatioIsMassEstimateTimesCurvatureTimesDtOverMass) {
