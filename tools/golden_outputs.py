@@ -28,7 +28,8 @@ import tempfile
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TABLE = os.path.join(REPO, "tests", "app", "golden_outputs.txt")
-SHIPPED = ["corridor2d", "forest2d", "gate3d", "paper2d", "paper3d", "ring2d", "smoke", "tight2d"]
+SHIPPED = sorted(os.path.splitext(f)[0] for f in os.listdir(os.path.join(REPO, "scenes"))
+                 if f.endswith(".yaml"))
 # (name, scene, controller, overrides): every shipped scene with both laws, and the options that
 # change the law's path on the paper scene
 CASES = [(f"{s}-{c}", s, c, []) for s in SHIPPED for c in ("proposed", "conventional")] + [
