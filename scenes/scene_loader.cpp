@@ -62,6 +62,149 @@ constexpr double kBytesPerRobot = 12'000.0;
 constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
 constexpr double kBytesBase = 64.0e6;   // the process without robots
 
+// ---- world bounds (scenes/README.md, "World bounds") ----
+// Every number a scene gives has a finite bound on its magnitude, stated once here: large
+// enough for any scene this simulator is for, small enough that squares and products of such
+// numbers (distances, potentials, FCL's and Bullet's arithmetic) stay far from overflow.
+/// |x| <= kWorldBound in the number's own unit, for every quantity below.
+constexpr double kWorldBound = 1.0e6;
+constexpr const char* kWorldBoundText = "1e6";
+
+enum class Quantity {
+  kLength,        ///< coordinates, sizes, radii, distances (m; T units for controller.R, r)
+  kSpeed,         ///< m/s
+  kAcceleration,  ///< m/s^2
+  kTime,          ///< s
+  kFrequency,     ///< Hz
+  kAngle,         ///< rad
+  kAngularRate,   ///< rad/s
+  kFactor,        ///< dimensionless: directions, axes, exponents, weights, scale, shear
+  kFactorRate,    ///< 1/s: the rate of a scale or shear
+  kMass,          ///< kg
+  kDamping,       ///< N s/m
+  kForce,         ///< N
+  kGain,          ///< controller gains (units of their law)
+  kUnbounded,     ///< a threshold that never enters arithmetic (monitor.bounds)
+  kOwnRange,      ///< integers and names: their readers check their own ranges
+};
+
+yaml::NumberBound BoundOf(Quantity q) {
+  static const std::map<Quantity, std::pair<const char*, const char*>> kUnits = {
+      {Quantity::kLength, {"m", "lengths and coordinates"}},
+      {Quantity::kSpeed, {"m/s", "speeds"}},
+      {Quantity::kAcceleration, {"m/s^2", "accelerations"}},
+      {Quantity::kTime, {"s", "times"}},
+      {Quantity::kFrequency, {"Hz", "frequencies"}},
+      {Quantity::kAngle, {"rad", "angles"}},
+      {Quantity::kAngularRate, {"rad/s", "angular rates"}},
+      {Quantity::kFactor, {"", "dimensionless numbers"}},
+      {Quantity::kFactorRate, {"1/s", "rates of dimensionless numbers"}},
+      {Quantity::kMass, {"kg", "masses"}},
+      {Quantity::kDamping, {"N s/m", "damping"}},
+      {Quantity::kForce, {"N", "forces"}},
+      {Quantity::kGain, {"", "controller gains"}}};
+  const auto& [unit, what] = kUnits.at(q);
+  return yaml::NumberBound{kWorldBound, kWorldBoundText, unit, what};
+}
+
+/// The rate of a quantity (what a time function's `rate` and derivative are measured in).
+Quantity RateOf(Quantity q) {
+  return q == Quantity::kLength  ? Quantity::kSpeed
+         : q == Quantity::kAngle ? Quantity::kAngularRate
+                                 : Quantity::kFactorRate;
+}
+
+/// What the number under this chain of map keys measures.
+Quantity QuantityOfKeys(const std::vector<std::string>& keys) {
+  if (keys.empty()) return Quantity::kOwnRange;  // a document that is one number: not a map
+  static const std::map<std::string, Quantity> kByKey = {
+      // own ranges (integers, strings)
+      {"name", Quantity::kOwnRange},
+      {"file", Quantity::kOwnRange},
+      {"seed", Quantity::kOwnRange},
+      {"dim", Quantity::kOwnRange},
+      {"counts", Quantity::kOwnRange},
+      {"count", Quantity::kOwnRange},
+      {"check_every", Quantity::kOwnRange},
+      {"record_every", Quantity::kOwnRange},
+      {"components", Quantity::kOwnRange},
+      // lengths
+      {"center", Quantity::kLength},
+      {"positions", Quantity::kLength},
+      {"box_min", Quantity::kLength},
+      {"box_max", Quantity::kLength},
+      {"spacing", Quantity::kLength},
+      {"jitter", Quantity::kLength},
+      {"min_spacing", Quantity::kLength},
+      {"radius", Quantity::kLength},
+      {"half_extents", Quantity::kLength},
+      {"from", Quantity::kLength},
+      {"to", Quantity::kLength},
+      {"vertices", Quantity::kLength},
+      {"offset", Quantity::kLength},
+      {"semi_axes", Quantity::kLength},
+      {"inner", Quantity::kLength},
+      {"outer", Quantity::kLength},
+      {"inside_tolerance", Quantity::kLength},
+      {"R", Quantity::kLength},
+      {"r", Quantity::kLength},
+      // the rest
+      {"velocities", Quantity::kSpeed},
+      {"gravity", Quantity::kAcceleration},
+      {"duration", Quantity::kTime},
+      {"dt", Quantity::kTime},
+      {"t_start", Quantity::kTime},
+      {"t_end", Quantity::kTime},
+      {"orbit_period", Quantity::kTime},
+      {"trail_seconds", Quantity::kTime},
+      {"frequencies_hz", Quantity::kFrequency},
+      {"frequency_min_hz", Quantity::kFrequency},
+      {"frequency_max_hz", Quantity::kFrequency},
+      {"rotation", Quantity::kAngle},
+      {"angle", Quantity::kAngle},
+      {"normal", Quantity::kFactor},
+      {"axis", Quantity::kFactor},
+      {"direction", Quantity::kFactor},
+      {"exponent", Quantity::kFactor},
+      {"weights", Quantity::kFactor},
+      {"region_smoothing_width", Quantity::kFactor},
+      {"mass", Quantity::kMass},
+      {"damping", Quantity::kDamping},
+      {"max_force", Quantity::kForce},
+      {"bound", Quantity::kForce},
+      {"beta_hat0", Quantity::kForce},
+      {"delta0", Quantity::kForce},
+      {"bounds", Quantity::kUnbounded}};
+  // a time function of a motion (region.motion.*, obstacles.N.motion.*): its channel's unit
+  const auto motion = std::find(keys.begin(), keys.end(), "motion");
+  if (motion != keys.end() && motion + 1 != keys.end()) {
+    const std::string& channel = *(motion + 1);
+    const Quantity value = channel == "origin"     ? Quantity::kLength
+                           : channel == "rotation" ? Quantity::kAngle
+                                                   : Quantity::kFactor;  // scale, shear, axis
+    const std::string& field = keys.back();
+    if (field == "rate") return RateOf(value);
+    if (field == "frequency_hz") return Quantity::kFrequency;
+    if (field == "phase") return Quantity::kAngle;
+    if (field == "t0" || field == "t1" || field == "times") return Quantity::kTime;
+    return value;  // a constant, initial, offset, amplitude, from, to, values
+  }
+  // a per-robot {uniform: [lo, hi]} is measured like its key
+  for (auto key = keys.rbegin(); key != keys.rend(); ++key) {
+    if (*key == "uniform") continue;
+    const auto found = kByKey.find(*key);
+    if (found != kByKey.end()) return found->second;
+    break;
+  }
+  return Quantity::kGain;  // k_g, alpha, k_p, k_s, k_beta, k_delta, k_theta, k, theta_hat0
+}
+
+std::optional<yaml::NumberBound> NumberBoundOfKeys(const std::vector<std::string>& keys) {
+  const Quantity q = QuantityOfKeys(keys);
+  if (q == Quantity::kOwnRange || q == Quantity::kUnbounded) return std::nullopt;
+  return BoundOf(q);
+}
+
 /// 12 significant digits: a duration suggested to the user (whole steps within kStepTolerance).
 std::string Short(double value) {
   char text[32];
@@ -120,6 +263,17 @@ std::optional<std::pair<int, int>> FirstClosePair(const std::vector<Vec3>& point
     for (int j = i + 1; j < n; ++j)
       if (close(i, j)) return std::pair{i, j};
   return std::nullopt;
+}
+
+/// Every vertex of a mesh within the world bound on lengths (the scene gives them by file).
+void CheckMeshWithinBound(const TriangleMesh& mesh, const std::string& file, const Ref& at) {
+  const yaml::NumberBound bound = BoundOf(Quantity::kLength);
+  for (size_t v = 0; v < mesh.vertices.size(); ++v)
+    for (int k = 0; k < 3; ++k)
+      if (!(std::abs(mesh.vertices[v][k]) <= bound.limit))
+        at.Fail("mesh '" + file + "' vertex " + std::to_string(v + 1) + " has " + AxisName(k) +
+                " = " + Num(mesh.vertices[v][k]) + ": every vertex must be within \u00b1" +
+                bound.limit_text + " " + bound.unit + " (the bound on " + bound.quantity + ")");
 }
 
 /// Sets every location of an override's value to the override text (no line, no column).
@@ -1062,6 +1216,7 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
     }
     const std::string closed = CheckClosed(mesh);
     if (!closed.empty()) file_ref.Fail("mesh '" + o.mesh_file + "' " + closed);
+    CheckMeshWithinBound(mesh, o.mesh_file, file_ref);
     o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
     canonical.Add("file", yaml::StringNode(file));
   }
@@ -1269,21 +1424,50 @@ void SceneCompiler::CheckFinite() {
   auto finite = [](const TimeSample& s) {
     return std::isfinite(s.value) && std::isfinite(s.rate) && std::isfinite(s.accel);
   };
-  auto check_function = [&](const TimeFunction& fn, const std::string& path) {
+  // each number is within its bound (CheckNumberBounds); a motion's value and rate must stay
+  // within theirs over the run too (a ramp's rate times the duration can leave the world)
+  auto check_function = [&](const TimeFunction& fn, const std::string& path, Quantity quantity) {
+    const yaml::NumberBound value_bound = BoundOf(quantity);
+    const yaml::NumberBound rate_bound = BoundOf(RateOf(quantity));
+    auto beyond = [](double x, const yaml::NumberBound& bound, const char* what, double t) {
+      return std::string("this time function's ") + what + " reaches " + Num(x) +
+             (bound.unit.empty() ? "" : " " + bound.unit) + " at t = " + Num(t) +
+             " s: it must stay within \u00b1" + bound.limit_text +
+             (bound.unit.empty() ? "" : " " + bound.unit) + " (the bound on " + bound.quantity +
+             ") over the run";
+    };
     for (int k = 0; k <= kSamples; ++k) {
       const double t = scene_.duration * static_cast<double>(k) / kSamples;
-      if (!finite(fn.Eval(t)))
+      const TimeSample sample = fn.Eval(t);
+      if (!finite(sample))
         FailAt(path, "this time function is not finite at t = " + Num(t) +
                          " s (value or derivative too large)");
+      if (!(std::abs(sample.value) <= value_bound.limit))
+        FailAt(path, beyond(sample.value, value_bound, "value", t));
+      if (!(std::abs(sample.rate) <= rate_bound.limit))
+        FailAt(path, beyond(sample.rate, rate_bound, "rate", t));
     }
   };
   for (int k = 0; k < dim_; ++k) {
-    check_function(motion.origin[k], ChildPath("region.motion.origin", static_cast<size_t>(k)));
-    check_function(motion.scale[k], ChildPath("region.motion.scale", static_cast<size_t>(k)));
+    check_function(motion.origin[k], ChildPath("region.motion.origin", static_cast<size_t>(k)),
+                   Quantity::kLength);
+    check_function(motion.scale[k], ChildPath("region.motion.scale", static_cast<size_t>(k)),
+                   Quantity::kFactor);
   }
-  check_function(motion.rotation_angle, "region.motion.rotation");
+  check_function(motion.rotation_angle, "region.motion.rotation", Quantity::kAngle);
   for (size_t k = 0; k < (dim_ == 2 ? 1u : 3u); ++k)
-    check_function(motion.shear[k], ChildPath("region.motion.shear", k));
+    check_function(motion.shear[k], ChildPath("region.motion.shear", k), Quantity::kFactor);
+  // every obstacle's placement over the run: the run evaluates it at every step
+  const std::vector<Obstacle>& obstacles = model.obstacles.obstacles;
+  for (size_t i = 0; i < obstacles.size(); ++i) {
+    const ObstacleMotion& om = obstacles[i].motion;
+    const std::string at = ChildPath(obstacle_paths_[i], "motion");
+    if (om.IsStatic()) continue;
+    for (int k = 0; k < dim_; ++k)
+      check_function(om.origin[k], ChildPath(ChildPath(at, "origin"), static_cast<size_t>(k)),
+                     Quantity::kLength);
+    check_function(om.rotation_angle, ChildPath(at, "rotation"), Quantity::kAngle);
+  }
 
   // the transform over the run (a singular one at t > 0 stops the run, not the load)
   for (int k = 0; k <= kSamples; ++k) {
@@ -1472,6 +1656,7 @@ Node SceneCompiler::Resolve() const {
 
 Scene Compile(Node root, const std::string& source, const std::vector<std::string>& overrides) {
   for (const std::string& o : overrides) ApplyOverride(root, o);
+  yaml::CheckNumberBounds(Ref{&root, ""}, NumberBoundOfKeys);
   SceneCompiler compiler(root, source, overrides);
   return compiler.Compile();
 }

@@ -335,6 +335,45 @@ bool MapReader::Bool(const std::string& key, bool fallback) const {
   return value ? ReadBool(*value) : fallback;
 }
 
+namespace {
+
+void CheckNumberBoundsUnder(const Ref& ref, std::vector<std::string>& keys,
+                            const NumberBoundOf& bound_of) {
+  switch (ref.node->kind) {
+    case Node::Kind::kNull:
+      return;
+    case Node::Kind::kScalar: {
+      if (!ref.node->plain) return;
+      const std::optional<double> value = ParseDouble(ref.node->scalar);
+      if (!value || !std::isfinite(*value)) return;
+      const std::optional<NumberBound> bound = bound_of(keys);
+      if (bound && !(std::abs(*value) <= bound->limit))
+        ref.Fail("must be within \u00b1" + bound->limit_text +
+                 (bound->unit.empty() ? "" : " " + bound->unit) + " (the bound on " +
+                 bound->quantity + "), got " + ref.node->scalar);
+      return;
+    }
+    case Node::Kind::kSequence:
+      for (size_t i = 0; i < ref.node->items.size(); ++i)
+        CheckNumberBoundsUnder(Ref{&ref.node->items[i], ChildPath(ref.path, i)}, keys, bound_of);
+      return;
+    case Node::Kind::kMap:
+      for (const Entry& entry : ref.node->entries) {
+        keys.push_back(entry.key);
+        CheckNumberBoundsUnder(Ref{&entry.value, ChildPath(ref.path, entry.key)}, keys, bound_of);
+        keys.pop_back();
+      }
+      return;
+  }
+}
+
+}  // namespace
+
+void CheckNumberBounds(const Ref& root, const NumberBoundOf& bound_of) {
+  std::vector<std::string> keys;
+  CheckNumberBoundsUnder(root, keys, bound_of);
+}
+
 std::string FormatNumber(double value) {
   char buffer[64];
   const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);

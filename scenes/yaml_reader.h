@@ -6,6 +6,7 @@
 /// (std::from_chars), not by yaml-cpp, so that "1.5" and the shortest round-trip text that
 /// FormatNumber writes map to the same bits on every platform.
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <optional>
 #include <string>
@@ -69,6 +70,23 @@ std::vector<Ref> ReadList(const Ref& ref, size_t min_size = 0);
 std::vector<double> ReadNumberList(const Ref& ref, size_t min_size = 0);
 /// A vector with exactly `dim` entries; z is `fill_z` in 2D.
 Vec3 ReadVector(const Ref& ref, int dim, double fill_z = 0.0);
+
+/// A bound on the magnitude of a number: |x| <= limit.
+struct NumberBound {
+  double limit = 0.0;
+  std::string limit_text;  ///< the limit as the documentation writes it ("1e6")
+  std::string unit;        ///< "m", "m/s", "" when dimensionless
+  std::string quantity;    ///< what the bound is for ("lengths and coordinates")
+};
+
+/// The bound of the number found under this chain of map keys (list indices left out), or
+/// nullopt when the number has none (an integer with its own range, a name).
+using NumberBoundOf = std::function<std::optional<NumberBound>(const std::vector<std::string>&)>;
+
+/// Checks every plain scalar of the tree that is a finite number against its bound and throws
+/// SceneError at the first one beyond it ("must be within ±1e6 m (...), got ..."). Scalars that
+/// are not numbers, or not finite, are left to the typed readers and their messages.
+void CheckNumberBounds(const Ref& root, const NumberBoundOf& bound_of);
 
 /// A map with a fixed set of allowed keys. The constructor rejects a non-map, duplicate keys
 /// and unknown keys (suggesting the closest allowed key).

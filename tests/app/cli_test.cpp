@@ -336,3 +336,56 @@ TEST_F(CliTest, ProfilePrintsTheStageTableAndSummaryHasStageSeconds) {
 }
 
 }  // namespace
+
+namespace {
+
+// Numbers beyond the world bound (scenes/README.md, "World bounds") are scene errors at load:
+// `validate` and `run` exit 2 naming file:line:column. A sphere at 1e300 crashed the run in
+// FCL's broadphase; one of radius 1e160 across the path was invisible to every distance; an
+// obstacle ramp at 1e308 m/s ran to exit 0 (exit 1 with --frames).
+struct HugeObstacle {
+  const char* name;
+  const char* obstacle;  // the one entry of obstacles:
+  const char* where;     // ":line:column: key path" of the error
+};
+
+class HugeObstacleInput : public CliTest, public ::testing::WithParamInterface<HugeObstacle> {};
+
+TEST_P(HugeObstacleInput, ValidateAndRunExit2AtTheNumber) {
+  const HugeObstacle& huge = GetParam();
+  const fs::path scene =
+      Write("huge.yaml", ReadFile(Smoke()) + "obstacles:\n  - " + huge.obstacle + "\n");
+  const std::string at = scene.string() + huge.where;
+  const RunResult validate = RunCli("validate " + scene.string());
+  EXPECT_EQ(validate.status, 2) << validate.output;
+  EXPECT_NE(validate.output.find(at), std::string::npos) << validate.output;
+  EXPECT_NE(validate.output.find("must be within \u00b11e6"), std::string::npos) << validate.output;
+  const fs::path out = dir_ / "out";
+  // with --frames the run died mid-way (exit 1, no location): the scene loads before rendering
+  const std::vector<std::string> runs = {"run " + scene.string() + " --quiet --out " + out.string(),
+                                         "run " + scene.string() +
+                                             " --quiet --fps 10 --size 64x48 --frames " +
+                                             (dir_ / "frames").string() + " --out " + out.string()};
+  for (const std::string& run : runs) {
+    const RunResult r = RunCli(run);
+    EXPECT_EQ(r.status, 2) << run << "\n" << r.output;
+    EXPECT_NE(r.output.find(at), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "a rejected scene must write nothing";
+    EXPECT_FALSE(fs::exists(dir_ / "frames")) << "a rejected scene must write nothing";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    WorldBound, HugeObstacleInput,
+    ::testing::Values(HugeObstacle{"far_sphere", "{shape: sphere, center: [1e300, 0], radius: 1.0}",
+                                   ":40:30: obstacles.0.center.0"},
+                      HugeObstacle{"huge_sphere",
+                                   "{shape: sphere, center: [0, 1e160], radius: 1e160}",
+                                   ":40:33: obstacles.0.center.1"},
+                      HugeObstacle{"fast_ramp",
+                                   "{shape: sphere, center: [0, 5], radius: 0.5, motion: {origin: "
+                                   "[{ramp: {rate: 1e308}}, 0]}}",
+                                   ":40:82: obstacles.0.motion.origin.0.ramp.rate"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+}  // namespace

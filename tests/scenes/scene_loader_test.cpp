@@ -1086,25 +1086,112 @@ TEST(SceneHardening, NamesArePlainFileNames) {
 }
 
 TEST(SceneHardening, NonFiniteDerivedValuesAreRefused) {
-  // each number finite, the row's value at a robot infinite
-  const SceneError centre = LoadError(
-      Minimal2d(),
-      {"region.rows.0.semi_axes=[0.5, 0.5]", "region.rows.0.center=[0, 1.7976931348623157e308]"});
-  EXPECT_EQ(centre.key_path, "region.rows.0") << centre.what();
-  EXPECT_NE(centre.rule.find("not finite"), std::string::npos) << centre.what();
-  // the case: paper3d with a centre at the largest double
+  // each number within its bound, the row's value at a robot infinite: (1 / 1e-200)^2
+  const SceneError row = LoadError(Minimal2d(), {"region.rows.0.semi_axes=[1.0e-200, 1.0e-200]"});
+  EXPECT_EQ(row.key_path, "region.rows.0") << row.what();
+  EXPECT_NE(row.rule.find("not finite"), std::string::npos) << row.what();
+  // the same row in paper3d
   const SceneError paper3d =
       LoadFileError(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper3d.yaml",
-                    {"region.rows.0.center=[0, 1.7976931348623157e308, 0]"});
+                    {"region.rows.0.semi_axes=[1.0e-200, 1.0e-200, 1.0e-200]"});
   EXPECT_EQ(paper3d.key_path.rfind("region.rows.0", 0), 0u) << paper3d.what();
-  // a ramp that leaves the doubles during the run
+}
+
+// ---- world bounds: every number a scene gives, and every motion over the run ----
+
+TEST(SceneWorldBounds, EveryNumberIsWithinItsBound) {
+  // numbers at the largest double were finite and passed; each is now refused where it stands
+  ExpectErrorAt(LoadError(Minimal2d(), {"region.rows.0.center=[0, 1.7976931348623157e308]"}), 0, 0,
+                "region.rows.0.center.1", "must be within \u00b11e6 m (the bound on lengths",
+                "--set region.rows.0.center=[0, 1.7976931348623157e308]");
+  ExpectErrorAt(LoadError(Minimal2d() + "  motion: {origin: [{ramp: {rate: 1.0e308}}, 0]}\n"), 8,
+                35, "region.motion.origin.0.ramp.rate",
+                "within \u00b11e6 m/s (the bound on speeds)");
+  const SceneError gain = LoadError(Minimal2d(), {"controller.k_s=1.0e308"});
+  EXPECT_EQ(gain.key_path, "controller.k_s") << gain.what();
+  EXPECT_NE(gain.rule.find("controller gains"), std::string::npos) << gain.what();
+  // one of every kind of number: the key path and the unit in the rule
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"robots.layout.velocities=[[2.0e6, 0], [0, 0]]", "m/s"},
+      {"robots.radius=2.0e6", " m "},
+      {"robots.mass=2.0e6", "kg"},
+      {"robots.mass={uniform: [1, 2.0e6]}", "kg"},
+      {"robots.damping=2.0e6", "N s/m"},
+      {"robots.max_force=2.0e6", "N"},
+      {"duration=2.0e6", " s "},
+      {"dt=2.0e6", " s "},
+      {"inside_tolerance=2.0e6", " m "},
+      {"controller.R=2.0e6", " m "},
+      {"controller.theta_hat0=[1, 2.0e6]", "gains"},
+      {"controller.obstacle.k=2.0e6", "gains"},
+      {"disturbance.bound=2.0e6", "N"},
+      {"disturbance.frequencies_hz=[2.0e6]", "Hz"},
+      {"disturbance.t_end=-2.0e6", " s "},
+      {"region.rows.0.semi_axes=[2.0e6, 1]", " m "},
+      {"region.motion.rotation={sinusoid: {amplitude: 1, frequency_hz: 1, phase: 2.0e6}}", "rad"},
+      {"region.motion.scale={ramp: {initial: 1, rate: 2.0e6}}", "1/s"},
+      {"region.motion.origin=[{spline: {times: [0, 2.0e6], values: [0, 1]}}, 0]", " s "},
+      {"render.orbit_period=2.0e6", " s "},
+      {"obstacles=[{shape: sphere, center: [5, 5], radius: 2.0e6}]", " m "},
+      {"obstacles=[{shape: box, center: [5, 5], half_extents: [1, 1], rotation: 2.0e6}]", "rad"},
+      {"obstacles=[{shape: capsule, from: [5, 5], to: [-2.0e6, 5], radius: 1}]", " m "},
+  };
+  for (const auto& [set, unit] : cases) {
+    SCOPED_TRACE(set);
+    const SceneError e = LoadError(Minimal2d(), {set});
+    EXPECT_EQ(e.file, "--set " + set) << e.what();
+    EXPECT_NE(e.rule.find("must be within \u00b11e6"), std::string::npos) << e.what();
+    EXPECT_NE(e.rule.find(unit), std::string::npos) << e.what();
+  }
+  // the bound itself is allowed, and monitor.bounds is a threshold without one
+  EXPECT_EQ(Load(Minimal2d(), {"controller.k_s=1.0e6"}).controller.gains[0].k_s, 1.0e6);
+  EXPECT_EQ(Load(Minimal2d(), {"monitor.bounds=1.0e300"}).monitor.bounds, 1.0e300);
+  // integers keep their own ranges
+  EXPECT_EQ(Load(Minimal2d(), {"seed=18446744073709551615"}).seed, 18446744073709551615ULL);
+}
+
+TEST(SceneWorldBounds, HugeObstaclesAreRefusedAtTheirNumber) {
+  // a sphere far away, and a huge sphere across the robots' path
+  ExpectErrorAt(LoadError(Minimal2d() + "obstacles:\n  - {shape: sphere, center: [1e300, 0], "
+                                        "radius: 1.0}\n"),
+                9, 30, "obstacles.0.center.0", "within \u00b11e6 m");
+  ExpectErrorAt(LoadError(Minimal2d() + "obstacles:\n  - {shape: sphere, center: [0, 1e160], "
+                                        "radius: 1e160}\n"),
+                9, 33, "obstacles.0.center.1", "within \u00b11e6 m");
+  // a far polygon was refused with a wrong start clearance ("-0.1 m"): now at its vertex
+  const SceneError polygon =
+      LoadError(Minimal2d() +
+                "obstacles:\n  - {shape: polygon, vertices: [[1e300, 0], [1.1e300, 0], "
+                "[1e300, 1e299]]}\n");
+  EXPECT_EQ(polygon.key_path, "obstacles.0.vertices.0.0") << polygon.what();
+  EXPECT_EQ(polygon.rule.find("clearance"), std::string::npos) << polygon.what();
+}
+
+TEST(SceneWorldBounds, MotionsStayWithinTheBoundOverTheRun) {
+  // a region ramp within its bound whose value leaves the world before the end (2e6 m at 2 s)
   ExpectErrorAt(
-      LoadError(Minimal2d() + "  motion: {origin: [{ramp: {rate: 1.0e308}}, 0]}\n", {"duration=2"}),
-      8, 21, "region.motion.origin.0", "not finite at t = 1.8125 s");
-  // a gain so large that the control input overflows
-  const SceneError gain = LoadError(
-      Minimal2d(), {"controller.k_s=1.0e308", "robots.layout.velocities=[[1.0e300, 0], [0, 0]]"});
-  EXPECT_EQ(gain.key_path, "controller") << gain.what();
+      LoadError(Minimal2d() + "  motion: {origin: [{ramp: {rate: 1.0e6}}, 0]}\n", {"duration=2"}),
+      8, 21, "region.motion.origin.0", "value reaches");
+  // an obstacle's motion: its number, then its value over the run, then its rate
+  const std::string sphere = "obstacles:\n  - {shape: sphere, center: [5, 5], radius: 1, motion: ";
+  ExpectErrorAt(LoadError(Minimal2d() + sphere + "{origin: [{ramp: {rate: 1e308}}, 0]}}\n"), 9, 80,
+                "obstacles.0.motion.origin.0.ramp.rate", "within \u00b11e6 m/s");
+  const SceneError value =
+      LoadError(Minimal2d() + sphere + "{origin: [{ramp: {rate: 1.0e6}}, 0]}}\n", {"duration=2"});
+  ExpectErrorAt(value, 9, 66, "obstacles.0.motion.origin.0",
+                "value reaches 1031250 m at t = 1.03125 s");
+  const SceneError rate =
+      LoadError(Minimal2d() + sphere +
+                "{origin: [0, {sinusoid: {amplitude: 1.0e6, frequency_hz: 1, phase: 0}}]}}\n");
+  ExpectErrorAt(rate, 9, 69, "obstacles.0.motion.origin.1", "rate reaches");
+  const SceneError angle = LoadError(
+      Minimal2d() + sphere + "{rotation: {ramp: {initial: 0, rate: 1.0e6}}}}\n", {"duration=2"});
+  EXPECT_EQ(angle.key_path, "obstacles.0.motion.rotation") << angle.what();
+  EXPECT_NE(angle.rule.find("rad"), std::string::npos) << angle.what();
+  // a motion within the bounds loads
+  EXPECT_EQ(Load(Minimal2d() + sphere + "{origin: [{ramp: {rate: 1.0e3}}, 0]}}\n")
+                .controller.obstacles.obstacles.size(),
+            1u);
 }
 
 TEST(SceneHardening, DurationIsAWholeNumberOfSteps) {

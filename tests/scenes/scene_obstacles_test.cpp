@@ -253,4 +253,29 @@ TEST(ObjMesh, ParsesFacesAndRejectsBadLines) {
 }
 
 }  // namespace
+
+TEST(SceneObstacleErrors, MeshVerticesAreWithinTheWorldBound) {
+  // a closed cube with corners at +-half: FCL's broadphase crashed on corners from about 1e155
+  auto write_cube = [](const std::string& name, const std::string& half) {
+    const std::filesystem::path path = std::filesystem::temp_directory_path() / name;
+    std::ofstream out(path);
+    for (int k = 0; k < 8; ++k)
+      out << "v " << ((k & 1) ? "" : "-") << half << " " << ((k & 2) ? "" : "-") << half << " "
+          << ((k & 4) ? "" : "-") << half << "\n";
+    out << "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+    return path.string();
+  };
+  const std::string huge = write_cube("regiontrack_scene_obstacles_huge.obj", "1e300");
+  const SceneError e =
+      LoadError(std::string(kMinimal3d) + "obstacles:\n  - {shape: mesh, file: " + huge + "}\n");
+  ExpectErrorAt(e, 9, 25, "obstacles.0.file", "vertex 1 has x = -1.0e+300");
+  EXPECT_NE(e.rule.find("within \u00b11e6 m"), std::string::npos) << e.rule;
+  // at the bound the vertices pass: the robots, inside this cube, fail the start clearance
+  const std::string large = write_cube("regiontrack_scene_obstacles_large.obj", "1e6");
+  EXPECT_NE(
+      LoadError(std::string(kMinimal3d) + "obstacles:\n  - {shape: mesh, file: " + large + "}\n")
+          .rule.find("clearance"),
+      std::string::npos);
+}
+
 }  // namespace rt
