@@ -1317,8 +1317,18 @@ void SceneCompiler::Validate() {
 
   ValidateObstacles();
 
-  // initial robot states
+  // initial robot states: a layout's numbers are within their bounds, the robots it places
+  // (a grid's centre plus counts times spacing) must be too
   const int n = scene_.n_robots();
+  const yaml::NumberBound world = BoundOf(Quantity::kLength);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < dim_; ++k)
+      if (!(std::abs(positions_[i][k]) <= world.limit))
+        FailAt(robot_paths_[i], "robot " + std::to_string(i) + " starts at " + AxisName(k) + " = " +
+                                    Num(positions_[i][k]) +
+                                    " m: every robot must start "
+                                    "within \u00b1" +
+                                    world.limit_text + " m (the bound on " + world.quantity + ")");
   for (int i = 0; i < n; ++i)
     if (!(positions_[i].norm() <= scene_.monitor.bounds))
       FailAt(robot_paths_[i],

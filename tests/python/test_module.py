@@ -69,6 +69,19 @@ def test_override_error_and_missing_file():
         rt.run(42)
 
 
+def test_a_number_beyond_the_world_bound_is_a_scene_error_not_a_crash():
+    # a sphere at 1e300 loaded, and its run killed the interpreter in FCL's broadphase
+    with open(scene_path("smoke.yaml")) as f:
+        text = f.read()
+    for obstacle, key in [("{shape: sphere, center: [1e300, 0], radius: 1.0}", "obstacles.0.center.0"),
+                          ("{shape: sphere, center: [0, 1e160], radius: 1e160}", "obstacles.0.center.1")]:
+        with pytest.raises(rt.SceneError) as info:
+            rt.load_scene_string(text + "obstacles:\n  - " + obstacle + "\n", source="huge.yaml")
+        message = str(info.value)
+        assert message.startswith("huge.yaml:40:"), message
+        assert key in message and "\u00b11e6 m" in message, message
+
+
 def test_run_returns_summary_json(tmp_path):
     scene = rt.load_scene(scene_path("smoke.yaml"))
     summary = rt.run(scene, out=str(tmp_path / "run"))

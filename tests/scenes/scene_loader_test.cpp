@@ -1143,6 +1143,12 @@ TEST(SceneWorldBounds, EveryNumberIsWithinItsBound) {
     EXPECT_NE(e.rule.find("must be within \u00b11e6"), std::string::npos) << e.what();
     EXPECT_NE(e.rule.find(unit), std::string::npos) << e.what();
   }
+  // the robots a layout places, not only its numbers: 2000 robots 2 km apart reach 2e6 m
+  const SceneError grid = LoadError(
+      Minimal2d(),
+      {"robots.layout={type: grid, counts: [2000, 1], spacing: 2000}", "monitor.bounds=1.0e300"});
+  EXPECT_EQ(grid.key_path, "robots.layout") << grid.what();
+  EXPECT_NE(grid.rule.find("robot 0 starts at x = -1999000 m"), std::string::npos) << grid.what();
   // the bound itself is allowed, and monitor.bounds is a threshold without one
   EXPECT_EQ(Load(Minimal2d(), {"controller.k_s=1.0e6"}).controller.gains[0].k_s, 1.0e6);
   EXPECT_EQ(Load(Minimal2d(), {"monitor.bounds=1.0e300"}).monitor.bounds, 1.0e300);
