@@ -7,8 +7,88 @@
 #include <limits>
 
 #include "core/controller.h"
+#include "core/obstacle.h"
 
 namespace rt {
+namespace {
+
+/// The smallest extent of an obstacle's shape (m): a sphere's or capsule's diameter, a box's
+/// smallest edge, the smallest side of a polygon's or mesh's bounding box.
+double SmallestSize(const Obstacle& o) {
+  switch (o.shape) {
+    case ObstacleShape::kSphere:
+    case ObstacleShape::kCapsule:
+      return 2.0 * o.radius;
+    case ObstacleShape::kBox: {
+      double smallest = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < o.dim; ++k) smallest = std::min(smallest, 2.0 * o.half_extents[k]);
+      return smallest;
+    }
+    default: {
+      Vec3 lo, hi;
+      ObstacleBounds(o, ObstaclePose{}, lo, hi);
+      double smallest = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < o.dim; ++k) smallest = std::min(smallest, hi[k] - lo[k]);
+      return smallest;
+    }
+  }
+}
+
+/// An obstacle that moves farther in one step than its own smallest size or a robot's radius
+/// can pass through robots between two steps: the separation monitors and the controller see
+/// it only at the steps.
+void WarnOfTunnelling(const Scene& scene, std::vector<std::string>& warnings) {
+  const std::vector<Obstacle>& obstacles = scene.controller.obstacles.obstacles;
+  if (obstacles.empty() || scene.robots.empty()) return;
+  double robot_radius = std::numeric_limits<double>::infinity();
+  for (const RobotSpec& robot : scene.robots) robot_radius = std::min(robot_radius, robot.radius);
+  // the speed of the shape's farthest point: |o'(t)| + |angle'(t)| times its reach, sampled
+  const long samples = std::clamp(scene.steps(), 1L, 4096L);
+  for (size_t k = 0; k < obstacles.size(); ++k) {
+    const Obstacle& o = obstacles[k];
+    if (o.motion.IsStatic()) continue;
+    Vec3 lo, hi;
+    ObstacleBounds(o, ObstaclePose{}, lo, hi);
+    double reach_squared = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double far = std::max(std::abs(lo[a]), std::abs(hi[a]));
+      reach_squared += far * far;
+    }
+    const double reach = std::sqrt(reach_squared);
+    double speed = 0.0;
+    for (long i = 0; i <= samples; ++i) {
+      const double t = scene.duration * static_cast<double>(i) / static_cast<double>(samples);
+      const ObstaclePose pose = EvaluateObstaclePose(o, t);
+      const double angular = std::abs(o.motion.rotation_angle.Eval(t).rate);
+      speed = std::max(speed, pose.origin_dot.norm() + angular * reach);
+    }
+    const double step = speed * scene.dt;
+    const double size = SmallestSize(o);
+    if (!(step > std::min(size, robot_radius))) continue;
+    const std::string than = size <= robot_radius
+                                 ? fmt::format("its own smallest size {:.3g} m", size)
+                                 : fmt::format("the robots' radius {:.3g} m", robot_radius);
+    warnings.push_back(fmt::format(
+        "obstacle {} ({}) moves up to {:.3g} m in one step (up to {:.3g} m/s times dt = {:.3g} "
+        "s), more than {}: it can pass through robots between two steps unseen (reduce dt or "
+        "the obstacle's speed)",
+        k, ObstacleShapeName(o.shape), step, speed, scene.dt, than));
+  }
+}
+
+/// freeze_adaptation acts only when a robot's input saturates: without max_force it never does.
+void WarnOfSaturationWithoutLimit(const Scene& scene, std::vector<std::string>& warnings) {
+  if (scene.controller.saturation != SaturationMode::kFreezeAdaptation) return;
+  const bool limited = std::any_of(scene.controller.gains.begin(), scene.controller.gains.end(),
+                                   [](const RobotGains& g) { return std::isfinite(g.max_force); });
+  if (!limited)
+    warnings.push_back(
+        "controller.saturation is freeze_adaptation but no robot has robots.max_force: the input "
+        "never saturates, so adaptation is never frozen (set robots.max_force, or saturation: "
+        "none)");
+}
+
+}  // namespace
 
 std::vector<std::string> SceneWarnings(const Scene& scene) {
   std::vector<std::string> warnings;
@@ -72,6 +152,8 @@ std::vector<std::string> SceneWarnings(const Scene& scene) {
           "farther from the obstacles)",
           worst_robot, worst, worst_clearance));
   }
+  WarnOfTunnelling(scene, warnings);
+  WarnOfSaturationWithoutLimit(scene, warnings);
   return warnings;
 }
 

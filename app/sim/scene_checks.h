@@ -11,7 +11,9 @@ namespace rt {
 /// dt against the barrier band R - r (a robot that moves a sizeable fraction of it in one step
 /// can jump the collision potential), the adaptation step ratio k_theta |Y|^2 dt^2 / M, and
 /// with obstacles the barrier's stiffness M_hat U''(c) dt / M at the robots' start clearances
-/// (BarrierStiffnessRatio, core/obstacle_field.h).
+/// (BarrierStiffnessRatio, core/obstacle_field.h); a moving obstacle that travels farther in one
+/// step than its own smallest size or the robots' radius (it can tunnel through robots); and
+/// saturation: freeze_adaptation without any robots.max_force (it never acts).
 std::vector<std::string> SceneWarnings(const Scene& scene);
 
 /// A human description of what the scene simulates.

@@ -389,3 +389,53 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
+
+namespace {
+
+// Load warnings, printed by validate and run: an obstacle that moves farther
+// in one step than the robots' radius (10 m a step here) can pass through robots unseen, and
+// freeze_adaptation without any max_force never acts.
+TEST_F(CliTest, TunnellingObstaclesAndAnIdleSaturationModeAreWarnedOf) {
+  const fs::path scene = Write(
+      "fast.yaml", ReadFile(Smoke()) +
+                       "obstacles:\n  - {shape: sphere, center: [-2, 5], radius: 0.3, motion: "
+                       "{origin: [0, {ramp: {rate: 10000}}]}}\n");
+  const std::string tunnel = "obstacle 0 (sphere) moves up to 10 m in one step";
+  const std::string idle = "freeze_adaptation but no robot has robots.max_force";
+  const RunResult validate =
+      RunCli("validate " + scene.string() + " --set controller.saturation=freeze_adaptation");
+  EXPECT_EQ(validate.status, 0) << validate.output;
+  EXPECT_NE(validate.output.find("warning: " + tunnel), std::string::npos) << validate.output;
+  EXPECT_NE(validate.output.find("more than the robots' radius 0.1 m"), std::string::npos)
+      << validate.output;
+  EXPECT_NE(validate.output.find("warning: controller.saturation is " + idle), std::string::npos)
+      << validate.output;
+  const fs::path out = dir_ / "out";
+  const RunResult run = RunCli("run " + scene.string() +
+                               " --set controller.saturation=freeze_adaptation"
+                               " --duration 0.01 --out " +
+                               out.string());
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("warning: " + tunnel), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find(idle), std::string::npos) << run.output;
+  // a thin box at 50 m/s: 0.05 m a step, less than the robots' radius, more than its 0.02 m
+  const RunResult thin = RunCli(
+      "validate " + scene.string() +
+      " --set 'obstacles.0={shape: box, center: [-2, 5], half_extents: [0.5, 0.01], rotation: "
+      "0.3, motion: {origin: [0, {ramp: {rate: 50}}]}}'");
+  EXPECT_EQ(thin.status, 0) << thin.output;
+  EXPECT_NE(thin.output.find("warning: obstacle 0 (box) moves up to 0.05 m in one step"),
+            std::string::npos)
+      << thin.output;
+  EXPECT_NE(thin.output.find("more than its own smallest size 0.02 m"), std::string::npos)
+      << thin.output;
+  // 0.1 m a step is not more than the radius; a max_force makes the mode act: no warnings
+  const RunResult slow = RunCli("validate " + scene.string() +
+                                " --set obstacles.0.motion.origin.1.ramp.rate=100"
+                                " --set controller.saturation=freeze_adaptation"
+                                " --set robots.max_force=5");
+  EXPECT_EQ(slow.status, 0) << slow.output;
+  EXPECT_EQ(slow.output.find("warning:"), std::string::npos) << slow.output;
+}
+
+}  // namespace
