@@ -41,6 +41,7 @@
 /// kFreezeAdaptation (conditional integration) the adaptive step of theta_hat and beta_hat is
 /// taken only when the input it produces is within the limit; otherwise both keep their
 /// values (delta decays as always), so neither integrates an error the actuator cannot remove.
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -79,11 +80,19 @@ std::string SaturationModeName(SaturationMode mode);
 SaturationMode ParseSaturationMode(const std::string& name);
 
 /// sat(tau) = tau min(1, max_force / |tau|) (N); tau itself, bit for bit, when |tau| <= max_force.
+/// A clipped input's norm is <= max_force in floating point too (not a few ulps above it).
 Vec3 SaturateInput(const Vec3& tau, double max_force);
 /// The same with |tau| already known (tau_norm = tau.norm()), bit for bit.
 inline Vec3 SaturateInput(const Vec3& tau, double max_force, double tau_norm) {
   if (!(tau_norm > max_force)) return tau;
-  return (max_force / tau_norm) * tau;
+  double scale = max_force / tau_norm;
+  Vec3 clipped = scale * tau;
+  // the rounded product can land a few ulps above max_force: step the scale down an ulp at a time
+  while (clipped.norm() > max_force) {
+    scale = std::nextafter(scale, 0.0);
+    clipped = scale * tau;
+  }
+  return clipped;
 }
 
 /// Gains and initial estimates of one robot's controller.

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -61,6 +63,29 @@ Measured RunPaper2d(const std::vector<std::string>& overrides) {
   return m;
 }
 
+// The clipped input's norm never exceeds max_force in floating point: (max_force / |tau|) tau
+// can land a few ulps above it. Random directions and magnitudes, limits from 1e-3 to 1e6 N.
+TEST(Saturation, ClippedInputNeverExceedsTheLimitByAnUlp) {
+  std::mt19937_64 rng(20261222);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), exponent(-3.0, 6.0);
+  long above_before = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    const double max_force = std::pow(10.0, exponent(rng));
+    const Vec3 tau = Vec3(unit(rng), unit(rng), trial % 2 ? unit(rng) : 0.0).normalized() *
+                     max_force * (1.0 + std::pow(10.0, exponent(rng)));
+    const double tau_norm = tau.norm();
+    ASSERT_GT(tau_norm, max_force);
+    above_before += ((max_force / tau_norm) * tau).norm() > max_force;
+    const Vec3 applied = SaturateInput(tau, max_force, tau_norm);
+    ASSERT_LE(applied.norm(), max_force) << "trial " << trial;
+    ASSERT_LE(SaturateInput(tau, max_force).norm(), max_force) << "trial " << trial;
+    // still the same direction, and as close to the limit as the doubles allow
+    ASSERT_GT(applied.norm(), max_force * (1.0 - 1e-14)) << "trial " << trial;
+    ASSERT_LT((applied.normalized() - tau.normalized()).norm(), 1e-14) << "trial " << trial;
+  }
+  EXPECT_GT(above_before, 0) << "the plain scaling never overshot: the test shows nothing";
+}
+
 TEST(Saturation, Paper2dAppliedInputNeverExceedsTheLimit) {
   const Measured unlimited = RunPaper2d({});
   EXPECT_FALSE(unlimited.summary.actuator_limited);
@@ -78,9 +103,9 @@ TEST(Saturation, Paper2dAppliedInputNeverExceedsTheLimit) {
     const RunSummary& s = m.summary;
     EXPECT_TRUE(s.actuator_limited);
     EXPECT_TRUE(s.completed) << s.failure_reason.value_or("");
-    EXPECT_GT(s.peak_tau_norm, kLimit);                     // commanded beyond the limit
-    EXPECT_LE(s.peak_tau_applied, kLimit * (1.0 + 1e-12));  // applied never
-    EXPECT_LE(m.estimates.max_applied, kLimit * (1.0 + 1e-12));
+    EXPECT_GT(s.peak_tau_norm, kLimit);     // commanded beyond the limit
+    EXPECT_LE(s.peak_tau_applied, kLimit);  // applied never, not by an ulp
+    EXPECT_LE(m.estimates.max_applied, kLimit);
     EXPECT_GT(s.saturated_fraction, 0.0);
     EXPECT_LT(s.saturated_fraction, 1.0);
     EXPECT_GT(s.longest_saturation_s, s.dt);
