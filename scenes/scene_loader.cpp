@@ -69,6 +69,8 @@ constexpr double kBytesBase = 64.0e6;   // the process without robots
 /// |x| <= kWorldBound in the number's own unit, for every quantity below.
 constexpr double kWorldBound = 1.0e6;
 constexpr const char* kWorldBoundText = "1e6";
+/// A random disturbance's sinusoids per robot and axis (each is evaluated at every step).
+constexpr int64_t kMaxDisturbanceComponents = 1000;
 
 enum class Quantity {
   kLength,        ///< coordinates, sizes, radii, distances (m; T units for controller.R, r)
@@ -1080,7 +1082,7 @@ void SceneCompiler::ReadDisturbance(const Ref& ref) {
   if (const std::optional<Ref> w = m.Get("weights")) d.weights = yaml::ReadNumberList(*w);
   d.random_phase = m.Bool("random_phase", d.random_phase);
   if (const std::optional<Ref> c = m.Get("components"))
-    d.components = static_cast<int>(yaml::ReadInteger(*c, INT_MIN, INT_MAX));
+    d.components = static_cast<int>(yaml::ReadInteger(*c, 1, kMaxDisturbanceComponents));
   d.frequency_min_hz = m.Number("frequency_min_hz", d.frequency_min_hz);
   d.frequency_max_hz = m.Number("frequency_max_hz", d.frequency_max_hz);
 }

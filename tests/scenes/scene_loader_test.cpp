@@ -1149,6 +1149,9 @@ TEST(SceneWorldBounds, EveryNumberIsWithinItsBound) {
       {"robots.layout={type: grid, counts: [2000, 1], spacing: 2000}", "monitor.bounds=1.0e300"});
   EXPECT_EQ(grid.key_path, "robots.layout") << grid.what();
   EXPECT_NE(grid.rule.find("robot 0 starts at x = -1999000 m"), std::string::npos) << grid.what();
+  // a count of sinusoids evaluated at every step: 2e9 of them hung the run
+  ExpectErrorAt(LoadError(Minimal2d() + "disturbance: {type: random, components: 2000000000}\n"), 8,
+                41, "disturbance.components", "must be an integer in [1, 1000]");
   // the bound itself is allowed, and monitor.bounds is a threshold without one
   EXPECT_EQ(Load(Minimal2d(), {"controller.k_s=1.0e6"}).controller.gains[0].k_s, 1.0e6);
   EXPECT_EQ(Load(Minimal2d(), {"monitor.bounds=1.0e300"}).monitor.bounds, 1.0e300);
