@@ -12,7 +12,9 @@ namespace rt {
 /// can jump the collision potential), the adaptation step ratio k_theta |Y|^2 dt^2 / M, and
 /// with obstacles the barrier's stiffness M_hat |eig(Abar^T J Abar)| dt / M at the robots' start
 /// clearances in the region's frame at t = 0 and bounded over the run (RegionBarrierStiffnessRatio,
-/// core/obstacle_field.h).
+/// core/obstacle_field.h); a moving obstacle that travels farther in one step than its own
+/// smallest size or the robots' radius (it can tunnel through robots); and saturation:
+/// freeze_adaptation without any robots.max_force (it never acts).
 std::vector<std::string> SceneWarnings(const Scene& scene);
 
 /// A human description of what the scene simulates.

@@ -336,3 +336,106 @@ TEST_F(CliTest, ProfilePrintsTheStageTableAndSummaryHasStageSeconds) {
 }
 
 }  // namespace
+
+namespace {
+
+// Numbers beyond the world bound (scenes/README.md, "World bounds") are scene errors at load:
+// `validate` and `run` exit 2 naming file:line:column. A sphere at 1e300 crashed the run in
+// FCL's broadphase; one of radius 1e160 across the path was invisible to every distance; an
+// obstacle ramp at 1e308 m/s ran to exit 0 (exit 1 with --frames).
+struct HugeObstacle {
+  const char* name;
+  const char* obstacle;  // the one entry of obstacles:
+  const char* where;     // ":line:column: key path" of the error
+};
+
+class HugeObstacleInput : public CliTest, public ::testing::WithParamInterface<HugeObstacle> {};
+
+TEST_P(HugeObstacleInput, ValidateAndRunExit2AtTheNumber) {
+  const HugeObstacle& huge = GetParam();
+  const fs::path scene =
+      Write("huge.yaml", ReadFile(Smoke()) + "obstacles:\n  - " + huge.obstacle + "\n");
+  const std::string at = scene.string() + huge.where;
+  const RunResult validate = RunCli("validate " + scene.string());
+  EXPECT_EQ(validate.status, 2) << validate.output;
+  EXPECT_NE(validate.output.find(at), std::string::npos) << validate.output;
+  EXPECT_NE(validate.output.find("must be within \u00b11e6"), std::string::npos) << validate.output;
+  const fs::path out = dir_ / "out";
+  // with --frames the run died mid-way (exit 1, no location): the scene loads before rendering
+  const std::vector<std::string> runs = {"run " + scene.string() + " --quiet --out " + out.string(),
+                                         "run " + scene.string() +
+                                             " --quiet --fps 10 --size 64x48 --frames " +
+                                             (dir_ / "frames").string() + " --out " + out.string()};
+  for (const std::string& run : runs) {
+    const RunResult r = RunCli(run);
+    EXPECT_EQ(r.status, 2) << run << "\n" << r.output;
+    EXPECT_NE(r.output.find(at), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "a rejected scene must write nothing";
+    EXPECT_FALSE(fs::exists(dir_ / "frames")) << "a rejected scene must write nothing";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    WorldBound, HugeObstacleInput,
+    ::testing::Values(HugeObstacle{"far_sphere", "{shape: sphere, center: [1e300, 0], radius: 1.0}",
+                                   ":40:30: obstacles.0.center.0"},
+                      HugeObstacle{"huge_sphere",
+                                   "{shape: sphere, center: [0, 1e160], radius: 1e160}",
+                                   ":40:33: obstacles.0.center.1"},
+                      HugeObstacle{"fast_ramp",
+                                   "{shape: sphere, center: [0, 5], radius: 0.5, motion: {origin: "
+                                   "[{ramp: {rate: 1e308}}, 0]}}",
+                                   ":40:82: obstacles.0.motion.origin.0.ramp.rate"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+}  // namespace
+
+namespace {
+
+// Load warnings, printed by validate and run: an obstacle that moves farther
+// in one step than the robots' radius (10 m a step here) can pass through robots unseen, and
+// freeze_adaptation without any max_force never acts.
+TEST_F(CliTest, TunnellingObstaclesAndAnIdleSaturationModeAreWarnedOf) {
+  const fs::path scene = Write(
+      "fast.yaml", ReadFile(Smoke()) +
+                       "obstacles:\n  - {shape: sphere, center: [-2, 5], radius: 0.3, motion: "
+                       "{origin: [0, {ramp: {rate: 10000}}]}}\n");
+  const std::string tunnel = "obstacle 0 (sphere) moves up to 10 m in one step";
+  const std::string idle = "freeze_adaptation but no robot has robots.max_force";
+  const RunResult validate =
+      RunCli("validate " + scene.string() + " --set controller.saturation=freeze_adaptation");
+  EXPECT_EQ(validate.status, 0) << validate.output;
+  EXPECT_NE(validate.output.find("warning: " + tunnel), std::string::npos) << validate.output;
+  EXPECT_NE(validate.output.find("more than the robots' radius 0.1 m"), std::string::npos)
+      << validate.output;
+  EXPECT_NE(validate.output.find("warning: controller.saturation is " + idle), std::string::npos)
+      << validate.output;
+  const fs::path out = dir_ / "out";
+  const RunResult run = RunCli("run " + scene.string() +
+                               " --set controller.saturation=freeze_adaptation"
+                               " --duration 0.01 --out " +
+                               out.string());
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("warning: " + tunnel), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find(idle), std::string::npos) << run.output;
+  // a thin box at 50 m/s: 0.05 m a step, less than the robots' radius, more than its 0.02 m
+  const RunResult thin = RunCli(
+      "validate " + scene.string() +
+      " --set 'obstacles.0={shape: box, center: [-2, 5], half_extents: [0.5, 0.01], rotation: "
+      "0.3, motion: {origin: [0, {ramp: {rate: 50}}]}}'");
+  EXPECT_EQ(thin.status, 0) << thin.output;
+  EXPECT_NE(thin.output.find("warning: obstacle 0 (box) moves up to 0.05 m in one step"),
+            std::string::npos)
+      << thin.output;
+  EXPECT_NE(thin.output.find("more than its own smallest size 0.02 m"), std::string::npos)
+      << thin.output;
+  // 0.1 m a step is not more than the radius; a max_force makes the mode act: no warnings
+  const RunResult slow = RunCli("validate " + scene.string() +
+                                " --set obstacles.0.motion.origin.1.ramp.rate=100"
+                                " --set controller.saturation=freeze_adaptation"
+                                " --set robots.max_force=5");
+  EXPECT_EQ(slow.status, 0) << slow.output;
+  EXPECT_EQ(slow.output.find("warning:"), std::string::npos) << slow.output;
+}
+
+}  // namespace
