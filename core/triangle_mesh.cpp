@@ -3,11 +3,14 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <numbers>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
+#include <vector>
 
 namespace rt {
 namespace {
@@ -75,31 +78,157 @@ void Negate(DistanceSample& s) {
   s.hessian = -s.hessian;
 }
 
+/// Three significant digits ("-0.524").
+std::string Short(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", value);
+  return text;
+}
+
 }  // namespace
 
-std::string CheckClosed(const TriangleMesh& mesh) {
-  const int nv = static_cast<int>(mesh.vertices.size());
-  if (mesh.faces.empty()) return "has no faces";
-  std::map<std::pair<int, int>, int> edges;
-  for (size_t f = 0; f < mesh.faces.size(); ++f) {
-    const auto& face = mesh.faces[f];
+std::string CheckClosed(const TriangleMesh& mesh, int* face_out) {
+  int ignored = -1;
+  int& face_at = face_out ? *face_out : ignored;
+  face_at = -1;
+  auto at = [&](size_t f, std::string message) {
+    face_at = static_cast<int>(f);
+    return message;
+  };
+  auto name = [](size_t f) { return "face " + std::to_string(f + 1); };
+  auto vertex = [](int v) { return std::to_string(v + 1); };
+  const auto& faces = mesh.faces;
+  const auto& vertices = mesh.vertices;
+  const int nv = static_cast<int>(vertices.size());
+  if (faces.empty()) return "has no faces";
+  for (size_t f = 0; f < faces.size(); ++f) {
+    const auto& face = faces[f];
     for (int k = 0; k < 3; ++k)
       if (face[k] < 0 || face[k] >= nv)
-        return "face " + std::to_string(f + 1) + " refers to vertex " +
-               std::to_string(face[k] + 1) + " of " + std::to_string(nv);
-    const Vec3 n = (mesh.vertices[face[1]] - mesh.vertices[face[0]])
-                       .cross(mesh.vertices[face[2]] - mesh.vertices[face[0]]);
-    if (!(n.norm() > 0.0)) return "face " + std::to_string(f + 1) + " is degenerate (zero area)";
+        return at(f,
+                  name(f) + " refers to vertex " + vertex(face[k]) + " of " + std::to_string(nv));
+    const Vec3 &a = vertices[face[0]], &b = vertices[face[1]], &c = vertices[face[2]];
+    const double longest =
+        std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    if (!((b - a).cross(c - a).norm() > kDegenerateFaceRatio * longest))
+      return at(f, name(f) + " is degenerate (zero area)");
+  }
+
+  // every directed edge, sorted so that the two uses of an undirected edge are adjacent
+  struct Use {
+    int lo, hi;    // the undirected edge
+    bool forward;  // run from lo to hi
+    int face;
+  };
+  std::vector<Use> uses;
+  uses.reserve(3 * faces.size());
+  for (size_t f = 0; f < faces.size(); ++f)
     for (int k = 0; k < 3; ++k) {
-      const int u = face[k], v = face[(k + 1) % 3];
-      ++edges[{std::min(u, v), std::max(u, v)}];
+      const int u = faces[f][k], v = faces[f][(k + 1) % 3];
+      uses.push_back({std::min(u, v), std::max(u, v), u < v, static_cast<int>(f)});
+    }
+  std::sort(uses.begin(), uses.end(), [](const Use& x, const Use& y) {
+    return std::tie(x.lo, x.hi, x.forward, x.face) < std::tie(y.lo, y.hi, y.forward, y.face);
+  });
+  // connected parts: faces joined by their shared edges (union-find)
+  std::vector<int> parent(faces.size());
+  for (size_t f = 0; f < faces.size(); ++f) parent[f] = static_cast<int>(f);
+  auto root = [&](int f) {
+    while (parent[f] != f) f = parent[f] = parent[parent[f]];
+    return f;
+  };
+  for (size_t begin = 0; begin < uses.size();) {
+    size_t end = begin + 1;
+    while (end < uses.size() && uses[end].lo == uses[begin].lo && uses[end].hi == uses[begin].hi)
+      ++end;
+    const Use& e = uses[begin];
+    const std::string edge = "edge (" + vertex(e.lo) + ", " + vertex(e.hi) + ")";
+    const size_t count = end - begin;
+    if (count != 2)
+      return at(static_cast<size_t>(e.face), "is not closed: " + edge + " belongs to " +
+                                                 std::to_string(count) +
+                                                 (count == 1 ? " face" : " faces") +
+                                                 " (every edge must be shared by two faces)");
+    if (uses[begin].forward == uses[begin + 1].forward)
+      return at(static_cast<size_t>(uses[begin + 1].face),
+                "is not consistently oriented: " + name(static_cast<size_t>(e.face)) + " and " +
+                    name(static_cast<size_t>(uses[begin + 1].face)) + " both run " + edge +
+                    " the same way (every face counter-clockwise seen from outside)");
+    parent[root(uses[begin].face)] = root(uses[begin + 1].face);
+    begin = end;
+  }
+
+  // manifold vertices: around a vertex v, each face (v, b, c) is a link edge b -> c; with the
+  // edges above these form cycles, and the faces are one fan when they form exactly one
+  struct Link {
+    int v, from, to, face;
+  };
+  std::vector<Link> links;
+  links.reserve(3 * faces.size());
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      links.push_back(
+          {faces[f][k], faces[f][(k + 1) % 3], faces[f][(k + 2) % 3], static_cast<int>(f)});
+  std::sort(links.begin(), links.end(), [](const Link& x, const Link& y) {
+    return std::tie(x.v, x.from) < std::tie(y.v, y.from);
+  });
+  for (size_t begin = 0; begin < links.size();) {
+    size_t end = begin + 1;
+    while (end < links.size() && links[end].v == links[begin].v) ++end;
+    // follow the cycle through the first link; a fan visits every link of the vertex
+    size_t visited = 0;
+    int from = links[begin].from;
+    do {
+      const auto next = std::lower_bound(links.begin() + static_cast<std::ptrdiff_t>(begin),
+                                         links.begin() + static_cast<std::ptrdiff_t>(end), from,
+                                         [](const Link& l, int value) { return l.from < value; });
+      if (next == links.begin() + static_cast<std::ptrdiff_t>(end) || next->from != from) break;
+      from = next->to;
+      ++visited;
+    } while (from != links[begin].from && visited <= end - begin);
+    if (visited != end - begin)
+      return at(static_cast<size_t>(links[begin].face),
+                "is not manifold at vertex " + vertex(links[begin].v) +
+                    ": its faces form more than one fan (parts may share edges, not vertices)");
+    begin = end;
+  }
+
+  // every connected part encloses a positive volume: sum of the tetrahedra (p0, a, b, c) / 6
+  struct Part {
+    double volume = 0.0;
+    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+    Vec3 hi = -Vec3::Constant(std::numeric_limits<double>::infinity());
+    Vec3 origin;
+    int first_face = -1;
+  };
+  std::map<int, Part> parts;
+  for (size_t f = 0; f < faces.size(); ++f) {
+    Part& part = parts[root(static_cast<int>(f))];
+    const Vec3 &a = vertices[faces[f][0]], &b = vertices[faces[f][1]], &c = vertices[faces[f][2]];
+    if (part.first_face < 0) {
+      part.first_face = static_cast<int>(f);
+      part.origin = a;
+    }
+    part.volume += (a - part.origin).dot((b - part.origin).cross(c - part.origin)) / 6.0;
+    for (const Vec3* p : {&a, &b, &c}) {
+      part.lo = part.lo.cwiseMin(*p);
+      part.hi = part.hi.cwiseMax(*p);
     }
   }
-  for (const auto& [edge, count] : edges)
-    if (count != 2)
-      return "is not closed: edge (" + std::to_string(edge.first + 1) + ", " +
-             std::to_string(edge.second + 1) + ") belongs to " + std::to_string(count) +
-             (count == 1 ? " face" : " faces") + " (every edge must be shared by two faces)";
+  for (const auto& [root_face, part] : parts) {
+    const double scale = std::pow((part.hi - part.lo).norm(), 3);
+    const std::string which =
+        parts.size() == 1 ? ""
+                          : " (the part with " + name(static_cast<size_t>(part.first_face)) + ")";
+    if (part.volume < -kFlatPartRatio * scale)
+      return at(static_cast<size_t>(part.first_face),
+                "is inside out" + which + ": its faces are clockwise seen from outside (volume " +
+                    Short(part.volume) + " m^3); reverse the order of every face's vertices");
+    if (!(part.volume > kFlatPartRatio * scale))
+      return at(static_cast<size_t>(part.first_face),
+                "encloses no volume" + which +
+                    ": a two-sided or flat sheet of faces is not a solid obstacle");
+  }
   return "";
 }
 

@@ -30,9 +30,21 @@ struct TriangleMesh {
   std::vector<std::array<int, 3>> faces;  ///< vertex indices, counter-clockwise seen from outside
 };
 
-/// Empty when every undirected edge belongs to exactly two faces, else a description of the
-/// first edge that does not (and of any face index out of range or degenerate).
-std::string CheckClosed(const TriangleMesh& mesh);
+/// Empty when the mesh bounds a solid whose inside every distance query agrees on: every face
+/// index in range; no degenerate face (area at most kDegenerateFaceRatio times its longest
+/// edge squared); closed (every undirected edge in exactly two faces); consistently oriented
+/// (those two faces run the edge in opposite directions); manifold at every vertex (its faces
+/// form one fan); and every connected part encloses a positive volume (outward faces; at most
+/// kFlatPartRatio times its bounding-box diagonal cubed counts as none: a two-sided sheet).
+/// Else a description of the first rule broken; `face` (when given) is set to the 0-based face
+/// it concerns, -1 when none. Self-intersection is not checked.
+std::string CheckClosed(const TriangleMesh& mesh, int* face = nullptr);
+
+/// |(b - a) x (c - a)| / (longest edge)^2 at or below which a face is degenerate (a sliver
+/// whose normal is rounding noise).
+constexpr double kDegenerateFaceRatio = 1e-14;
+/// Volume / (bounding-box diagonal)^3 of a connected part at or below which it encloses none.
+constexpr double kFlatPartRatio = 1e-9;
 
 /// Which triangle of a mesh is nearest to a point: the part of a mesh distance that a BVH
 /// does in O(log faces). Implementations must be thread-safe for concurrent const calls and
@@ -61,7 +73,8 @@ class TriangleMeshDistance : public DistanceQuery {
   /// The reference: brute-force nearest triangle, winding-number sign.
   explicit TriangleMeshDistance(TriangleMesh mesh);
   /// Nearest triangle from `search` (built on the same mesh), pseudo-normal sign. The mesh
-  /// must be closed (CheckClosed empty); throws std::invalid_argument otherwise.
+  /// must pass CheckClosed (the pseudo-normal sign is exact only then); throws
+  /// std::invalid_argument otherwise.
   TriangleMeshDistance(TriangleMesh mesh, std::shared_ptr<const NearestTriangleSearch> search);
   DistanceSample Query(const Vec3& y) const override;
   void Bounds(Vec3& lo, Vec3& hi) const override;

@@ -2,7 +2,8 @@
 //  - a cube mesh gives the same signed distance, gradient and Hessian as the analytic box,
 //    outside and inside, at random points;
 //  - a tetrahedron's gradient and Hessian against central differences; winding numbers;
-//  - CheckClosed accepts closed meshes and names the open edge of an open one;
+//  - CheckClosed accepts closed meshes and names the open edge of an open one; it refuses
+//    inside-out, inconsistently oriented, flat, degenerate and non-manifold meshes;
 //  - with an injected NearestTriangleSearch (here a plain loop standing in for physics/'s FCL
 //    BVH) the pseudo-normal sign, distance, gradient and Hessian equal the reference's, and the
 //    derivatives match central differences, on a concave mesh.
@@ -13,7 +14,9 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "tests/core/test_util.h"
@@ -89,6 +92,83 @@ TEST(TriangleMesh, CheckClosedNamesTheOpenEdge) {
   EXPECT_NE(CheckClosed(cube).find("refers to vertex 10"), std::string::npos);
   TriangleMesh empty;
   EXPECT_EQ(CheckClosed(empty), "has no faces");
+}
+
+/// `mesh` with every face's order reversed (inside out).
+TriangleMesh Reversed(TriangleMesh mesh) {
+  for (auto& f : mesh.faces) std::swap(f[1], f[2]);
+  return mesh;
+}
+
+/// `b`'s vertices and faces appended to `a`'s, its vertices moved by `shift`.
+TriangleMesh Union(TriangleMesh a, const TriangleMesh& b, const Vec3& shift) {
+  const int offset = static_cast<int>(a.vertices.size());
+  for (const Vec3& v : b.vertices) a.vertices.push_back(v + shift);
+  for (const auto& f : b.faces) a.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
+  return a;
+}
+
+TEST(TriangleMesh, CheckClosedRefusesWhatTheSignsWouldDisagreeOn) {
+  const TriangleMesh cube = Cube(Vec3(0.5, 1.0, 0.7));
+  int face = 7;
+  EXPECT_EQ(CheckClosed(cube, &face), "");
+  EXPECT_EQ(face, -1);
+  // two separate cubes: two parts, each a solid
+  EXPECT_EQ(CheckClosed(Union(cube, cube, Vec3(3, 0, 0))), "");
+  // inside out: the winding number is -1 inside and pseudo-normals say "inside" outside
+  EXPECT_NE(CheckClosed(Reversed(cube), &face).find("is inside out"), std::string::npos);
+  EXPECT_EQ(face, 0);
+  EXPECT_NE(CheckClosed(Union(cube, Reversed(cube), Vec3(3, 0, 0)), &face)
+                .find("is inside out (the part with face 13)"),
+            std::string::npos);
+  EXPECT_EQ(face, 12);
+  // one face reversed: its edges run the same way as its neighbours'
+  TriangleMesh flipped = cube;
+  std::swap(flipped.faces[5][1], flipped.faces[5][2]);
+  EXPECT_NE(CheckClosed(flipped).find("is not consistently oriented"), std::string::npos);
+  // a two-sided triangle, alone or beside a cube: closed and oriented, but no volume
+  TriangleMesh sheet;
+  sheet.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+  sheet.faces = {{0, 1, 2}, {0, 2, 1}};
+  EXPECT_NE(CheckClosed(sheet).find("encloses no volume"), std::string::npos);
+  EXPECT_NE(CheckClosed(Union(cube, sheet, Vec3(3, 0, 0)), &face).find("encloses no volume"),
+            std::string::npos);
+  EXPECT_EQ(face, 12);
+  // a flat box (height 1e-6 of its size) is still a solid; a sliver face is not
+  EXPECT_EQ(CheckClosed(Cube(Vec3(1.0, 1.0, 1e-6))), "");
+  TriangleMesh sliver = cube;
+  sliver.vertices.push_back(0.5 * (cube.vertices[0] + cube.vertices[1]));  // on edge (0, 1)
+  sliver.faces.push_back({0, 8, 1});
+  EXPECT_NE(CheckClosed(sliver, &face).find("face 13 is degenerate"), std::string::npos);
+  EXPECT_EQ(face, 12);
+  // two cubes sharing a corner: every edge in two faces, but two fans at the corner
+  TriangleMesh bowtie = cube;
+  const Vec3 corner = cube.vertices[7];
+  for (int k = 1; k < 8; ++k)
+    bowtie.vertices.push_back(cube.vertices[k] - cube.vertices[0] + corner);
+  for (const auto& f : cube.faces) {
+    std::array<int, 3> g{};
+    for (int k = 0; k < 3; ++k) g[k] = f[k] == 0 ? 7 : f[k] + 7;
+    bowtie.faces.push_back(g);
+  }
+  EXPECT_NE(CheckClosed(bowtie).find("is not manifold at vertex 8"), std::string::npos);
+  // a torus (genus 1) is a solid
+  TriangleMesh torus;
+  const int n = 24, m = 12;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) {
+      const double u = 2 * std::numbers::pi * i / n, v = 2 * std::numbers::pi * j / m;
+      torus.vertices.emplace_back((1 + 0.3 * std::cos(v)) * std::cos(u),
+                                  (1 + 0.3 * std::cos(v)) * std::sin(u), 0.3 * std::sin(v));
+    }
+  auto at = [&](int i, int j) { return (i % n) * m + (j % m); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) {
+      torus.faces.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      torus.faces.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  EXPECT_EQ(CheckClosed(torus), "");
+  EXPECT_NE(CheckClosed(Reversed(torus)).find("is inside out"), std::string::npos);
 }
 
 /// The nearest triangle by a loop, as an injected search (physics/ injects FCL's BVH).
