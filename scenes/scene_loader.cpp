@@ -27,6 +27,7 @@
 #include "core/time_function.h"
 #include "core/triangle_mesh.h"
 #include "core/validation_error.h"
+#include "scenes/message_text.h"
 #include "scenes/obj_mesh.h"
 #include "scenes/yaml_reader.h"
 #include "scenes/yaml_tree.h"
@@ -83,7 +84,7 @@ std::string FormatWhat(const std::string& file, int line, int column, const std:
     if (column > 0) what += ":" + std::to_string(column);
   }
   if (!key_path.empty()) what += ": " + key_path;
-  return what + ": " + rule;
+  return EscapeForMessage(what + ": " + rule);
 }
 
 std::string Num(double value) { return yaml::FormatNumber(value); }

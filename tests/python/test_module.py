@@ -69,6 +69,23 @@ def test_override_error_and_missing_file():
         rt.run(42)
 
 
+def test_odd_bytes_in_a_mesh_error_are_escaped(tmp_path):
+    # a mesh file whose bad tokens are an invalid UTF-8 byte and a NUL: SceneError (not
+    # UnicodeDecodeError) with the bytes escaped and the message whole after the NUL
+    with open(scene_path("gate3d.yaml")) as f:
+        text = f.read()
+    for token, escaped in ((b"\xff", "\\xff"), (b"1\x002", "1\\x002")):
+        mesh = tmp_path / "odd.obj"
+        mesh.write_bytes(b"v 0 0 0\nv 1 0 " + token + b"\n")
+        scene = tmp_path / "odd.yaml"
+        scene.write_text(text.replace("meshes/rock.obj", str(mesh)))
+        with pytest.raises(rt.SceneError) as info:
+            rt.load_scene(str(scene))
+        message = str(info.value)
+        assert escaped in message, message
+        assert message.endswith("is not a finite number (" + str(mesh) + ":2)"), message
+
+
 def test_run_returns_summary_json(tmp_path):
     scene = rt.load_scene(scene_path("smoke.yaml"))
     summary = rt.run(scene, out=str(tmp_path / "run"))

@@ -1,3 +1,4 @@
 regiontrack_add_test(scene_loader_test SOURCES scene_loader_test.cpp LIBS regiontrack_scenes)
 regiontrack_add_test(yaml_tree_test SOURCES yaml_tree_test.cpp LIBS regiontrack_scenes)
 regiontrack_add_test(scene_obstacles_test SOURCES scene_obstacles_test.cpp LIBS regiontrack_scenes)
+regiontrack_add_test(message_text_test SOURCES message_text_test.cpp LIBS regiontrack_scenes)
