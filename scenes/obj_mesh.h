@@ -2,24 +2,48 @@
 /// Wavefront OBJ meshes for mesh obstacles: `v x y z` and `f a b c ...` lines (polygons are
 /// fanned into triangles, `a/b/c` index forms and negative indices accepted, every other line
 /// ignored).
+#include <cstddef>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "core/triangle_mesh.h"
 
 namespace rt {
 
-/// A malformed OBJ file; `line` is 1-based (0 when the file cannot be opened).
+/// Largest OBJ file ReadObjFile reads (bytes): about 6 million faces, ~17 GB at run time.
+constexpr size_t kMaxObjFileBytes = size_t{256} << 20;
+
+/// A malformed OBJ file; `line` is 1-based (0 when the file cannot be opened). The message
+/// quotes the file's bytes escaped (EscapeForMessage, scenes/message_text.h).
 class ObjError : public std::runtime_error {
  public:
   ObjError(int line_in, const std::string& message) : std::runtime_error(message), line(line_in) {}
   int line = 0;
 };
 
-/// Reads the mesh at `path`. Throws ObjError.
-TriangleMesh ReadObjFile(const std::string& path);
+/// An OBJ file with more triangles than the caller's `max_faces`: `faces` of them (counted to
+/// the end of the file, not stored); `line` is where the limit was passed.
+class ObjFaceLimitError : public ObjError {
+ public:
+  ObjFaceLimitError(int line_in, size_t max_faces_in, size_t faces_in);
+  size_t max_faces = 0;
+  size_t faces = 0;
+};
 
-/// Parses OBJ text. Throws ObjError.
-TriangleMesh ParseObj(const std::string& text);
+/// The triangles of an OBJ file and, per triangle, the 1-based line of its `f` line.
+struct ObjMesh {
+  TriangleMesh mesh;
+  std::vector<int> face_lines;
+};
+
+/// Reads the mesh at `path`: a regular file (a FIFO, device or directory is refused without
+/// blocking) of at most kMaxObjFileBytes, with at most `max_faces` triangles. Throws ObjError
+/// (ObjFaceLimitError past max_faces).
+ObjMesh ReadObjFile(const std::string& path, size_t max_faces = std::numeric_limits<size_t>::max());
+
+/// Parses OBJ text. Throws ObjError (ObjFaceLimitError past max_faces).
+ObjMesh ParseObj(const std::string& text, size_t max_faces = std::numeric_limits<size_t>::max());
 
 }  // namespace rt

@@ -62,6 +62,11 @@ constexpr double kStepTolerance = 1.0e-9;
 constexpr double kBytesPerRobot = 12'000.0;
 constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
 constexpr double kBytesBase = 64.0e6;   // the process without robots
+// Memory of a run per triangle of a mesh obstacle (bytes): the mesh, its edge tables and
+// pseudo-normals, FCL's trees and Bullet's. Peak RSS of `regiontrack run` (gate3d, 10 steps)
+// with a closed torus of 1e5, 2e5 and 4e5 triangles was 291, 564 and 1110 MB: 2.73 kB a
+// triangle.
+constexpr double kBytesPerMeshFace = 2'800.0;
 
 /// 12 significant digits: a duration suggested to the user (whole steps within kStepTolerance).
 std::string Short(double value) {
@@ -260,7 +265,8 @@ class SceneCompiler {
   // obstacles (docs/obstacles.md): the list, the controller.obstacle gains, start clearances
   void ReadObstacleGains(const Ref& ref);
   void ReadObstacles(const std::optional<Ref>& ref);
-  Obstacle ReadObstacle(const Ref& ref, Node& canonical) const;
+  Obstacle ReadObstacle(const Ref& ref, Node& canonical);
+  void ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle& o, Node& canonical);
   void ValidateObstacles() const;
   void Validate();
   void CheckRobotCount(int64_t count, const Ref& at) const;
@@ -293,6 +299,7 @@ class SceneCompiler {
   Node origin_node_, rotation_node_, axis_node_, scale_node_, shear_node_;
   std::vector<Node> obstacle_nodes_;
   std::vector<std::string> obstacle_paths_;
+  double mesh_bytes_ = 0.0;  // the memory estimate of the mesh obstacles read so far
 };
 
 Location SceneCompiler::Locate(const std::string& path) const {
@@ -958,7 +965,7 @@ void SceneCompiler::ReadObstacles(const std::optional<Ref>& ref) {
   for (const RobotSpec& robot : scene_.robots) field.robot_radius.push_back(robot.radius);
 }
 
-Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
+Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) {
   if (!ref.IsMap()) ref.Fail("expected a map with a shape, got " + yaml::Describe(*ref.node));
   const Node* shape_node = ref.node->Find("shape");
   if (!shape_node)
@@ -971,7 +978,7 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
       {"box", {"shape", "center", "half_extents", "rotation", "motion"}},
       {"capsule", {"shape", "from", "to", "radius", "motion"}},
       {"polygon", {"shape", "vertices", "motion"}},
-      {"mesh", {"shape", "file", "motion"}}};
+      {"mesh", {"shape", "file", "vertices", "faces", "motion"}}};
   const MapReader m(ref, kKeys.at(shape));
   Obstacle o;
   o.dim = dim_;
@@ -1045,26 +1052,7 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
     canonical.Add("vertices", std::move(list));
   } else {
     o.shape = ObstacleShape::kMesh;
-    const Ref file_ref = m.Require("file");
-    if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
-    const std::string file = yaml::ReadString(file_ref);
-    std::filesystem::path path(file);
-    if (path.is_relative()) {
-      const std::filesystem::path scene_dir = std::filesystem::path(source_).parent_path();
-      path = scene_dir / path;
-    }
-    o.mesh_file = path.string();
-    TriangleMesh mesh;
-    try {
-      mesh = ReadObjFile(o.mesh_file);
-    } catch (const ObjError& e) {
-      file_ref.Fail(std::string(e.what()) +
-                    (e.line > 0 ? " (" + o.mesh_file + ":" + std::to_string(e.line) + ")" : ""));
-    }
-    const std::string closed = CheckClosed(mesh);
-    if (!closed.empty()) file_ref.Fail("mesh '" + o.mesh_file + "' " + closed);
-    o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
-    canonical.Add("file", yaml::StringNode(file));
+    ReadMesh(m, shape_ref, o, canonical);
   }
 
   // optional rigid motion: origin per axis, rotation angle, axis in 3D
@@ -1203,6 +1191,93 @@ void SceneCompiler::Validate() {
   }
 }
 
+void SceneCompiler::ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle& o,
+                             Node& canonical) {
+  // a file, or the vertices and faces inline (what the resolved scene writes)
+  const std::optional<Ref> file_ref = m.Get("file");
+  const std::optional<Ref> vertices_ref = m.Get("vertices"), faces_ref = m.Get("faces");
+  if (file_ref && (vertices_ref || faces_ref))
+    (vertices_ref ? *vertices_ref : *faces_ref)
+        .Fail("a mesh is either a file or its vertices and faces, not both");
+  if (!file_ref && !vertices_ref && !faces_ref) (void)m.Require("file");
+  if (!file_ref) (void)m.Require(vertices_ref ? "faces" : "vertices");
+  if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
+
+  // the memory estimate bounds the triangles before they are stored (scenes/README.md)
+  const double memory = MemoryBudgetBytes();
+  const double used =
+      kBytesBase + kBytesPerRobot * static_cast<double>(scene_.robots.size()) + mesh_bytes_;
+  const size_t max_faces =
+      used >= memory ? 0 : static_cast<size_t>(std::min((memory - used) / kBytesPerMeshFace, 1e15));
+  auto too_many = [&](const Ref& at, const std::string& what, size_t faces) {
+    at.Fail(what + " " + std::to_string(faces) + " triangles: a run needs about " +
+            Gigabytes(used + kBytesPerMeshFace * static_cast<double>(faces)) + " (" +
+            Num(kBytesPerMeshFace / 1000.0) + " kB per triangle), more than this machine's " +
+            Gigabytes(memory) + " of memory: use a coarser mesh");
+  };
+
+  TriangleMesh mesh;
+  std::vector<int> face_lines;  // a file's: the OBJ line of each triangle
+  std::vector<Ref> face_refs;   // inline: each face's node
+  if (file_ref) {
+    std::filesystem::path path(yaml::ReadString(*file_ref));
+    if (path.is_relative()) path = std::filesystem::path(source_).parent_path() / path;
+    o.mesh_file = path.string();
+    try {
+      ObjMesh obj = ReadObjFile(o.mesh_file, max_faces);
+      mesh = std::move(obj.mesh);
+      face_lines = std::move(obj.face_lines);
+    } catch (const ObjFaceLimitError& e) {
+      too_many(*file_ref, "the mesh file '" + o.mesh_file + "' has", e.faces);
+    } catch (const ObjError& e) {
+      file_ref->Fail(std::string(e.what()) +
+                     (e.line > 0 ? " (" + o.mesh_file + ":" + std::to_string(e.line) + ")" : ""));
+    }
+  } else {
+    for (const Ref& item : yaml::ReadList(*vertices_ref, 4))
+      mesh.vertices.push_back(yaml::ReadVector(item, 3));
+    face_refs = yaml::ReadList(*faces_ref, 4);
+    if (face_refs.size() > max_faces) too_many(*faces_ref, "the mesh has", face_refs.size());
+    const auto count = static_cast<int64_t>(mesh.vertices.size());
+    for (const Ref& item : face_refs) {
+      const std::vector<Ref> corners = yaml::ReadList(item);
+      if (corners.size() != 3)
+        item.Fail("a face is three vertex numbers (1 to " + std::to_string(count) + "), got " +
+                  std::to_string(corners.size()));
+      std::array<int, 3> face{};
+      for (int k = 0; k < 3; ++k)
+        face[k] = static_cast<int>(yaml::ReadInteger(corners[k], 1, count) - 1);
+      mesh.faces.push_back(face);
+    }
+  }
+  mesh_bytes_ += kBytesPerMeshFace * static_cast<double>(mesh.faces.size());
+
+  // a solid the load check and the run's checks agree on (core/triangle_mesh.h)
+  int face = -1;
+  if (const std::string problem = CheckClosed(mesh, &face); !problem.empty()) {
+    if (file_ref)
+      file_ref->Fail("mesh '" + o.mesh_file + "' " + problem +
+                     (face >= 0 ? " (" + o.mesh_file + ":" +
+                                      std::to_string(face_lines[static_cast<size_t>(face)]) + ")"
+                                : ""));
+    (face >= 0 ? face_refs[static_cast<size_t>(face)] : *faces_ref).Fail("mesh " + problem);
+  }
+
+  // the resolved scene carries the mesh inline: it re-runs wherever it is copied
+  canonical.flow = false;
+  Node vertices = Node::Sequence();
+  for (const Vec3& v : mesh.vertices) vertices.items.push_back(yaml::VectorNode(v, 3));
+  Node faces = Node::Sequence();
+  for (const auto& f : mesh.faces) {
+    Node corners = Node::Sequence(true);
+    for (const int v : f) corners.items.push_back(yaml::IntegerNode(v + 1));
+    faces.items.push_back(std::move(corners));
+  }
+  canonical.Add("vertices", std::move(vertices));
+  canonical.Add("faces", std::move(faces));
+  o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
+}
+
 void SceneCompiler::CheckRobotCount(int64_t count, const Ref& at) const {
   const double estimate = kBytesBase + kBytesPerRobot * static_cast<double>(count);
   const double memory = MemoryBudgetBytes();
@@ -1250,8 +1325,8 @@ void SceneCompiler::CheckPairMemory(const std::vector<Vec3>& T) const {
       pairs = std::max(pairs, in_cells);
     }
   }
-  const double estimate =
-      kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) + kBytesPerPair * pairs;
+  const double estimate = kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) +
+                          kBytesPerPair * pairs + mesh_bytes_;
   const double memory = MemoryBudgetBytes();
   if (estimate > memory)
     FailAt("controller.R",

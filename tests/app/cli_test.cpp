@@ -104,6 +104,23 @@ TEST_F(CliTest, SameSceneAndSeedGiveIdenticalOutputsAndResolvedSceneRepeatsTheRu
   EXPECT_EQ(ReadFile(a / "robots.csv"), ReadFile(c / "robots.csv"));
 }
 
+TEST_F(CliTest, AMeshScenesRunDirectoryCopiedElsewhereRepeatsTheRun) {
+  // gate3d reads meshes/rock.obj next to it; its resolved scene carries the mesh inline
+  const fs::path a = dir_ / "a", copy = dir_ / "elsewhere" / "copy", c = dir_ / "c";
+  const std::string gate3d = std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/gate3d.yaml";
+  ASSERT_EQ(RunCli("run " + gate3d + " --duration 0.5 --quiet --out " + a.string()).status, 0);
+  fs::create_directories(copy.parent_path());
+  fs::copy(a, copy, fs::copy_options::recursive);
+  const RunResult r =
+      RunCli("run " + (copy / "scene.resolved.yaml").string() + " --quiet --out " + c.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* name : {"robots.csv", "timeseries.csv"})
+    EXPECT_EQ(ReadFile(a / name), ReadFile(c / name)) << name;
+  // and the resolved scene of the resolved scene is the same scene
+  auto body = [](const std::string& text) { return text.substr(text.find("\nname:")); };
+  EXPECT_EQ(body(ReadFile(a / "scene.resolved.yaml")), body(ReadFile(c / "scene.resolved.yaml")));
+}
+
 TEST_F(CliTest, OverridesAndControllerFlag) {
   const fs::path out = dir_ / "conv";
   const RunResult r =

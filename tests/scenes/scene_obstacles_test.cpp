@@ -3,16 +3,26 @@
 // (bit for bit), and one test per rule (each checking where the error points): unknown shape
 // or key, a clockwise or non-convex polygon, a polygon in 3D and a mesh in 2D, a missing,
 // malformed or open mesh file, r >= R, and a robot starting within obstacle.r of an obstacle.
+// Mesh files are regular files of bounded size, read without blocking; the memory estimate
+// bounds their triangles; inverted, flat and non-manifold meshes are refused; meshes may be
+// inline (vertices and faces), which is how the resolved scene carries them; odd bytes in a
+// mesh error are escaped.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <bit>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/obstacle.h"
+#include "core/triangle_mesh.h"
+#include "scenes/message_text.h"
 #include "scenes/obj_mesh.h"
 #include "scenes/scene_loader.h"
 
@@ -214,6 +224,207 @@ TEST(SceneObstacleErrors, MeshMustExistParseAndBeClosed) {
                 9, 13, "obstacles.0.shape", "3D only");
 }
 
+/// A file in the temp directory with these bytes.
+std::string WriteTemp(const std::string& name, const std::string& bytes) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path.string();
+}
+
+/// The scene kMinimal3d with one mesh obstacle, its file at `file`; the file key is on line 9,
+/// column 25.
+std::string MeshScene(const std::string& file) {
+  return std::string(kMinimal3d) + "obstacles:\n  - {shape: mesh, file: " + file + "}\n";
+}
+
+/// OBJ text of a closed unit cube at x = 4 (faces counter-clockwise seen from outside unless
+/// `reversed`), triangles only, one face per line from line 9.
+std::string CubeObj(bool reversed) {
+  std::string text;
+  for (int k = 0; k < 8; ++k)
+    text += "v " + std::to_string((k & 1) ? 4.5 : 3.5) + " " + ((k & 2) ? "0.5" : "-0.5") + " " +
+            ((k & 4) ? "0.5" : "-0.5") + "\n";
+  const int faces[12][3] = {{1, 3, 2}, {2, 3, 4}, {5, 6, 7}, {6, 8, 7}, {1, 2, 5}, {2, 6, 5},
+                            {3, 7, 4}, {4, 7, 8}, {1, 5, 3}, {3, 5, 7}, {2, 4, 6}, {4, 8, 6}};
+  for (const auto& f : faces)
+    text += "f " + std::to_string(f[0]) + " " + std::to_string(reversed ? f[2] : f[1]) + " " +
+            std::to_string(reversed ? f[1] : f[2]) + "\n";
+  return text;
+}
+
+TEST(SceneObstacleErrors, MeshFileMustBeARegularFileOfBoundedSize) {
+  // a FIFO without a writer: refused at once, not waited on
+  const std::filesystem::path fifo =
+      std::filesystem::temp_directory_path() / "regiontrack_scene_obstacles_fifo.obj";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const auto start = std::chrono::steady_clock::now();
+  ExpectErrorAt(LoadError(MeshScene(fifo.string())), 9, 25, "obstacles.0.file",
+                "is a FIFO, not a regular file");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  std::filesystem::remove(fifo);
+  ExpectErrorAt(LoadError(MeshScene("/dev/zero")), 9, 25, "obstacles.0.file",
+                "is a character device, not a regular file");
+  ExpectErrorAt(LoadError(MeshScene(std::filesystem::temp_directory_path().string())), 9, 25,
+                "obstacles.0.file", "is a directory, not a regular file");
+  // larger than the cap: refused from its size, without reading it (a sparse file)
+  const std::string big = WriteTemp("regiontrack_scene_obstacles_big.obj", "");
+  std::filesystem::resize_file(big, kMaxObjFileBytes + 1);
+  ExpectErrorAt(LoadError(MeshScene(big)), 9, 25, "obstacles.0.file", "is larger than 256 MB");
+  std::filesystem::remove(big);
+}
+
+/// Sets REGIONTRACK_MEMORY_LIMIT for the lifetime of the object.
+class MemoryLimit {
+ public:
+  explicit MemoryLimit(const std::string& bytes) {
+    setenv("REGIONTRACK_MEMORY_LIMIT", bytes.c_str(), 1);
+  }
+  ~MemoryLimit() { unsetenv("REGIONTRACK_MEMORY_LIMIT"); }
+};
+
+TEST(SceneObstacleErrors, TheMemoryEstimateBoundsAMeshsTriangles) {
+  const std::string cube = WriteTemp("regiontrack_scene_obstacles_budget.obj", CubeObj(false));
+  const std::string inline_cube = Load(MeshScene(cube)).resolved_yaml;
+  {
+    // 64 MB for the process, 12 kB for each of the 2 robots, 2.8 kB for each of 10 triangles
+    const MemoryLimit limit("64052000");
+    const SceneError e = LoadError(MeshScene(cube));
+    ExpectErrorAt(e, 9, 25, "obstacles.0.file", "has 12 triangles");
+    EXPECT_NE(e.rule.find("a run needs about 0.0641 GB (2.8 kB per triangle), more than this "
+                          "machine's 0.0641 GB of memory"),
+              std::string::npos)
+        << e.rule;
+    // inline faces too, before they are read
+    const SceneError f = LoadError(inline_cube);
+    EXPECT_EQ(f.key_path, "obstacles.0.faces");
+    EXPECT_NE(f.rule.find("the mesh has 12 triangles"), std::string::npos) << f.rule;
+  }
+  {
+    const MemoryLimit limit("64080000");  // room for 20 triangles: one cube, not two
+    EXPECT_NO_THROW(Load(MeshScene(cube)));
+    const SceneError e = LoadError(MeshScene(cube) + "  - {shape: mesh, file: " + cube + "}\n");
+    ExpectErrorAt(e, 10, 25, "obstacles.1.file", "has 12 triangles");
+  }
+}
+
+TEST(SceneObstacleErrors, InvertedFlatAndNonManifoldMeshesAreRefused) {
+  // the cube with every face reversed: its inside would be outside
+  const SceneError inverted =
+      LoadError(MeshScene(WriteTemp("regiontrack_scene_obstacles_inverted.obj", CubeObj(true))));
+  ExpectErrorAt(inverted, 9, 25, "obstacles.0.file", "is inside out");
+  EXPECT_NE(inverted.rule.find("reverse the order of every face's vertices"), std::string::npos);
+  EXPECT_NE(inverted.rule.find("_inverted.obj:9)"), std::string::npos) << inverted.rule;
+  // one face reversed
+  std::string text = CubeObj(false);
+  text.replace(text.find("f 2 3 4"), 7, "f 2 4 3");
+  ExpectErrorAt(LoadError(MeshScene(WriteTemp("regiontrack_scene_obstacles_flip.obj", text))), 9,
+                25, "obstacles.0.file", "is not consistently oriented");
+  // a two-sided triangle: closed and oriented, but encloses nothing
+  ExpectErrorAt(LoadError(MeshScene(WriteTemp("regiontrack_scene_obstacles_sheet.obj",
+                                              "v 4 0 0\nv 5 0 0\nv 4 1 0\nf 1 2 3\nf 1 3 2\n"))),
+                9, 25, "obstacles.0.file", "encloses no volume");
+  // the cube and a two-sided sheet beside it
+  ExpectErrorAt(
+      LoadError(MeshScene(WriteTemp("regiontrack_scene_obstacles_cube_sheet.obj",
+                                    CubeObj(false) + "v 4 3 0\nv 5 3 0\nv 4 4 0\nf 9 10 11\n"
+                                                     "f 9 11 10\n"))),
+      9, 25, "obstacles.0.file", "encloses no volume (the part with face 13)");
+  // two cubes that share one corner vertex
+  std::string bowtie = CubeObj(false);
+  for (int k = 1; k < 8; ++k)  // the second cube's vertices 9..15, its corner 1 is the first's 8
+    bowtie += "v " + std::to_string((k & 1) ? 5.5 : 4.5) + " " + ((k & 2) ? "1.5" : "0.5") + " " +
+              ((k & 4) ? "1.5" : "0.5") + "\n";
+  const std::string second = CubeObj(false).substr(CubeObj(false).find("f "));
+  std::istringstream lines(second);
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream words(line.substr(2));
+    bowtie += "f";
+    for (int v; words >> v;) {
+      bowtie += ' ';
+      bowtie += std::to_string(v == 1 ? 8 : v + 7);
+    }
+    bowtie += "\n";
+  }
+  ExpectErrorAt(LoadError(MeshScene(WriteTemp("regiontrack_scene_obstacles_bowtie.obj", bowtie))),
+                9, 25, "obstacles.0.file", "is not manifold at vertex 8");
+  // a face with two equal corners
+  text = CubeObj(false) + "f 1 1 2\n";
+  ExpectErrorAt(LoadError(MeshScene(WriteTemp("regiontrack_scene_obstacles_zero.obj", text))), 9,
+                25, "obstacles.0.file", "face 13 is degenerate (zero area)");
+}
+
+TEST(SceneObstacles, InlineMeshesEqualTheirFileAndResolveInline) {
+  const std::string cube = WriteTemp("regiontrack_scene_obstacles_inline.obj", CubeObj(false));
+  const Scene from_file = Load(MeshScene(cube));
+  // the resolved scene carries the triangles, not the path: it loads from anywhere
+  EXPECT_EQ(from_file.resolved_yaml.find("file:"), std::string::npos) << from_file.resolved_yaml;
+  EXPECT_NE(from_file.resolved_yaml.find("  - shape: mesh\n    vertices:\n      - [3.5, -0.5, "
+                                         "-0.5]\n"),
+            std::string::npos)
+      << from_file.resolved_yaml;
+  EXPECT_NE(from_file.resolved_yaml.find("    faces:\n      - [1, 3, 2]\n"), std::string::npos);
+  const Scene inline_mesh = LoadSceneString(from_file.resolved_yaml, "/elsewhere/scene.yaml");
+  EXPECT_EQ(inline_mesh.resolved_yaml.substr(inline_mesh.resolved_yaml.find("\nname:")),
+            from_file.resolved_yaml.substr(from_file.resolved_yaml.find("\nname:")));
+  const Obstacle &a = from_file.controller.obstacles.obstacles[0],
+                 &b = inline_mesh.controller.obstacles.obstacles[0];
+  EXPECT_EQ(a.mesh->Triangles()->faces, b.mesh->Triangles()->faces);
+  for (const Vec3& x : {Vec3(4.0, 0.0, 1.5), Vec3(4.2, 0.1, 0.0), Vec3(-1.0, 2.0, 0.3)})
+    EXPECT_TRUE(SameBits(DistanceAt(a, 0.0, x), DistanceAt(b, 0.0, x)));
+  // the inline form's own rules, at the entry concerned
+  const std::string head = std::string(kMinimal3d) + "obstacles:\n  - shape: mesh\n";
+  const std::string vertices =
+      "    vertices: [[0, 0, 3], [1, 0, 3], [0, 1, 3], [0, 0, 4]]\n";  // line 10
+  ExpectErrorAt(LoadError(head + vertices +
+                          "    faces: [[1, 3, 2], [1, 2, 4], [1, 4, 3], "
+                          "[2, 3, 5]]\n"),
+                11, 53, "obstacles.0.faces.3.2", "must be an integer in [1, 4]");
+  ExpectErrorAt(LoadError(head + vertices +
+                          "    faces: [[1, 3, 2], [1, 2, 4], [1, 4, 3], "
+                          "[2, 3]]\n"),
+                11, 46, "obstacles.0.faces.3", "a face is three vertex numbers");
+  ExpectErrorAt(LoadError(head + vertices +
+                          "    faces: [[1, 2, 3], [1, 2, 4], [1, 4, 3], "
+                          "[2, 3, 4]]\n"),
+                11, 24, "obstacles.0.faces.1", "is not consistently oriented");
+  ExpectErrorAt(LoadError(head + vertices), 9, 5, "obstacles.0.faces", "required key is missing");
+  ExpectErrorAt(LoadError(head + vertices + "    file: x.obj\n"), 10, 15, "obstacles.0.vertices",
+                "either a file or its vertices and faces");
+  EXPECT_NO_THROW(
+      Load(head + vertices + "    faces: [[1, 3, 2], [1, 2, 4], [1, 4, 3], [2, 3, 4]]\n"));
+}
+
+TEST(SceneObstacleErrors, OddBytesInAMeshErrorAreEscaped) {
+  using Case = std::pair<std::string, std::string>;  // bytes, as escaped
+  // a mesh's token: a byte that is not UTF-8, and a NUL that ended the message in C
+  for (const auto& [token, escaped] :
+       {Case{"\xff", "\\xff"}, Case{std::string("1\0002", 3), "1\\x002"}}) {
+    const std::string mesh =
+        WriteTemp("regiontrack_scene_obstacles_odd.obj", "v 0 0 0\nv 1 0 " + token + "\n");
+    const SceneError e = LoadError(MeshScene(mesh));
+    const std::string what = e.what();
+    EXPECT_EQ(what, EscapeForMessage(what)) << "printable UTF-8 only";
+    EXPECT_NE(what.find("'" + escaped + "' is not a finite number (" + mesh + ":2)"),
+              std::string::npos)
+        << what;
+  }
+  // a mesh's file name (a control character and a NUL, as YAML escapes)
+  for (const auto& [name, escaped] : {Case{"ro\\x01k", "ro\\x01k"}, Case{"ro\\0k", "ro\\x00k"}}) {
+    const SceneError e = LoadError(MeshScene("\"/nonexistent/" + name + ".obj\""));
+    EXPECT_NE(std::string(e.what()).find(" '/nonexistent/" + escaped + ".obj'"), std::string::npos)
+        << e.what();
+  }
+  // a scene's file name that is not UTF-8
+  try {
+    LoadSceneFile("/nonexistent/sc\xffne.yaml");
+    ADD_FAILURE();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/sc\\xffne.yaml: cannot open", 0), 0u)
+        << e.what();
+  }
+}
+
 TEST(SceneObstacleErrors, GainsAndStartClearance) {
   ExpectErrorAt(LoadError(std::string(kMinimal2d) + "controller:\n  obstacle: {R: 0.5, r: 0.5}\n"),
                 9, 25, "controller.obstacle.r", "smaller than R");
@@ -234,9 +445,11 @@ TEST(SceneObstacleErrors, GainsAndStartClearance) {
 }
 
 TEST(ObjMesh, ParsesFacesAndRejectsBadLines) {
-  const TriangleMesh m = ParseObj(
+  const ObjMesh obj = ParseObj(
       "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n"
       "f 1 3 2\nf 1//1 2//1 4//1\nf -4 -1 -2\nf 2 3 4\n");
+  const TriangleMesh& m = obj.mesh;
+  EXPECT_EQ(obj.face_lines, (std::vector<int>{6, 7, 8, 9}));
   EXPECT_EQ(m.vertices.size(), 4u);
   ASSERT_EQ(m.faces.size(), 4u);
   EXPECT_EQ(m.faces[2], (std::array<int, 3>{0, 3, 2}));
@@ -247,6 +460,17 @@ TEST(ObjMesh, ParsesFacesAndRejectsBadLines) {
   } catch (const ObjError& e) {
     EXPECT_EQ(e.line, 2);
     EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos);
+  }
+  // a polygon is fanned; more triangles than allowed stop the parse at their line
+  EXPECT_EQ(ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").face_lines,
+            (std::vector<int>{5, 5}));
+  try {
+    ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 2 3 4\nf 1 2 3\n", 2);
+    ADD_FAILURE();
+  } catch (const ObjFaceLimitError& e) {
+    EXPECT_EQ(e.line, 6);
+    EXPECT_EQ(e.max_faces, 2u);
+    EXPECT_EQ(e.faces, 4u);  // counted to the end
   }
   EXPECT_THROW(ParseObj("v 0 0 0\n"), ObjError);
   EXPECT_THROW(ParseObj("v 0 0\n"), ObjError);
