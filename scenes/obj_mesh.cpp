@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <sstream>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "scenes/message_text.h"
@@ -53,9 +54,9 @@ ObjFaceLimitError::ObjFaceLimitError(int line_in, size_t max_faces_in, size_t fa
       max_faces(max_faces_in),
       faces(faces_in) {}
 
-ObjMesh ParseObj(const std::string& text, size_t max_faces) {
-  ObjMesh out;
-  TriangleMesh& mesh = out.mesh;
+TriangleMesh ParseObj(const std::string& text, size_t max_faces, std::vector<int>* face_lines) {
+  TriangleMesh mesh;
+  std::vector<int> lines;
   std::istringstream in(text);
   std::string line;
   int number = 0;
@@ -103,21 +104,22 @@ ObjMesh ParseObj(const std::string& text, size_t max_faces) {
         limit_line = number;
         counted = mesh.faces.size() + corners.size() - 2;
         mesh = TriangleMesh();  // counted from here, not stored
-        out.face_lines.clear();
+        lines.clear();
         continue;
       }
       for (size_t k = 1; k + 1 < corners.size(); ++k) {
         mesh.faces.push_back({corners[0], corners[k], corners[k + 1]});
-        out.face_lines.push_back(number);
+        lines.push_back(number);
       }
     }
   }
   if (limit_line > 0) throw ObjFaceLimitError(limit_line, max_faces, counted);
   if (mesh.faces.empty()) throw ObjError(0, "has no faces (f lines)");
-  return out;
+  if (face_lines) *face_lines = std::move(lines);
+  return mesh;
 }
 
-ObjMesh ReadObjFile(const std::string& path, size_t max_faces) {
+TriangleMesh ReadObjFile(const std::string& path, size_t max_faces, std::vector<int>* face_lines) {
   const std::string name = Quoted(path);
   if (path.find('\0') != std::string::npos)  // open() would read a shorter name
     throw ObjError(0, "the mesh file name " + name + " contains a NUL byte");
@@ -148,7 +150,7 @@ ObjMesh ReadObjFile(const std::string& path, size_t max_faces) {
       throw ObjError(0, "the mesh file " + name + " is larger than " + limit);
     text.append(chunk.data(), static_cast<size_t>(got));
   }
-  return ParseObj(text, max_faces);
+  return ParseObj(text, max_faces, face_lines);
 }
 
 }  // namespace rt

@@ -32,18 +32,17 @@ class ObjFaceLimitError : public ObjError {
   size_t faces = 0;
 };
 
-/// The triangles of an OBJ file and, per triangle, the 1-based line of its `f` line.
-struct ObjMesh {
-  TriangleMesh mesh;
-  std::vector<int> face_lines;
-};
-
 /// Reads the mesh at `path`: a regular file (a FIFO, device or directory is refused without
-/// blocking) of at most kMaxObjFileBytes, with at most `max_faces` triangles. Throws ObjError
-/// (ObjFaceLimitError past max_faces).
-ObjMesh ReadObjFile(const std::string& path, size_t max_faces = std::numeric_limits<size_t>::max());
+/// blocking) of at most kMaxObjFileBytes, with at most `max_faces` triangles. `face_lines`,
+/// when given, receives each triangle's 1-based `f` line. Throws ObjError (ObjFaceLimitError
+/// past max_faces).
+TriangleMesh ReadObjFile(const std::string& path,
+                         size_t max_faces = std::numeric_limits<size_t>::max(),
+                         std::vector<int>* face_lines = nullptr);
 
-/// Parses OBJ text. Throws ObjError (ObjFaceLimitError past max_faces).
-ObjMesh ParseObj(const std::string& text, size_t max_faces = std::numeric_limits<size_t>::max());
+/// Parses OBJ text, as ReadObjFile. Throws ObjError (ObjFaceLimitError past max_faces).
+TriangleMesh ParseObj(const std::string& text,
+                      size_t max_faces = std::numeric_limits<size_t>::max(),
+                      std::vector<int>* face_lines = nullptr);
 
 }  // namespace rt

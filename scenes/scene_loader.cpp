@@ -1224,9 +1224,7 @@ void SceneCompiler::ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle&
     if (path.is_relative()) path = std::filesystem::path(source_).parent_path() / path;
     o.mesh_file = path.string();
     try {
-      ObjMesh obj = ReadObjFile(o.mesh_file, max_faces);
-      mesh = std::move(obj.mesh);
-      face_lines = std::move(obj.face_lines);
+      mesh = ReadObjFile(o.mesh_file, max_faces, &face_lines);
     } catch (const ObjFaceLimitError& e) {
       too_many(*file_ref, "the mesh file '" + o.mesh_file + "' has", e.faces);
     } catch (const ObjError& e) {

@@ -445,11 +445,12 @@ TEST(SceneObstacleErrors, GainsAndStartClearance) {
 }
 
 TEST(ObjMesh, ParsesFacesAndRejectsBadLines) {
-  const ObjMesh obj = ParseObj(
+  std::vector<int> lines;
+  const TriangleMesh m = ParseObj(
       "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n"
-      "f 1 3 2\nf 1//1 2//1 4//1\nf -4 -1 -2\nf 2 3 4\n");
-  const TriangleMesh& m = obj.mesh;
-  EXPECT_EQ(obj.face_lines, (std::vector<int>{6, 7, 8, 9}));
+      "f 1 3 2\nf 1//1 2//1 4//1\nf -4 -1 -2\nf 2 3 4\n",
+      100, &lines);
+  EXPECT_EQ(lines, (std::vector<int>{6, 7, 8, 9}));
   EXPECT_EQ(m.vertices.size(), 4u);
   ASSERT_EQ(m.faces.size(), 4u);
   EXPECT_EQ(m.faces[2], (std::array<int, 3>{0, 3, 2}));
@@ -462,8 +463,8 @@ TEST(ObjMesh, ParsesFacesAndRejectsBadLines) {
     EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos);
   }
   // a polygon is fanned; more triangles than allowed stop the parse at their line
-  EXPECT_EQ(ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").face_lines,
-            (std::vector<int>{5, 5}));
+  ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", 100, &lines);
+  EXPECT_EQ(lines, (std::vector<int>{5, 5}));
   try {
     ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 2 3 4\nf 1 2 3\n", 2);
     ADD_FAILURE();
