@@ -63,10 +63,10 @@ constexpr double kBytesPerRobot = 12'000.0;
 constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
 constexpr double kBytesBase = 64.0e6;   // the process without robots
 // Memory of a run per triangle of a mesh obstacle (bytes): the mesh, its edge tables and
-// pseudo-normals, FCL's trees and Bullet's. Peak RSS of `regiontrack run` (gate3d, 10 steps)
-// with a closed torus of 1e5, 2e5 and 4e5 triangles was 291, 564 and 1110 MB: 2.73 kB a
-// triangle.
-constexpr double kBytesPerMeshFace = 2'800.0;
+// pseudo-normals, FCL's trees and Bullet's, the resolved scene's OBJ text. Peak RSS of
+// `regiontrack run` (gate3d, 10 steps) with a closed torus of 1e5, 2e5 and 4e5 triangles was
+// 299, 580 and 1144 MB: 2.82 kB a triangle.
+constexpr double kBytesPerMeshFace = 3'000.0;
 
 /// 12 significant digits: a duration suggested to the user (whole steps within kStepTolerance).
 std::string Short(double value) {
@@ -978,7 +978,7 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) {
       {"box", {"shape", "center", "half_extents", "rotation", "motion"}},
       {"capsule", {"shape", "from", "to", "radius", "motion"}},
       {"polygon", {"shape", "vertices", "motion"}},
-      {"mesh", {"shape", "file", "vertices", "faces", "motion"}}};
+      {"mesh", {"shape", "file", "obj", "motion"}}};
   const MapReader m(ref, kKeys.at(shape));
   Obstacle o;
   o.dim = dim_;
@@ -1193,14 +1193,10 @@ void SceneCompiler::Validate() {
 
 void SceneCompiler::ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle& o,
                              Node& canonical) {
-  // a file, or the vertices and faces inline (what the resolved scene writes)
-  const std::optional<Ref> file_ref = m.Get("file");
-  const std::optional<Ref> vertices_ref = m.Get("vertices"), faces_ref = m.Get("faces");
-  if (file_ref && (vertices_ref || faces_ref))
-    (vertices_ref ? *vertices_ref : *faces_ref)
-        .Fail("a mesh is either a file or its vertices and faces, not both");
-  if (!file_ref && !vertices_ref && !faces_ref) (void)m.Require("file");
-  if (!file_ref) (void)m.Require(vertices_ref ? "faces" : "vertices");
+  // a file, or the OBJ text inline (what the resolved scene writes)
+  const std::optional<Ref> file_ref = m.Get("file"), obj_ref = m.Get("obj");
+  if (file_ref && obj_ref) obj_ref->Fail("a mesh is either a file or its OBJ text, not both");
+  const Ref where = file_ref ? *file_ref : obj_ref ? *obj_ref : m.Require("file");
   if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
 
   // the memory estimate bounds the triangles before they are stored (scenes/README.md)
@@ -1209,70 +1205,50 @@ void SceneCompiler::ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle&
       kBytesBase + kBytesPerRobot * static_cast<double>(scene_.robots.size()) + mesh_bytes_;
   const size_t max_faces =
       used >= memory ? 0 : static_cast<size_t>(std::min((memory - used) / kBytesPerMeshFace, 1e15));
-  auto too_many = [&](const Ref& at, const std::string& what, size_t faces) {
-    at.Fail(what + " " + std::to_string(faces) + " triangles: a run needs about " +
-            Gigabytes(used + kBytesPerMeshFace * static_cast<double>(faces)) + " (" +
-            Num(kBytesPerMeshFace / 1000.0) + " kB per triangle), more than this machine's " +
-            Gigabytes(memory) + " of memory: use a coarser mesh");
-  };
 
+  std::string name = "the OBJ text";  // for messages
+  auto at_line = [&](int line) {
+    return file_ref ? " (" + o.mesh_file + ":" + std::to_string(line) + ")"
+                    : " (line " + std::to_string(line) + " of the OBJ text)";
+  };
   TriangleMesh mesh;
-  std::vector<int> face_lines;  // a file's: the OBJ line of each triangle
-  std::vector<Ref> face_refs;   // inline: each face's node
-  if (file_ref) {
-    std::filesystem::path path(yaml::ReadString(*file_ref));
-    if (path.is_relative()) path = std::filesystem::path(source_).parent_path() / path;
-    o.mesh_file = path.string();
-    try {
+  std::vector<int> face_lines;  // the OBJ line of each triangle
+  try {
+    if (file_ref) {
+      std::filesystem::path path(yaml::ReadString(*file_ref));
+      if (path.is_relative()) path = std::filesystem::path(source_).parent_path() / path;
+      o.mesh_file = path.string();
+      name = "the mesh file '" + o.mesh_file + "'";
       mesh = ReadObjFile(o.mesh_file, max_faces, &face_lines);
-    } catch (const ObjFaceLimitError& e) {
-      too_many(*file_ref, "the mesh file '" + o.mesh_file + "' has", e.faces);
-    } catch (const ObjError& e) {
-      file_ref->Fail(std::string(e.what()) +
-                     (e.line > 0 ? " (" + o.mesh_file + ":" + std::to_string(e.line) + ")" : ""));
+    } else {
+      mesh = ParseObj(yaml::ReadString(*obj_ref), max_faces, &face_lines);
     }
-  } else {
-    for (const Ref& item : yaml::ReadList(*vertices_ref, 4))
-      mesh.vertices.push_back(yaml::ReadVector(item, 3));
-    face_refs = yaml::ReadList(*faces_ref, 4);
-    if (face_refs.size() > max_faces) too_many(*faces_ref, "the mesh has", face_refs.size());
-    const auto count = static_cast<int64_t>(mesh.vertices.size());
-    for (const Ref& item : face_refs) {
-      const std::vector<Ref> corners = yaml::ReadList(item);
-      if (corners.size() != 3)
-        item.Fail("a face is three vertex numbers (1 to " + std::to_string(count) + "), got " +
-                  std::to_string(corners.size()));
-      std::array<int, 3> face{};
-      for (int k = 0; k < 3; ++k)
-        face[k] = static_cast<int>(yaml::ReadInteger(corners[k], 1, count) - 1);
-      mesh.faces.push_back(face);
-    }
+  } catch (const ObjFaceLimitError& e) {
+    where.Fail(name + " has " + std::to_string(e.faces) + " triangles: a run needs about " +
+               Gigabytes(used + kBytesPerMeshFace * static_cast<double>(e.faces)) + " (" +
+               Num(kBytesPerMeshFace / 1000.0) + " kB per triangle), more than this machine's " +
+               Gigabytes(memory) + " of memory: use a coarser mesh");
+  } catch (const ObjError& e) {
+    where.Fail(std::string(e.what()) + (e.line > 0 ? at_line(e.line) : ""));
   }
   mesh_bytes_ += kBytesPerMeshFace * static_cast<double>(mesh.faces.size());
 
   // a solid the load check and the run's checks agree on (core/triangle_mesh.h)
   int face = -1;
-  if (const std::string problem = CheckClosed(mesh, &face); !problem.empty()) {
-    if (file_ref)
-      file_ref->Fail("mesh '" + o.mesh_file + "' " + problem +
-                     (face >= 0 ? " (" + o.mesh_file + ":" +
-                                      std::to_string(face_lines[static_cast<size_t>(face)]) + ")"
-                                : ""));
-    (face >= 0 ? face_refs[static_cast<size_t>(face)] : *faces_ref).Fail("mesh " + problem);
-  }
+  if (const std::string problem = CheckClosed(mesh, &face); !problem.empty())
+    where.Fail("mesh " + (file_ref ? "'" + o.mesh_file + "' " : "") + problem +
+               (face >= 0 ? at_line(face_lines[static_cast<size_t>(face)]) : ""));
 
-  // the resolved scene carries the mesh inline: it re-runs wherever it is copied
+  // the resolved scene carries the mesh as OBJ text (its triangles after fanning, numbers that
+  // read back to the same bits): it re-runs wherever it is copied
+  std::string obj;
+  for (const Vec3& v : mesh.vertices)
+    obj += "v " + Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()) + "\n";
+  for (const auto& f : mesh.faces)
+    obj += "f " + std::to_string(f[0] + 1) + " " + std::to_string(f[1] + 1) + " " +
+           std::to_string(f[2] + 1) + "\n";
   canonical.flow = false;
-  Node vertices = Node::Sequence();
-  for (const Vec3& v : mesh.vertices) vertices.items.push_back(yaml::VectorNode(v, 3));
-  Node faces = Node::Sequence();
-  for (const auto& f : mesh.faces) {
-    Node corners = Node::Sequence(true);
-    for (const int v : f) corners.items.push_back(yaml::IntegerNode(v + 1));
-    faces.items.push_back(std::move(corners));
-  }
-  canonical.Add("vertices", std::move(vertices));
-  canonical.Add("faces", std::move(faces));
+  canonical.Add("obj", yaml::StringNode(obj));
   o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
 }
 

@@ -287,21 +287,21 @@ TEST(SceneObstacleErrors, TheMemoryEstimateBoundsAMeshsTriangles) {
   const std::string cube = WriteTemp("regiontrack_scene_obstacles_budget.obj", CubeObj(false));
   const std::string inline_cube = Load(MeshScene(cube)).resolved_yaml;
   {
-    // 64 MB for the process, 12 kB for each of the 2 robots, 2.8 kB for each of 10 triangles
+    // 64 MB for the process, 12 kB for each of the 2 robots, 3 kB for each of 9 triangles
     const MemoryLimit limit("64052000");
     const SceneError e = LoadError(MeshScene(cube));
     ExpectErrorAt(e, 9, 25, "obstacles.0.file", "has 12 triangles");
-    EXPECT_NE(e.rule.find("a run needs about 0.0641 GB (2.8 kB per triangle), more than this "
+    EXPECT_NE(e.rule.find("a run needs about 0.0641 GB (3 kB per triangle), more than this "
                           "machine's 0.0641 GB of memory"),
               std::string::npos)
         << e.rule;
-    // inline faces too, before they are read
+    // inline OBJ text too
     const SceneError f = LoadError(inline_cube);
-    EXPECT_EQ(f.key_path, "obstacles.0.faces");
-    EXPECT_NE(f.rule.find("the mesh has 12 triangles"), std::string::npos) << f.rule;
+    EXPECT_EQ(f.key_path, "obstacles.0.obj");
+    EXPECT_NE(f.rule.find("the OBJ text has 12 triangles"), std::string::npos) << f.rule;
   }
   {
-    const MemoryLimit limit("64080000");  // room for 20 triangles: one cube, not two
+    const MemoryLimit limit("64080000");  // room for 18 triangles: one cube, not two
     EXPECT_NO_THROW(Load(MeshScene(cube)));
     const SceneError e = LoadError(MeshScene(cube) + "  - {shape: mesh, file: " + cube + "}\n");
     ExpectErrorAt(e, 10, 25, "obstacles.1.file", "has 12 triangles");
@@ -357,13 +357,13 @@ TEST(SceneObstacleErrors, InvertedFlatAndNonManifoldMeshesAreRefused) {
 TEST(SceneObstacles, InlineMeshesEqualTheirFileAndResolveInline) {
   const std::string cube = WriteTemp("regiontrack_scene_obstacles_inline.obj", CubeObj(false));
   const Scene from_file = Load(MeshScene(cube));
-  // the resolved scene carries the triangles, not the path: it loads from anywhere
+  // the resolved scene carries the OBJ text, not the path: it loads from anywhere
   EXPECT_EQ(from_file.resolved_yaml.find("file:"), std::string::npos) << from_file.resolved_yaml;
-  EXPECT_NE(from_file.resolved_yaml.find("  - shape: mesh\n    vertices:\n      - [3.5, -0.5, "
-                                         "-0.5]\n"),
+  EXPECT_NE(from_file.resolved_yaml.find("  - shape: mesh\n    obj: \"v 3.5 -0.5 -0.5\\nv 4.5 "
+                                         "-0.5 -0.5\\n"),
             std::string::npos)
       << from_file.resolved_yaml;
-  EXPECT_NE(from_file.resolved_yaml.find("    faces:\n      - [1, 3, 2]\n"), std::string::npos);
+  EXPECT_NE(from_file.resolved_yaml.find("\\nf 1 3 2\\nf 2 3 4\\n"), std::string::npos);
   const Scene inline_mesh = LoadSceneString(from_file.resolved_yaml, "/elsewhere/scene.yaml");
   EXPECT_EQ(inline_mesh.resolved_yaml.substr(inline_mesh.resolved_yaml.find("\nname:")),
             from_file.resolved_yaml.substr(from_file.resolved_yaml.find("\nname:")));
@@ -372,27 +372,26 @@ TEST(SceneObstacles, InlineMeshesEqualTheirFileAndResolveInline) {
   EXPECT_EQ(a.mesh->Triangles()->faces, b.mesh->Triangles()->faces);
   for (const Vec3& x : {Vec3(4.0, 0.0, 1.5), Vec3(4.2, 0.1, 0.0), Vec3(-1.0, 2.0, 0.3)})
     EXPECT_TRUE(SameBits(DistanceAt(a, 0.0, x), DistanceAt(b, 0.0, x)));
-  // the inline form's own rules, at the entry concerned
-  const std::string head = std::string(kMinimal3d) + "obstacles:\n  - shape: mesh\n";
-  const std::string vertices =
-      "    vertices: [[0, 0, 3], [1, 0, 3], [0, 1, 3], [0, 0, 4]]\n";  // line 10
-  ExpectErrorAt(LoadError(head + vertices +
-                          "    faces: [[1, 3, 2], [1, 2, 4], [1, 4, 3], "
-                          "[2, 3, 5]]\n"),
-                11, 53, "obstacles.0.faces.3.2", "must be an integer in [1, 4]");
-  ExpectErrorAt(LoadError(head + vertices +
-                          "    faces: [[1, 3, 2], [1, 2, 4], [1, 4, 3], "
-                          "[2, 3]]\n"),
-                11, 46, "obstacles.0.faces.3", "a face is three vertex numbers");
-  ExpectErrorAt(LoadError(head + vertices +
-                          "    faces: [[1, 2, 3], [1, 2, 4], [1, 4, 3], "
-                          "[2, 3, 4]]\n"),
-                11, 24, "obstacles.0.faces.1", "is not consistently oriented");
-  ExpectErrorAt(LoadError(head + vertices), 9, 5, "obstacles.0.faces", "required key is missing");
-  ExpectErrorAt(LoadError(head + vertices + "    file: x.obj\n"), 10, 15, "obstacles.0.vertices",
-                "either a file or its vertices and faces");
-  EXPECT_NO_THROW(
-      Load(head + vertices + "    faces: [[1, 3, 2], [1, 2, 4], [1, 4, 3], [2, 3, 4]]\n"));
+  // written by hand as a literal block; its errors name the OBJ text's line
+  const std::string head = std::string(kMinimal3d) + "obstacles:\n  - shape: mesh\n    obj: |\n";
+  const std::string tetrahedron = "      v 0 0 3\n      v 1 0 3\n      v 0 1 3\n      v 0 0 4\n";
+  EXPECT_NO_THROW(Load(head + tetrahedron +
+                       "      f 1 3 2\n      f 1 2 4\n      f 1 4 3\n"
+                       "      f 2 3 4\n"));
+  ExpectErrorAt(LoadError(head + tetrahedron +
+                          "      f 1 2 3\n      f 1 2 4\n      f 1 4 3\n"
+                          "      f 2 3 4\n"),
+                10, 10, "obstacles.0.obj",
+                "mesh is not consistently oriented: face 1 and face 2 both run edge (1, 2) the "
+                "same way (every face counter-clockwise seen from outside) (line 6 of the OBJ "
+                "text)");
+  ExpectErrorAt(LoadError(head + tetrahedron + "      f 1 3 9\n"), 10, 10, "obstacles.0.obj",
+                "vertex index 9 is out of range (4 vertices so far) (line 5 of the OBJ text)");
+  ExpectErrorAt(LoadError(std::string(kMinimal3d) + "obstacles:\n  - {shape: mesh, file: x.obj, "
+                                                    "obj: \"f 1 2 3\"}\n"),
+                9, 37, "obstacles.0.obj", "either a file or its OBJ text");
+  ExpectErrorAt(LoadError(std::string(kMinimal3d) + "obstacles:\n  - {shape: mesh}\n"), 9, 5,
+                "obstacles.0.file", "required key is missing");
 }
 
 TEST(SceneObstacleErrors, OddBytesInAMeshErrorAreEscaped) {

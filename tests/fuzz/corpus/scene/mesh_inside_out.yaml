@@ -1,4 +1,5 @@
-# An inline mesh obstacle inside out (faces clockwise seen from outside): refused.
+# A mesh obstacle given as inline OBJ text, inside out (faces clockwise seen from outside):
+# refused.
 name: mesh_inside_out
 dim: 3
 duration: 0.01
@@ -8,5 +9,12 @@ region:
   rows: [{shape: ellipsoid, semi_axes: [2, 1, 1]}]
 obstacles:
   - shape: mesh
-    vertices: [[0, 3, 0], [1, 3, 0], [0, 4, 0], [0, 3, 1]]
-    faces: [[1, 2, 3], [1, 4, 2], [1, 3, 4], [2, 4, 3]]
+    obj: |
+      v 3 0 0
+      v 4 0 0
+      v 3 1 0
+      v 3 0 1
+      f 1 2 3
+      f 1 4 2
+      f 1 3 4
+      f 2 4 3
