@@ -16,7 +16,8 @@ namespace rt {
 
 /// Bad scene input. what() reads "file:line:column: key.path: rule"; a part that is unknown
 /// (line 0, column 0, empty key path) is left out, e.g. "--set controller.kg=1: controller.kg:
-/// unknown key (did you mean k_g?)" for an override.
+/// unknown key (did you mean k_g?)" for an override. what() is printable UTF-8: the input bytes
+/// it quotes are escaped (EscapeForMessage, scenes/message_text.h); the fields keep them as given.
 class SceneError : public std::runtime_error {
  public:
   SceneError(std::string file, int line, int column, std::string key_path, std::string rule);
