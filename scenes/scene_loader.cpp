@@ -29,6 +29,7 @@
 #include "core/time_function.h"
 #include "core/triangle_mesh.h"
 #include "core/validation_error.h"
+#include "scenes/message_text.h"
 #include "scenes/obj_mesh.h"
 #include "scenes/yaml_reader.h"
 #include "scenes/yaml_tree.h"
@@ -63,6 +64,11 @@ constexpr double kStepTolerance = 1.0e-9;
 constexpr double kBytesPerRobot = 12'000.0;
 constexpr double kBytesPerPair = 16.0;  // both neighbour list entries and the grid's candidates
 constexpr double kBytesBase = 64.0e6;   // the process without robots
+// Memory of a run per triangle of a mesh obstacle (bytes): the mesh, its edge tables and
+// pseudo-normals, FCL's trees and Bullet's, the resolved scene's OBJ text. Peak RSS of
+// `regiontrack run` (gate3d, 10 steps) with a closed torus of 1e5, 2e5 and 4e5 triangles was
+// 299, 580 and 1144 MB: 2.82 kB a triangle.
+constexpr double kBytesPerMeshFace = 3'000.0;
 
 // ---- world bounds (scenes/README.md, "World bounds") ----
 // Every number a scene gives has a finite bound on its magnitude, stated once here: large
@@ -230,7 +236,7 @@ std::string FormatWhat(const std::string& file, int line, int column, const std:
     if (column > 0) what += ":" + std::to_string(column);
   }
   if (!key_path.empty()) what += ": " + key_path;
-  return what + ": " + rule;
+  return EscapeForMessage(what + ": " + rule);
 }
 
 std::string Num(double value) { return yaml::FormatNumber(value); }
@@ -270,13 +276,14 @@ std::optional<std::pair<int, int>> FirstClosePair(const std::vector<Vec3>& point
 }
 
 /// Every vertex of a mesh within the world bound on lengths (the scene gives them by file).
-void CheckMeshWithinBound(const TriangleMesh& mesh, const std::string& file, const Ref& at) {
+/// `name` names the mesh in the message ("mesh 'rock.obj'").
+void CheckMeshWithinBound(const TriangleMesh& mesh, const std::string& name, const Ref& at) {
   const yaml::NumberBound bound = BoundOf(Quantity::kLength);
   for (size_t v = 0; v < mesh.vertices.size(); ++v)
     for (int k = 0; k < 3; ++k)
       if (!(std::abs(mesh.vertices[v][k]) <= bound.limit))
-        at.Fail("mesh '" + file + "' vertex " + std::to_string(v + 1) + " has " + AxisName(k) +
-                " = " + Num(mesh.vertices[v][k]) + ": every vertex must be within \u00b1" +
+        at.Fail(name + " vertex " + std::to_string(v + 1) + " has " + AxisName(k) + " = " +
+                Num(mesh.vertices[v][k]) + ": every vertex must be within \u00b1" +
                 bound.limit_text + " " + bound.unit + " (the bound on " + bound.quantity + ")");
 }
 
@@ -417,7 +424,8 @@ class SceneCompiler {
   // obstacles (docs/obstacles.md): the list, the controller.obstacle gains, start clearances
   void ReadObstacleGains(const Ref& ref);
   void ReadObstacles(const std::optional<Ref>& ref);
-  Obstacle ReadObstacle(const Ref& ref, Node& canonical) const;
+  Obstacle ReadObstacle(const Ref& ref, Node& canonical);
+  void ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle& o, Node& canonical);
   void ValidateObstacles() const;
   void Validate();
   void CheckRobotCount(int64_t count, const Ref& at) const;
@@ -450,6 +458,7 @@ class SceneCompiler {
   Node origin_node_, rotation_node_, axis_node_, scale_node_, shear_node_;
   std::vector<Node> obstacle_nodes_;
   std::vector<std::string> obstacle_paths_;
+  double mesh_bytes_ = 0.0;  // the memory estimate of the mesh obstacles read so far
 };
 
 Location SceneCompiler::Locate(const std::string& path) const {
@@ -1119,7 +1128,7 @@ void SceneCompiler::ReadObstacles(const std::optional<Ref>& ref) {
   for (const RobotSpec& robot : scene_.robots) field.robot_radius.push_back(robot.radius);
 }
 
-Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
+Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) {
   if (!ref.IsMap()) ref.Fail("expected a map with a shape, got " + yaml::Describe(*ref.node));
   const Node* shape_node = ref.node->Find("shape");
   if (!shape_node)
@@ -1132,7 +1141,7 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
       {"box", {"shape", "center", "half_extents", "rotation", "motion"}},
       {"capsule", {"shape", "from", "to", "radius", "motion"}},
       {"polygon", {"shape", "vertices", "motion"}},
-      {"mesh", {"shape", "file", "motion"}}};
+      {"mesh", {"shape", "file", "obj", "motion"}}};
   const MapReader m(ref, kKeys.at(shape));
   Obstacle o;
   o.dim = dim_;
@@ -1206,33 +1215,7 @@ Obstacle SceneCompiler::ReadObstacle(const Ref& ref, Node& canonical) const {
     canonical.Add("vertices", std::move(list));
   } else {
     o.shape = ObstacleShape::kMesh;
-    const Ref file_ref = m.Require("file");
-    if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
-    const std::string file = yaml::ReadString(file_ref);
-    std::filesystem::path path(file);
-    if (path.is_relative()) {
-      const std::filesystem::path scene_dir = std::filesystem::path(source_).parent_path();
-      path = scene_dir / path;
-    }
-    o.mesh_file = path.string();
-    TriangleMesh mesh;
-    try {
-      mesh = ReadObjFile(o.mesh_file);
-    } catch (const ObjError& e) {
-      file_ref.Fail(std::string(e.what()) +
-                    (e.line > 0 ? " (" + o.mesh_file + ":" + std::to_string(e.line) + ")" : ""));
-    }
-    const std::string closed = CheckClosed(mesh);
-    if (!closed.empty()) file_ref.Fail("mesh '" + o.mesh_file + "' " + closed);
-    CheckMeshWithinBound(mesh, o.mesh_file, file_ref);
-    const std::string convex = CheckConvex(mesh);
-    if (!convex.empty())
-      file_ref.Fail("mesh '" + o.mesh_file + "' " + convex +
-                    "; mesh obstacles must be convex, since above a concavity the distance's "
-                    "gradient flips and the barrier is not C1 (docs/obstacles.md section 1a): "
-                    "split the shape into convex meshes");
-    o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
-    canonical.Add("file", yaml::StringNode(file));
+    ReadMesh(m, shape_ref, o, canonical);
   }
 
   // optional rigid motion: origin per axis, rotation angle, axis in 3D
@@ -1381,6 +1364,75 @@ void SceneCompiler::Validate() {
   }
 }
 
+void SceneCompiler::ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle& o,
+                             Node& canonical) {
+  // a file, or the OBJ text inline (what the resolved scene writes)
+  const std::optional<Ref> file_ref = m.Get("file"), obj_ref = m.Get("obj");
+  if (file_ref && obj_ref) obj_ref->Fail("a mesh is either a file or its OBJ text, not both");
+  const Ref where = file_ref ? *file_ref : obj_ref ? *obj_ref : m.Require("file");
+  if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
+
+  // the memory estimate bounds the triangles before they are stored (scenes/README.md)
+  const double memory = MemoryBudgetBytes();
+  const double used =
+      kBytesBase + kBytesPerRobot * static_cast<double>(scene_.robots.size()) + mesh_bytes_;
+  const size_t max_faces =
+      used >= memory ? 0 : static_cast<size_t>(std::min((memory - used) / kBytesPerMeshFace, 1e15));
+
+  std::string name = "the OBJ text";  // for messages
+  auto at_line = [&](int line) {
+    return file_ref ? " (" + o.mesh_file + ":" + std::to_string(line) + ")"
+                    : " (line " + std::to_string(line) + " of the OBJ text)";
+  };
+  TriangleMesh mesh;
+  std::vector<int> face_lines;  // the OBJ line of each triangle
+  try {
+    if (file_ref) {
+      std::filesystem::path path(yaml::ReadString(*file_ref));
+      if (path.is_relative()) path = std::filesystem::path(source_).parent_path() / path;
+      o.mesh_file = path.string();
+      name = "the mesh file '" + o.mesh_file + "'";
+      mesh = ReadObjFile(o.mesh_file, max_faces, &face_lines);
+    } else {
+      mesh = ParseObj(yaml::ReadString(*obj_ref), max_faces, &face_lines);
+    }
+  } catch (const ObjFaceLimitError& e) {
+    where.Fail(name + " has " + std::to_string(e.faces) + " triangles: a run needs about " +
+               Gigabytes(used + kBytesPerMeshFace * static_cast<double>(e.faces)) + " (" +
+               Num(kBytesPerMeshFace / 1000.0) + " kB per triangle), more than this machine's " +
+               Gigabytes(memory) + " of memory: use a coarser mesh");
+  } catch (const ObjError& e) {
+    where.Fail(std::string(e.what()) + (e.line > 0 ? at_line(e.line) : ""));
+  }
+  mesh_bytes_ += kBytesPerMeshFace * static_cast<double>(mesh.faces.size());
+
+  // within the world bound, a solid the load check and the run's checks agree on
+  // (core/triangle_mesh.h), and convex (core/obstacle_mesh_check.h)
+  const std::string mesh_name = file_ref ? "mesh '" + o.mesh_file + "'" : "mesh";
+  CheckMeshWithinBound(mesh, mesh_name, where);
+  int face = -1;
+  if (const std::string problem = CheckClosed(mesh, &face); !problem.empty())
+    where.Fail(mesh_name + " " + problem +
+               (face >= 0 ? at_line(face_lines[static_cast<size_t>(face)]) : ""));
+  if (const std::string convex = CheckConvex(mesh); !convex.empty())
+    where.Fail(mesh_name + " " + convex +
+               "; mesh obstacles must be convex, since above a concavity the distance's gradient "
+               "flips and the barrier is not C1 (docs/obstacles.md section 1a): split the shape "
+               "into convex meshes");
+
+  // the resolved scene carries the mesh as OBJ text (its triangles after fanning, numbers that
+  // read back to the same bits): it re-runs wherever it is copied
+  std::string obj;
+  for (const Vec3& v : mesh.vertices)
+    obj += "v " + Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()) + "\n";
+  for (const auto& f : mesh.faces)
+    obj += "f " + std::to_string(f[0] + 1) + " " + std::to_string(f[1] + 1) + " " +
+           std::to_string(f[2] + 1) + "\n";
+  canonical.flow = false;
+  canonical.Add("obj", yaml::StringNode(obj));
+  o.mesh = std::make_shared<TriangleMeshDistance>(std::move(mesh));
+}
+
 void SceneCompiler::CheckRobotCount(int64_t count, const Ref& at) const {
   const double estimate = kBytesBase + kBytesPerRobot * static_cast<double>(count);
   const double memory = MemoryBudgetBytes();
@@ -1428,8 +1480,8 @@ void SceneCompiler::CheckPairMemory(const std::vector<Vec3>& T) const {
       pairs = std::max(pairs, in_cells);
     }
   }
-  const double estimate =
-      kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) + kBytesPerPair * pairs;
+  const double estimate = kBytesBase + kBytesPerRobot * static_cast<double>(T.size()) +
+                          kBytesPerPair * pairs + mesh_bytes_;
   const double memory = MemoryBudgetBytes();
   if (estimate > memory)
     FailAt("controller.R",
