@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -31,8 +32,10 @@ constexpr int64_t kMaxRuns = 1'000'000'000;
 constexpr int64_t kRecordBaseBytes = 512;
 constexpr int64_t kSummaryCells = 40;
 constexpr int64_t kBytesPerCell = 16;
-/// Cells of a sweep (the product of its lists' lengths); every one is checked at load.
+/// Cells of a sweep (the product of its lists' lengths; so also the values of one swept key).
 constexpr int64_t kMaxCells = 100'000;
+/// Values of one choice distribution.
+constexpr int64_t kMaxChoices = 100'000;
 /// A truncated normal is drawn by rejection: refuse intervals that would need too many tries.
 constexpr double kMinTruncatedMass = 1.0e-3;
 
@@ -49,6 +52,12 @@ uint64_t Fnv1a(const std::string& text) {
     h *= 0x100000001b3ULL;
   }
   return h;
+}
+
+std::string Hex(uint64_t value) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(value));
+  return hex;
 }
 
 void SetFlow(Node& node) {
@@ -244,6 +253,9 @@ void ReadDistribution(const Ref& ref, StudyParameter& p) {
       body.Fail("expected a list of values or {values: [...], weights: [...]}, got " +
                 yaml::Describe(*body.node));
     }
+    if (static_cast<int64_t>(values.size()) > kMaxChoices)
+      body.Fail("has " + std::to_string(values.size()) + " values, more than the " +
+                std::to_string(kMaxChoices) + " a choice may have");
     bool all_numbers = true;
     for (const Ref& v : values) {
       d.choices.push_back(FlowText(*v.node));
@@ -316,8 +328,12 @@ std::string DescribeForFingerprint(const StudyParameter& p) {
 
 class StudyCompiler {
  public:
-  StudyCompiler(const std::string& text, std::string source, std::string base_dir)
-      : text_(text), source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+  StudyCompiler(const std::string& text, std::string source, std::string base_dir,
+                const StudyLoadOptions& options)
+      : text_(text),
+        source_(std::move(source)),
+        base_dir_(std::move(base_dir)),
+        options_(options) {}
 
   Study Compile();
 
@@ -326,21 +342,29 @@ class StudyCompiler {
   void ReadSet(const Ref& ref);
   void CompileBase();
   void ReadParameters(const Ref& ref);
-  void CheckParameter(const StudyParameter& p, const yaml::Entry& entry) const;
+  void CheckParameter(const StudyParameter& p, const yaml::Entry& entry);
   const Node* BaseValue(const std::string& key) const;
   void ReadControllers(const Ref& ref);
   void CheckControllerSets() const;
   void ReadSweep(const Ref& ref);
-  void CheckCells() const;
+  void CheckCells();
   [[noreturn]] void FailInCell(const SceneError& e, const std::vector<std::string>& overrides,
                                int64_t cell, size_t variant) const;
 
+  /// Adds the files `scene` read (its meshes) to study_.inputs.
+  void NoteInputs(const Scene& scene);
+  /// Compiles one scene of the study, noting the files it read.
+  void CompileNoting(const std::vector<std::string>& overrides);
+
   const std::string& text_;
   std::string source_, base_dir_;
+  const StudyLoadOptions& options_;
   Node root_;
   Study study_;
   bool inline_base_ = false;
   std::vector<std::pair<std::string, Location>> set_keys_;  // key, where its value is
+  std::string base_file_;                                   // the base scene's file, if any
+  std::set<std::string> input_paths_;                       // study_.inputs' paths
   Node base_tree_, resolved_tree_, set_tree_;
   std::vector<double> base_mass_, base_damping_;
   // where things are in the study file, for errors found after parsing
@@ -413,10 +437,28 @@ Study StudyCompiler::Compile() {
     canonical += "\n";
   }
   canonical += "base\n" + study_.base_yaml;
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(Fnv1a(canonical)));
-  study_.fingerprint = hex;
+  // the meshes' bytes (the base scene's are its text, above): a study without meshes keeps the
+  // fingerprint it had before meshes were covered
+  for (size_t k = study_.base_source == base_file_ ? 1 : 0; k < study_.inputs.size(); ++k)
+    canonical += "\nfile " + study_.inputs[k].digest;
+  study_.fingerprint = Hex(Fnv1a(canonical));
   return study_;
+}
+
+void StudyCompiler::NoteInputs(const Scene& scene) {
+  for (const Obstacle& o : scene.controller.obstacles.obstacles) {
+    if (o.mesh_file.empty() || !input_paths_.insert(o.mesh_file).second) continue;
+    std::string bytes;
+    if (const std::string problem = ReadInputFile(o.mesh_file, "mesh file", bytes);
+        !problem.empty())
+      throw SceneError(o.mesh_file, 0, 0, "",
+                       problem + " (read again for the study's fingerprint)");
+    study_.inputs.push_back(StudyInput{o.mesh_file, Hex(Fnv1a(bytes))});
+  }
+}
+
+void StudyCompiler::CompileNoting(const std::vector<std::string>& overrides) {
+  NoteInputs(LoadSceneString(study_.base_yaml, study_.base_source, overrides));
 }
 
 void StudyCompiler::ReadBase(const MapReader& top) {
@@ -431,6 +473,8 @@ void StudyCompiler::ReadBase(const MapReader& top) {
     if (!problem.empty())
       base.Fail(problem + " " + path.string() + " (a relative path is relative to the study file)");
     study_.base_source = path.string();
+    base_file_ = study_.base_source;
+    study_.inputs.push_back(StudyInput{base_file_, Hex(Fnv1a(study_.base_yaml))});
     base_tree_ = yaml::Parse(study_.base_yaml, study_.base_source);
   } else if (base.IsMap()) {
     inline_base_ = true;
@@ -467,6 +511,7 @@ void StudyCompiler::ReadSet(const Ref& ref) {
 void StudyCompiler::CompileBase() {
   try {
     const Scene scene = LoadSceneString(study_.base_yaml, study_.base_source, study_.set);
+    NoteInputs(scene);
     study_.base_robots = scene.n_robots();
     for (const RobotSpec& r : scene.robots) {
       base_mass_.push_back(r.mass);
@@ -559,7 +604,7 @@ void StudyCompiler::ReadParameters(const Ref& ref) {
 
 /// Compiles the base scene with a representative value of the parameter, to catch a key that
 /// the scene does not have or a value shape it cannot take (every run would fail).
-void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& entry) const {
+void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& entry) {
   const Distribution& d = p.distribution;
   const double centre = Representative(d);
   std::string value;
@@ -582,7 +627,7 @@ void StudyCompiler::CheckParameter(const StudyParameter& p, const yaml::Entry& e
   std::vector<std::string> overrides = study_.set;
   overrides.push_back(p.key + "=" + value);
   try {
-    (void)LoadSceneString(study_.base_yaml, study_.base_source, overrides);
+    CompileNoting(overrides);
   } catch (const SceneError& e) {
     if (IsStructuralError(e, "--set " + overrides.back()))
       yaml::Fail(entry.key_where, ChildPath("parameters", e.key_path.empty() ? p.key : e.key_path),
@@ -701,12 +746,16 @@ void StudyCompiler::ReadSweep(const Ref& ref) {
                 yaml::Describe(*list.node));
     if (list.node->items.empty())
       list.Fail("is an empty list: a swept key needs at least one value");
+    // the bound before any value is read: a list of millions is refused at once
+    if (static_cast<int64_t>(list.node->items.size()) > kMaxCells)
+      list.Fail("has " + std::to_string(list.node->items.size()) + " values, more than the " +
+                std::to_string(kMaxCells) + " cells a sweep may have");
     SweepAxis axis{e.key, {}};
     std::vector<Location> wheres;
+    std::set<std::string> seen;
     for (const Ref& item : yaml::ReadList(list, 1)) {
       const std::string text = item.IsNull() ? "null" : FlowText(*item.node);
-      if (std::find(axis.values.begin(), axis.values.end(), text) != axis.values.end())
-        item.Fail("the value " + text + " is listed twice");
+      if (!seen.insert(text).second) item.Fail("the value " + text + " is listed twice");
       if (item.IsNull() && FindPath(base_tree_, e.key))
         item.Fail("null stands for " + e.key +
                   " absent (the scene's default), but the base scene gives it a value: write "
@@ -786,9 +835,39 @@ void StudyCompiler::FailInCell(const SceneError& e, const std::vector<std::strin
 
 /// Compiles the scene of every cell with every controller (without the draws): a swept value
 /// or a controller's override that the scene refuses is an error here, before any simulation.
-void StudyCompiler::CheckCells() const {
+/// CellCheck::kEachValue: only the cells that hold each swept value once (cell 0, then each
+/// further value of each key with the other keys at their first value), at most
+/// kMaxPlanScenes scenes.
+void StudyCompiler::CheckCells() {
   const int64_t cells = CellCount(study_);
-  for (int64_t cell = 0; cell < cells; ++cell)
+  std::vector<int64_t> plan;  // the cells to compile, in order
+  int64_t values = 0;         // swept values held by the planned cells
+  const auto n_variants = static_cast<int64_t>(study_.variants.size());
+  if (options_.cells == CellCheck::kEveryCell) {
+    plan.resize(static_cast<size_t>(cells));
+    for (int64_t cell = 0; cell < cells; ++cell) plan[static_cast<size_t>(cell)] = cell;
+    for (const SweepAxis& axis : study_.sweep) values += static_cast<int64_t>(axis.values.size());
+  } else {
+    const int64_t max_cells =
+        std::max<int64_t>(1, kMaxPlanScenes / std::max<int64_t>(1, n_variants));
+    plan.push_back(0);
+    values = static_cast<int64_t>(study_.sweep.size());
+    int64_t stride = 1;
+    std::vector<int64_t> strides(study_.sweep.size());
+    for (size_t a = study_.sweep.size(); a-- > 0;) {
+      strides[a] = stride;
+      stride *= static_cast<int64_t>(study_.sweep[a].values.size());
+    }
+    for (size_t a = 0; a < study_.sweep.size(); ++a)
+      for (size_t i = 1; i < study_.sweep[a].values.size(); ++i) {
+        if (static_cast<int64_t>(plan.size()) >= max_cells) break;
+        plan.push_back(static_cast<int64_t>(i) * strides[a]);
+        ++values;
+      }
+  }
+  const int64_t total = static_cast<int64_t>(plan.size()) * n_variants;
+  int64_t done = 0;
+  for (const int64_t cell : plan)
     for (size_t v = 0; v < study_.variants.size(); ++v) {
       const ControllerVariant& variant = study_.variants[v];
       std::vector<std::string> overrides = study_.set;
@@ -796,11 +875,15 @@ void StudyCompiler::CheckCells() const {
       for (const std::string& o : variant.set) overrides.push_back(o);
       overrides.push_back("controller.type=" + variant.type);
       try {
-        (void)LoadSceneString(study_.base_yaml, study_.base_source, overrides);
+        CompileNoting(overrides);
       } catch (const SceneError& e) {
         FailInCell(e, overrides, cell, v);
       }
+      if (options_.progress) options_.progress(++done, total);
     }
+  study_.cells_checked = static_cast<int64_t>(plan.size());
+  study_.values_checked = study_.sweep.empty() ? 0 : values;
+  study_.every_cell_checked = study_.cells_checked == cells;
 }
 }  // namespace
 
@@ -868,17 +951,17 @@ bool IsPerRobotKey(const std::string& key) {
 }
 
 Study LoadStudyString(const std::string& yaml_text, const std::string& source_name,
-                      const std::string& base_dir) {
-  StudyCompiler compiler(yaml_text, source_name, base_dir);
+                      const std::string& base_dir, const StudyLoadOptions& options) {
+  StudyCompiler compiler(yaml_text, source_name, base_dir, options);
   return compiler.Compile();
 }
 
-Study LoadStudyFile(const std::string& path) {
+Study LoadStudyFile(const std::string& path, const StudyLoadOptions& options) {
   std::string text;
   if (const std::string problem = ReadInputFile(path, "study file", text); !problem.empty())
     throw SceneError(path, 0, 0, "", problem);
   const fs::path dir = fs::path(path).parent_path();
-  return LoadStudyString(text, path, dir.empty() ? "." : dir.string());
+  return LoadStudyString(text, path, dir.empty() ? "." : dir.string(), options);
 }
 
 }  // namespace rt

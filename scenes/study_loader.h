@@ -7,6 +7,7 @@
 /// rt::SceneError, "file:line:column: key.path: rule". The schema is documented in
 /// scenes/studies/README.md; the draws of one run are made by scenes/study_sampler.h.
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -59,6 +60,31 @@ struct ControllerVariant {
   std::vector<std::string> set;  ///< its overrides "key=value", applied after the cell's
 };
 
+/// How many of a sweep's cells the loader compiles (a swept value that the scene refuses is an
+/// error at load, file:line:column, rather than a failed row of every run).
+enum class CellCheck {
+  kEveryCell,  ///< every cell with every controller: what a study checks before it runs
+  /// each swept value once (the other keys at their first value) with every controller, at
+  /// most kMaxPlanScenes scenes: a dry run's plan; combinations of values are not compiled
+  kEachValue,
+};
+
+/// The scenes a CellCheck::kEachValue load compiles at most.
+constexpr int64_t kMaxPlanScenes = 1000;
+
+/// How LoadStudyFile / LoadStudyString check a study.
+struct StudyLoadOptions {
+  CellCheck cells = CellCheck::kEveryCell;
+  /// Called after each cell scene compiled: (compiled, to compile). May be empty.
+  std::function<void(int64_t, int64_t)> progress;
+};
+
+/// A file that a study's scenes read, with a digest of its bytes when the study was loaded.
+struct StudyInput {
+  std::string path;    ///< as the scene loader opened it
+  std::string digest;  ///< 16 hex digits of FNV-1a 64 over the file's bytes
+};
+
 /// A validated study: everything a run needs, as plain data.
 struct Study {
   std::string source;       ///< the study file (or the source name of a string)
@@ -75,8 +101,18 @@ struct Study {
   /// The full-factorial sweep, axes in file order; cells are numbered with the last axis
   /// fastest (nested loops in file order). No sweep: one cell, without overrides.
   std::vector<SweepAxis> sweep;
+  /// Every file read by the scenes compiled at load (the base scene with each controller and,
+  /// with CellCheck::kEveryCell, every cell), in the order first read: the base scene file
+  /// (when `base` names one) and the mesh files.
+  std::vector<StudyInput> inputs;
+  /// What the load compiled of the sweep: the cells (each with every controller), the swept
+  /// values among them, and whether that was every cell.
+  int64_t cells_checked = 0;
+  int64_t values_checked = 0;
+  bool every_cell_checked = true;
   /// 16 hex digits of FNV-1a 64 over everything that decides a run's result (base scene text,
-  /// set, seed, controllers, parameters, sweep; not `runs` or `name`): resume refuses a mismatch.
+  /// set, seed, controllers, parameters, sweep, the bytes of every mesh in `inputs`; not `runs`,
+  /// `name` or where the files are): resume refuses a mismatch.
   std::string fingerprint;
 };
 
@@ -97,11 +133,11 @@ bool IsPerRobotKey(const std::string& key);
 
 /// Loads a study file; a relative `base` path is relative to the file's directory.
 /// Throws SceneError (scenes/scene_loader.h).
-Study LoadStudyFile(const std::string& path);
+Study LoadStudyFile(const std::string& path, const StudyLoadOptions& options = {});
 
 /// Loads a study from YAML text; `source_name` stands in for the file in errors and
 /// `base_dir` resolves a relative `base` path. Throws SceneError.
 Study LoadStudyString(const std::string& yaml_text, const std::string& source_name,
-                      const std::string& base_dir = ".");
+                      const std::string& base_dir = ".", const StudyLoadOptions& options = {});
 
 }  // namespace rt

@@ -469,5 +469,112 @@ TEST(StudyLoaderSweep, TheHeadlineStudyLoadsOnceTheSceneHasActuatorLimits) {
   EXPECT_EQ(s.variants[1].type, "proposed");
   EXPECT_FALSE(s.variants[1].set.empty());
 }
+// A study without meshes keeps the fingerprint it had before meshes were covered (resumable
+// across the change); the value is the one of earlier versions for this study
+TEST(StudyLoader, AStudyWithoutMeshesKeepsItsFingerprint) {
+  const Study s = Load("base: " + kScenes +
+                       "/smoke.yaml\nruns: 1\ncontrollers: [proposed]\nset:\n  duration: 0.01\n");
+  EXPECT_EQ(s.fingerprint, "8cf581c616f6e8d9");
+  ASSERT_EQ(s.inputs.size(), 1u);
+  EXPECT_EQ(s.inputs[0].path, kScenes + "/smoke.yaml");
+}
+
+// The fingerprint covers the bytes of every file the scenes read: the base scene's meshes and
+// those a cell's scene reads
+TEST(StudyLoader, TheFingerprintCoversEveryMeshTheScenesRead) {
+  const fs::path dir = fs::temp_directory_path() / ("study_meshes_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "meshes");
+  fs::copy_file(kScenes + "/gate3d.yaml", dir / "gate3d.yaml");
+  fs::copy_file(kScenes + "/meshes/rock.obj", dir / "meshes" / "rock.obj");
+  fs::copy_file(kScenes + "/meshes/rock.obj", dir / "meshes" / "other.obj");
+  auto load = [&](const std::string& extra) {
+    return LoadStudyString("base: gate3d.yaml\nruns: 1\ncontrollers: [proposed]\n" + extra,
+                           "s.yaml", dir.string());
+  };
+  const Study before = load("");
+  ASSERT_EQ(before.inputs.size(), 2u);
+  EXPECT_EQ(before.inputs[1].path, (dir / "meshes" / "rock.obj").string());
+  const std::string swept = "sweep:\n  obstacles.0.file: [meshes/rock.obj, meshes/other.obj]\n";
+  const Study swept_before = load(swept);
+  ASSERT_EQ(swept_before.inputs.size(), 3u);  // the second cell's mesh too
+  EXPECT_EQ(swept_before.inputs[2].path, (dir / "meshes" / "other.obj").string());
+
+  std::ofstream(dir / "meshes" / "rock.obj", std::ios::app) << "# the same rock, one more byte\n";
+  const Study after = load("");
+  EXPECT_NE(after.fingerprint, before.fingerprint);
+  EXPECT_NE(after.inputs[1].digest, before.inputs[1].digest);
+  EXPECT_EQ(after.inputs[0].digest, before.inputs[0].digest);
+  std::ofstream(dir / "meshes" / "other.obj", std::ios::app) << "# edited\n";
+  EXPECT_NE(load(swept).fingerprint, swept_before.fingerprint);
+  EXPECT_EQ(load(swept).inputs[1].digest, after.inputs[1].digest);
+  fs::remove_all(dir);
+}
+
+// A sweep's list is bounded before its values are read (a list of millions is refused at
+// once), and so is a choice's
+TEST(StudyLoader, SweepAndChoiceListsAreBounded) {
+  std::string values;
+  for (int k = 0; k <= 100000; ++k) {
+    values += k ? "," : "";
+    values += std::to_string(k + 1);
+  }
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  duration: [" + values + "]\n"), 4, 13,
+                "sweep.duration", "has 100001 values, more than the 100000 cells");
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  duration: {choice: [" + values + "]}\n"), 4, 22,
+                "parameters.duration.choice",
+                "has 100001 values, more than the 100000 a choice may have");
+}
+
+// CellCheck::kEachValue compiles each swept value once (cell 0, then each further value of
+// each key with the others at their first), at most kMaxPlanScenes scenes; kEveryCell every
+// cell; both with every controller, and both report their progress
+TEST(StudyLoader, APlanCompilesEachSweptValueOnceAndABoundedNumberOfScenes) {
+  const std::string study =
+      Head() + "sweep:\n  duration: [1, 2, 3]\n  controller.k_g: [2.0, 4.0, 8.0, 16.0]\n";
+  for (const CellCheck check : {CellCheck::kEachValue, CellCheck::kEveryCell}) {
+    StudyLoadOptions options;
+    options.cells = check;
+    int64_t calls = 0, last_total = 0;
+    options.progress = [&](int64_t done, int64_t total) {
+      EXPECT_EQ(done, ++calls);
+      last_total = total;
+    };
+    const Study s = LoadStudyString(study, "study.yaml", kScenes, options);
+    const bool plan = check == CellCheck::kEachValue;
+    EXPECT_EQ(s.cells_checked, plan ? 1 + 2 + 3 : 12);
+    EXPECT_EQ(s.values_checked, 7);
+    EXPECT_EQ(s.every_cell_checked, !plan);
+    EXPECT_EQ(calls, 2 * s.cells_checked);
+    EXPECT_EQ(last_total, calls);
+  }
+  // a value that the scene refuses is found by the plan too, at the value
+  StudyLoadOptions plan;
+  plan.cells = CellCheck::kEachValue;
+  try {
+    (void)LoadStudyString(Head() + "sweep:\n  duration: [1, 2, 3]\n  controller.k_g: [2.0, -4.0]\n",
+                          "study.yaml", kScenes, plan);
+    ADD_FAILURE() << "a negative k_g passed the plan";
+  } catch (const SceneError& e) {
+    ExpectErrorAt(e, 5, 25, "sweep.controller.k_g.1", "k_g");
+  }
+  // 100,000 cells: at most kMaxPlanScenes scenes
+  std::string durations, gains;
+  for (int k = 0; k < 400; ++k) {
+    durations += k ? ", " : "";
+    durations += std::to_string(1 + k);
+  }
+  for (int k = 0; k < 250; ++k) {
+    gains += k ? ", " : "";
+    gains += std::to_string(1 + k);
+  }
+  const Study big = LoadStudyString(
+      Head() + "sweep:\n  duration: [" + durations + "]\n  controller.k_g: [" + gains + "]\n",
+      "study.yaml", kScenes, plan);
+  EXPECT_EQ(CellCount(big), 100000);
+  EXPECT_EQ(big.cells_checked * 2, kMaxPlanScenes);
+  EXPECT_FALSE(big.every_cell_checked);
+}
+
 }  // namespace
 }  // namespace rt
