@@ -1,10 +1,12 @@
 # regiontrack_study: `regiontrack batch`, Monte-Carlo studies: scheduling on threads and, when MPI
 # is found, over MPI ranks (cluster_mpi.cpp is the only file with MPI calls: the module
 # regiontrack_mpi.so, loaded only under mpirun/srun), the fsynced journal and resume,
-# statistics, the study's outputs.
+# statistics, the study's outputs. Journal lines are sealed with SHA-256 (OpenSSL, as the
+# output writer's manifest).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(regiontrack_study STATIC batch.cpp journal.cpp statistics.cpp cluster.cpp)
 target_link_libraries(regiontrack_study PUBLIC regiontrack_sim regiontrack_output
-                                        PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+                                        PRIVATE nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto)
 include(CheckLanguage)
 check_language(C)
 if(CMAKE_C_COMPILER)

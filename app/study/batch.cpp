@@ -11,6 +11,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
@@ -95,10 +96,14 @@ TaskRecord ComputeTask(const Study& study, int64_t cell, int64_t run,
     const RunSummary summary = RunScene(scene, {}, options);
     r.summary_json = SummaryJson(summary);
     r.status = summary.success ? "success" : summary.completed ? "failure" : "stopped";
+  } catch (const std::bad_alloc&) {
+    throw;  // out of memory: not a result of the run; the study stops with status 1
+  } catch (const std::length_error&) {
+    throw;
   } catch (const std::exception& e) {
     r.status = "error";
     r.summary_json.clear();
-    r.error = e.what();
+    r.error = *e.what() ? e.what() : "an exception without a message";  // never empty
   }
   return r;
 }
@@ -631,6 +636,9 @@ void WriteStudyFiles(const fs::path& out,
 /// timing.csv and the manifest; returns the text printed at the end.
 Outputs WriteOutputs(const Study& study, const fs::path& out, const fs::path& journal_path) {
   const JournalContents journal = ReadJournal(journal_path);  // the index points into it
+  if (!journal.problem.empty())
+    throw std::runtime_error(
+        fmt::format("{}:{}: {}", journal_path.string(), journal.problem_line, journal.problem));
   const TaskIndex index = IndexJournal(study, journal, journal_path);
   SummaryIndex summaries = ParseSummaries(index);
   const std::vector<std::vector<std::string>> cell_values = AllCellValues(study);
@@ -686,6 +694,32 @@ void PrintDryRun(const Study& study, const BatchOptions& opt) {
   for (const StudyParameter& param : study.parameters)
     text += "  " + DescribeParameter(param) + "\n";
   if (!study.sweep.empty()) text += DescribeSweep(study);
+  // what the plan compiled (CellCheck::kEachValue) and what it did not
+  int64_t values = 0;
+  for (const SweepAxis& axis : study.sweep) values += static_cast<int64_t>(axis.values.size());
+  const int64_t scenes = study.cells_checked * static_cast<int64_t>(n_controllers);
+  if (study.sweep.empty()) {
+    text += fmt::format(
+        "  checked: the base scene with every controller ({} scene(s) compiled), each parameter "
+        "at a representative draw\n",
+        scenes);
+  } else {
+    text += fmt::format(
+        "  checked: {} of the {} swept values, in {} of the {} cells with every controller ({} "
+        "scene(s) compiled, at most {}), and each parameter at a representative draw\n",
+        study.values_checked, values, study.cells_checked, cells, scenes, kMaxPlanScenes);
+    if (!study.every_cell_checked)
+      text += fmt::format(
+          "  not checked: the other {} cells (combinations of swept values{}); `batch` compiles "
+          "every cell before it runs\n",
+          cells - study.cells_checked,
+          study.values_checked < values
+              ? fmt::format(", and {} swept values beyond the first {} scenes",
+                            values - study.values_checked, kMaxPlanScenes)
+              : std::string());
+  }
+  text +=
+      "  not checked: each run's draws (a draw the scene refuses is a row with status invalid)\n";
   const fs::path out =
       opt.out_dir.empty() ? fs::path("runs") / ("study-" + study.name) : fs::path(opt.out_dir);
   text += fmt::format(
@@ -707,16 +741,21 @@ struct Prepared {
   std::vector<TaskRecord> previous;
 };
 
-/// Every record of a journal must be one of this study's simulations: its controller one of
-/// the study's, its seed the run's derived seed, its samples the run's draws (a record
-/// spliced from another study or with an edited run index fails). Returns the refusal,
-/// naming the journal line.
+/// Every record of a journal must be one of this study's simulations: its cell one of the
+/// sweep's, its controller one of the study's, its seed the run's derived seed, its samples the
+/// run's draws (whatever its status), and the only record of its (cell, run, controller): a
+/// record spliced from another study, with an edited index, or a second one of a simulation
+/// fails. (Each line's own fields and checksum were checked when it was read.) Returns the
+/// refusal, naming the journal line.
 std::optional<std::string> VerifyRecords(const Study& study, const JournalContents& contents,
                                          const fs::path& journal_path) {
+  const int64_t n_cells = CellCount(study);
+  std::map<std::tuple<int64_t, int64_t, std::string>, int64_t> first_line;
   for (const TaskRecord& r : contents.records) {
     const std::string where = fmt::format("{}:{}: ", journal_path.string(), r.line);
-    if (r.run < 0)
-      return where + fmt::format("run index {} is negative: not a record of this study", r.run);
+    if (r.cell >= n_cells)
+      return where + fmt::format("cell {}, but this study has {} cell(s): not a record of it",
+                                 r.cell, n_cells);
     if (std::find(study.controllers.begin(), study.controllers.end(), r.controller) ==
         study.controllers.end())
       return where + fmt::format("controller '{}' is not one of this study's ({})", r.controller,
@@ -727,14 +766,41 @@ std::optional<std::string> VerifyRecords(const Study& study, const JournalConten
                          "run {} has seed {}, but run {} of this study has seed {} (derived from "
                          "the master seed {}): a record of another study or an edited run index",
                          r.run, r.seed, r.run, seed, study.seed);
-    if (r.run < study.runs && r.status != "error") {
-      const RunDraw draw = DrawRun(study, r.run);
-      if (r.values != draw.values)
-        return where +
-               fmt::format("the sampled values of run {} are not this study's draws", r.run);
+    const auto [it, first] = first_line.emplace(std::tuple{r.cell, r.run, r.controller}, r.line);
+    if (!first)
+      return where + fmt::format(
+                         "a second record of cell {}, run {}, controller {} (the first is line "
+                         "{}): a journal holds one record of each simulation",
+                         r.cell, r.run, r.controller, it->second);
+    std::optional<RunDraw> draw;
+    try {
+      draw = DrawRun(study, r.run, r.cell);
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (const std::exception&) {
+      // such a run is an error record without samples
     }
+    const bool drawn_as_recorded = draw ? r.values == draw->values && r.per_robot == draw->per_robot
+                                        : r.values.empty() && r.per_robot.empty();
+    if (!drawn_as_recorded)
+      return where + fmt::format("the sampled values of run {} are not this study's draws", r.run);
   }
   return std::nullopt;
+}
+
+/// The files whose bytes differ from those the journal's study read (its header's inputs).
+std::vector<std::string> ChangedInputs(const Study& study, const JournalHeader& header) {
+  std::vector<std::string> changed;
+  for (size_t k = 0; k < header.inputs.size(); ++k) {
+    const InputDigest& then = header.inputs[k];
+    // by path; by position when the study is run from elsewhere (another relative path)
+    const StudyInput* now = nullptr;
+    for (const StudyInput& f : study.inputs)
+      if (f.path == then.path) now = &f;
+    if (!now && header.inputs.size() == study.inputs.size()) now = &study.inputs[k];
+    if (now && now->digest != then.digest) changed.push_back(now->path);
+  }
+  return changed;
 }
 
 /// Checks the output directory and opens the journal. Returns an exit status and message on
@@ -759,20 +825,45 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
       return std::pair{kExitBadInput, p.journal_path.string() +
                                           " is not a regiontrack study journal: refusing to "
                                           "touch it"};
-    if (contents.header->fingerprint != study.fingerprint)
+    if (contents.header->format != kJournalFormat)
+      return std::pair{kExitBadInput,
+                       fmt::format("{}:1: {}: finish the study with the regiontrack that "
+                                   "started it, or start it again in another --out",
+                                   p.journal_path.string(), contents.problem)};
+    if (!contents.problem.empty())
+      return std::pair{
+          kExitBadInput,
+          fmt::format("{}:{}: {}: refusing to continue a journal that is not as "
+                      "regiontrack wrote it",
+                      p.journal_path.string(), contents.problem_line, contents.problem)};
+    if (contents.header->fingerprint != study.fingerprint) {
+      const std::vector<std::string> changed = ChangedInputs(study, *contents.header);
+      if (!changed.empty())
+        return std::pair{
+            kExitBadInput,
+            fmt::format("{} was started when {} had other contents (fingerprint "
+                        "{}; now {}): {} changed since, refusing to mix runs of "
+                        "both",
+                        p.out.string(), fmt::join(changed, ", "), contents.header->fingerprint,
+                        study.fingerprint, changed.size() == 1 ? "it" : "they")};
       return std::pair{kExitBadInput,
                        fmt::format("{} was started from a different study ({}, fingerprint {}; "
                                    "this study's is {}): refusing to mix their runs",
                                    p.out.string(), contents.header->study,
                                    contents.header->fingerprint, study.fingerprint)};
+    }
   }
   fs::create_directories(p.out, ec);
   if (ec) throw std::runtime_error("cannot create the output directory " + p.out.string());
   if (exists) {
     p.journal.emplace(Journal::Continue(p.journal_path, contents.valid_bytes));
   } else {
-    p.journal.emplace(Journal::Create(
-        p.journal_path, JournalHeader{study.fingerprint, study.source, REGIONTRACK_VERSION}));
+    JournalHeader header;
+    header.fingerprint = study.fingerprint;
+    header.study = study.source;
+    header.version = REGIONTRACK_VERSION;
+    for (const StudyInput& f : study.inputs) header.inputs.push_back(InputDigest{f.path, f.digest});
+    p.journal.emplace(Journal::Create(p.journal_path, header));
   }
   const size_t n_controllers = study.controllers.size();
   const int64_t n_cells = CellCount(study);
@@ -780,9 +871,8 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
     return std::pair{kExitBadInput, *bad};
   for (const TaskRecord& r : contents.records) {
     const auto it = std::find(study.controllers.begin(), study.controllers.end(), r.controller);
-    if (r.run < 0 || r.run >= study.runs || r.cell < 0 || r.cell >= n_cells ||
-        it == study.controllers.end())
-      continue;
+    if (r.run >= study.runs || r.cell >= n_cells || it == study.controllers.end())
+      continue;  // a run beyond a lower --runs: kept in the journal, not in the outputs
     const int64_t task =
         TaskId(study, r.cell, r.run, static_cast<size_t>(it - study.controllers.begin()));
     if (p.done.insert(task).second) p.previous.push_back(r);
@@ -797,8 +887,6 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
                              p.done.size(),
                              static_cast<size_t>(study.runs * n_cells) * n_controllers);
     if (contents.truncated_tail) std::cout << " (cut off an unfinished last line)";
-    if (contents.bad_lines)
-      std::cout << fmt::format(" ({} unreadable lines skipped)", contents.bad_lines);
     std::cout << "\n";
   }
   return std::nullopt;
@@ -942,13 +1030,19 @@ int RunWorker(const Study& study, int jobs, Cluster& cluster) {
   return kExitOk;
 }
 
-}  // namespace
-
-int RunBatchCommand(const BatchOptions& options) {
+int RunBatch(const BatchOptions& options) {
   const bool talk = LauncherRank() == 0;
   Study study;
   try {
-    study = LoadStudyFile(options.study_path);
+    // a dry run compiles each swept value once, a study every cell (with a progress line)
+    ProgressLine line(talk && !options.quiet, 0.5);
+    StudyLoadOptions load;
+    load.cells = options.dry_run ? CellCheck::kEachValue : CellCheck::kEveryCell;
+    load.progress = [&line](int64_t done, int64_t total) {
+      if (line.Due())
+        line.Show(fmt::format("checking the study: {}/{} cell scenes compiled", done, total));
+    };
+    study = LoadStudyFile(options.study_path, load);
   } catch (const SceneError& e) {
     if (talk) std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
@@ -984,10 +1078,33 @@ int RunBatchCommand(const BatchOptions& options) {
     if (cluster->rank() == 0) return RunRoot(study, options, jobs, *cluster);
     return RunWorker(study, jobs, *cluster);
   } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << ExceptionText(e) << "\n";
     if (cluster->size() > 1) cluster->Abort(kExitError);
     return kExitError;
   }
+}
+
+}  // namespace
+
+std::string ExceptionText(const std::exception& e) {
+  if (dynamic_cast<const std::bad_alloc*>(&e))
+    return std::string("out of memory (") + e.what() + ")";
+  if (dynamic_cast<const std::length_error*>(&e))
+    return std::string("a size beyond this machine's limits (std::length_error: ") + e.what() + ")";
+  return e.what();
+}
+
+int RunBatchCommand(const BatchOptions& options) {
+  // the last resort: whatever escapes (an allocation failure while loading, sweeping,
+  // compiling the cells or running) is a message and status 1, never an abort
+  try {
+    return RunBatch(options);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << ExceptionText(e) << "\n";
+  } catch (...) {
+    std::cerr << "error: an unknown exception\n";
+  }
+  return kExitError;
 }
 
 }  // namespace rt

@@ -12,6 +12,7 @@
 ///                       statistics; paired differences of peak input with a 95% CI
 ///   timing.csv          wall-clock seconds of every simulation (not reproducible)
 #include <cstdint>
+#include <exception>
 #include <optional>
 #include <string>
 
@@ -28,7 +29,12 @@ struct BatchOptions {
 };
 
 /// Runs the study and returns the exit status: 0 done (failed runs are results, not errors),
-/// 1 I/O or internal error, 2 bad input (study file or options; nothing written).
+/// 1 I/O or internal error (out of memory included: never an abort), 2 bad input (study file
+/// or options; nothing written).
 int RunBatchCommand(const BatchOptions& options);
+
+/// An exception's message for the user; an allocation failure (std::bad_alloc,
+/// std::length_error) says so in words.
+std::string ExceptionText(const std::exception& e);
 
 }  // namespace rt

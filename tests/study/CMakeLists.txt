@@ -15,6 +15,6 @@ target_compile_definitions(batch_cli_test PRIVATE REGIONTRACK_BINARY="$<TARGET_F
 add_dependencies(batch_cli_test regiontrack)
 
 # Issue 8, run-time half, through `regiontrack batch`: lock, bounds, verified journal, manifest.
-regiontrack_add_test(batch_reliability_test SOURCES batch_reliability_test.cpp LIBS regiontrack_common)
+regiontrack_add_test(batch_reliability_test SOURCES batch_reliability_test.cpp LIBS regiontrack_study)
 target_compile_definitions(batch_reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
 add_dependencies(batch_reliability_test regiontrack)

@@ -6,9 +6,15 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <optional>
+#include <regex>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "app/common/output_writer.h"
+#include "app/study/journal.h"
 #include "tests/cli_util.h"
 
 namespace {
@@ -28,6 +34,16 @@ std::string Study(int64_t runs, int seed) {
          "\nseed: " + std::to_string(seed) +
          "\ncontrollers: [proposed]\nset:\n  duration: 0.1\nparameters:\n"
          "  disturbance.bound: {uniform: [0.0, 0.6]}\n";
+}
+
+/// A study sweeping two million values.
+std::string MillionsSweep() {
+  std::string text = "base: " + Smoke() + "\nruns: 1\nsweep:\n  duration: [";
+  for (int k = 0; k < 2000000; ++k) {
+    text += k ? ", " : "";
+    text += std::to_string(k + 1);
+  }
+  return text + "]\n";
 }
 
 class BatchReliabilityTest : public rt::test::TempDirTest {
@@ -140,6 +156,203 @@ TEST_F(BatchReliabilityTest, JournalRecordsAreVerifiedAgainstTheStudy) {
   r = RunCli("batch " + a.string() + " --quiet --resume --out " + Out("a").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("journal.jsonl:2:"), std::string::npos) << r.output;
+}
+
+// A sweep list's length is bounded before its values are read: two million values are refused
+// at once, naming the list (it used to compare every value with every other, then abort)
+TEST_F(BatchReliabilityTest, ASweepOfMillionsOfValuesIsRefusedAtLoad) {
+  const fs::path study = Write("s.yaml", MillionsSweep());
+  const CliResult r = RunCli("batch " + study.string() + " --dry-run --out " + Out("o").string(),
+                             "timeout -s KILL 120");
+  EXPECT_EQ(r.status, 2) << r.output.substr(0, 2000);
+  EXPECT_NE(r.output.find("s.yaml:4:13: sweep.duration: has 2000000 values, more than the "
+                          "100000 cells a sweep may have"),
+            std::string::npos)
+      << r.output.substr(0, 2000);
+  EXPECT_FALSE(fs::exists(Out("o")));
+}
+
+// Memory running out anywhere in a study (here while the study file is parsed, under a 250 MB
+// address space) is a message and status 1, never an abort
+TEST_F(BatchReliabilityTest, OutOfMemoryIsAnErrorWithStatus1NotAnAbort) {
+#if defined(REGIONTRACK_TEST_SANITIZED)
+  GTEST_SKIP() << "ulimit -v does not apply under a sanitizer's shadow memory";
+#endif
+  const fs::path study = Write("s.yaml", MillionsSweep());
+  const CliResult r = RunCli("batch " + study.string() + " --quiet --out " + Out("o").string(),
+                             "ulimit -v 250000; timeout -s KILL 120");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("error: out of memory (std::bad_alloc)"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(Out("o") / "journal.jsonl"));
+}
+
+// Every hand edit of a finished study's journal is refused by --resume naming the line
+// (checksums, typed fields, the study's draws, one record per simulation), and `check` then
+// reports the directory as not ok
+TEST_F(BatchReliabilityTest, EveryHandEditOfTheJournalIsRefusedNamingItsLine) {
+  const fs::path study = Write("s.yaml", Study(2, 1) + "sweep:\n  robots.max_force: [5, 10]\n");
+  const std::string out = Out("o").string();
+  ASSERT_EQ(RunCli("batch " + study.string() + " --quiet --jobs 1 --out " + out).status, 0);
+  const fs::path journal = Out("o") / "journal.jsonl";
+  const std::vector<std::string> good = Lines(journal);
+  ASSERT_EQ(good.size(), 5u);  // header, 2 runs x 2 cells
+  ASSERT_EQ(RunCli("check " + out).status, 0);
+
+  auto replaced = [](std::string line, const std::string& pattern, const std::string& with) {
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(line, m, std::regex(pattern))) << pattern << " in " << line;
+    return m.empty() ? line : m.prefix().str() + with + m.suffix().str();
+  };
+  auto reseal = [](const std::string& line, const std::function<void(rt::TaskRecord&)>& edit) {
+    std::optional<rt::TaskRecord> r = rt::ParseRecordLine(line);
+    EXPECT_TRUE(r) << line;
+    if (!r) return line;
+    edit(*r);
+    std::string sealed = rt::RecordLine(*r);
+    sealed.pop_back();
+    return sealed;
+  };
+  struct Edit {
+    std::string what;
+    std::vector<std::string> lines;
+    int line;  // the journal line named
+  };
+  std::vector<Edit> edits;
+  auto edit = [&](const std::string& what, int line, std::vector<std::string> lines) {
+    edits.push_back(Edit{what, std::move(lines), line});
+  };
+  std::vector<std::string> j = good;
+  j[1] = replaced(j[1], "\"peak_tau_norm\":[-0-9.e]+", "\"peak_tau_norm\":1.0");
+  edit("a changed summary value", 2, j);
+  j = good;
+  j[1] = replaced(j[1], "\"cell\":0", "\"cell\":1");
+  j[2] = replaced(j[2], "\"cell\":1", "\"cell\":0");
+  edit("swapped cell indices", 2, j);
+  j = good;
+  j.insert(j.begin() + 1, replaced(good[3], "\"final_n_inside\":[0-9]+", "\"final_n_inside\":3"));
+  edit("an earlier conflicting duplicate", 2, j);
+  j = good;
+  j.insert(j.begin() + 1, good[3]);
+  edit("an earlier exact duplicate", 5, j);
+  j = good;
+  j[1] = replaced(j[1], "\"status\":\"[a-z]+\"", "\"status\":\"banana\"");
+  edit("status banana", 2, j);
+  j = good;
+  j[2] = replaced(j[2], "\"steps\":[0-9]+", "\"steps\":\"abc\"");
+  edit("abc in a numeric column", 3, j);
+  j = good;
+  j[3] = replaced(j[3], "\"summary\":\\{.*\\},\"error\"", "\"summary\":null,\"error\"");
+  edit("a null summary", 4, j);
+  j = good;
+  j[1] = reseal(good[1], [](rt::TaskRecord& r) {
+    r.status = "error";
+    r.summary_json.clear();
+    r.error = "x";
+    r.values = {"0.5"};
+  });
+  edit("an error status with other values, checksum recomputed", 2, j);
+  j = good;
+  j[4] = reseal(good[4], [](rt::TaskRecord& r) { r.status = "banana"; });
+  edit("status banana, checksum recomputed", 5, j);
+  j = good;
+  j[2] = reseal(good[2], [](rt::TaskRecord& r) { r.summary_json.clear(); });
+  edit("a null summary, checksum recomputed", 3, j);
+  j = good;
+  j.insert(j.begin() + 1, reseal(good[3], [](rt::TaskRecord& r) { r.rank = 1; }));
+  edit("an earlier duplicate, checksum recomputed", 5, j);
+  j = good;
+  j[0] = replaced(j[0], "\"format\":2", "\"format\":1");
+  edit("a journal of format 1", 1, j);
+
+  for (const Edit& e : edits) {
+    WriteLines(journal, e.lines);
+    const CliResult r = RunCli("batch " + study.string() + " --quiet --resume --out " + out);
+    EXPECT_EQ(r.status, 2) << e.what << ": " << r.output;
+    EXPECT_NE(r.output.find("journal.jsonl:" + std::to_string(e.line) + ": "), std::string::npos)
+        << e.what << ": " << r.output;
+    const CliResult c = RunCli("check " + out);
+    EXPECT_NE(c.status, 0) << e.what << ": " << c.output;
+    EXPECT_NE(c.output.find("journal.jsonl"), std::string::npos) << e.what << ": " << c.output;
+  }
+  WriteLines(journal, good);
+  EXPECT_EQ(RunCli("batch " + study.string() + " --quiet --resume --out " + out).status, 0);
+  EXPECT_EQ(RunCli("check " + out).status, 0);
+}
+
+// The fingerprint covers the bytes of every file the scenes read: a mesh edited between two
+// sessions of a study is refused by --resume, naming it
+TEST_F(BatchReliabilityTest, AnEditedMeshIsRefusedOnResumeNamingIt) {
+  const fs::path scenes = fs::path(REGIONTRACK_SOURCE_DIR) / "scenes";
+  fs::create_directories(dir_ / "meshes");
+  fs::copy_file(scenes / "gate3d.yaml", dir_ / "gate3d.yaml");
+  fs::copy_file(scenes / "meshes" / "rock.obj", dir_ / "meshes" / "rock.obj");
+  const fs::path study = Write("s.yaml",
+                               "base: gate3d.yaml\nruns: 1\ncontrollers: [proposed]\n"
+                               "set:\n  duration: 0.02\n");
+  const std::string out = Out("o").string();
+  ASSERT_EQ(RunCli("batch " + study.string() + " --quiet --out " + out).status, 0);
+  EXPECT_NE(ReadFile(Out("o") / "journal.jsonl").find("rock.obj"), std::string::npos);
+
+  // the same rock, its first vertex moved by 1 mm
+  std::vector<std::string> obj = Lines(dir_ / "meshes" / "rock.obj");
+  for (std::string& line : obj)
+    if (line.rfind("v ", 0) == 0) {
+      std::istringstream in(line.substr(2));
+      double x = 0, y = 0, z = 0;
+      in >> x >> y >> z;
+      line = "v " + std::to_string(x + 1e-3) + " " + std::to_string(y) + " " + std::to_string(z);
+      break;
+    }
+  WriteLines(dir_ / "meshes" / "rock.obj", obj);
+  const CliResult r = RunCli("batch " + study.string() + " --quiet --resume --runs 2 --out " + out);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("meshes/rock.obj had other contents"), std::string::npos) << r.output;
+  EXPECT_EQ(Lines(Out("o") / "journal.jsonl").size(), 2u) << "a run was added";
+}
+
+// A dry run plans 100,000 cells without compiling each: each swept value once, at most
+// 1000 scenes, saying what it checked and what not; a bad swept value is still refused
+TEST_F(BatchReliabilityTest, ADryRunOfAHundredThousandCellsCompilesABoundedPlan) {
+  auto study = [](const std::string& bad) {
+    std::string durations, forces;
+    for (int k = 0; k < 400; ++k) {
+      durations += k ? ", " : "";
+      durations += k == 300 ? bad : std::to_string(0.1 + 0.001 * k);
+    }
+    for (int k = 1; k <= 250; ++k) {
+      forces += k > 1 ? ", " : "";
+      forces += std::to_string(k);
+    }
+    return "base: " + Smoke() + "\nruns: 1\nsweep:\n  duration: [" + durations +
+           "]\n  robots.max_force: [" + forces + "]\n";
+  };
+  const fs::path good = Write("s.yaml", study("0.5"));
+  CliResult r = RunCli("batch " + good.string() + " --dry-run --out " + Out("o").string(),
+                       "timeout -s KILL 300");
+  ASSERT_EQ(r.status, 0) << r.output.substr(0, 2000);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      r.output, m,
+      std::regex("checked: ([0-9]+) of the 650 swept values, in ([0-9]+) of the 100000 cells "
+                 "with every controller \\(([0-9]+) scene\\(s\\) compiled, at most 1000\\)")))
+      << r.output.substr(r.output.size() - 2000);
+  EXPECT_EQ(std::stoi(m[3]), 2 * std::stoi(m[2]));
+  EXPECT_LE(std::stoi(m[3]), 1000);
+  EXPECT_NE(r.output.find("not checked: the other " + std::to_string(100000 - std::stoi(m[2])) +
+                          " cells"),
+            std::string::npos);
+  EXPECT_NE(r.output.find("100000 cell(s) x 1 run(s) x 2 controller(s) = 200000 simulations"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(Out("o")));
+
+  const fs::path bad = Write("bad.yaml", study("-1.0"));
+  r = RunCli("batch " + bad.string() + " --dry-run --out " + Out("o").string(),
+             "timeout -s KILL 300");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(
+      std::regex_search(r.output, std::regex("bad\\.yaml:4:[0-9]+: sweep\\.duration\\.300: ")))
+      << r.output;
+  EXPECT_FALSE(fs::exists(Out("o")));
 }
 
 }  // namespace
