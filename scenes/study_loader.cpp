@@ -448,6 +448,9 @@ Study StudyCompiler::Compile() {
 void StudyCompiler::NoteInputs(const Scene& scene) {
   for (const Obstacle& o : scene.controller.obstacles.obstacles) {
     if (o.mesh_file.empty() || !input_paths_.insert(o.mesh_file).second) continue;
+    std::error_code ec;
+    if (!fs::is_regular_file(o.mesh_file, ec))  // never open a device or a FIFO
+      throw SceneError(o.mesh_file, 0, 0, "", "a mesh file must be a regular file");
     std::string bytes;
     if (const std::string problem = ReadInputFile(o.mesh_file, "mesh file", bytes);
         !problem.empty())

@@ -186,6 +186,29 @@ TEST_F(BatchReliabilityTest, OutOfMemoryIsAnErrorWithStatus1NotAnAbort) {
   EXPECT_FALSE(fs::exists(Out("o") / "journal.jsonl"));
 }
 
+// A base scene whose mesh is /dev/zero: whatever the scene loader makes of it (a bad input,
+// or memory running out under a 1 GB address space) is a message and status 2 or 1, never an
+// abort, and nothing is written
+TEST_F(BatchReliabilityTest, AMeshThatIsADeviceIsAnErrorNotAnAbort) {
+#if defined(REGIONTRACK_TEST_SANITIZED)
+  GTEST_SKIP() << "ulimit -v does not apply under a sanitizer's shadow memory";
+#endif
+  std::string scene = ReadFile(fs::path(REGIONTRACK_SOURCE_DIR) / "scenes" / "gate3d.yaml");
+  const size_t at = scene.find("file: meshes/rock.obj");
+  ASSERT_NE(at, std::string::npos);
+  scene.replace(at, 21, "file: /dev/zero");
+  Write("gate3d.yaml", scene);
+  const fs::path study = Write("s.yaml", "base: gate3d.yaml\nruns: 1\n");
+  for (const char* extra : {"", " --dry-run"}) {
+    const CliResult r =
+        RunCli("batch " + study.string() + extra + " --quiet --out " + Out("o").string(),
+               "ulimit -v 1000000; timeout -s KILL 120");
+    EXPECT_TRUE(r.status == 1 || r.status == 2) << r.status << ": " << r.output;
+    EXPECT_NE(r.output.find("error: "), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(Out("o") / "journal.jsonl"));
+  }
+}
+
 // Every hand edit of a finished study's journal is refused by --resume naming the line
 // (checksums, typed fields, the study's draws, one record per simulation), and `check` then
 // reports the directory as not ok
