@@ -840,7 +840,7 @@ void StudyCompiler::FailInCell(const SceneError& e, const std::vector<std::strin
 /// or a controller's override that the scene refuses is an error here, before any simulation.
 /// CellCheck::kEachValue: only the cells that hold each swept value once (cell 0, then each
 /// further value of each key with the other keys at their first value), at most
-/// kMaxPlanScenes scenes.
+/// PlanSceneLimit scenes.
 void StudyCompiler::CheckCells() {
   const int64_t cells = CellCount(study_);
   std::vector<int64_t> plan;  // the cells to compile, in order
@@ -851,8 +851,7 @@ void StudyCompiler::CheckCells() {
     for (int64_t cell = 0; cell < cells; ++cell) plan[static_cast<size_t>(cell)] = cell;
     for (const SweepAxis& axis : study_.sweep) values += static_cast<int64_t>(axis.values.size());
   } else {
-    const int64_t max_cells =
-        std::max<int64_t>(1, kMaxPlanScenes / std::max<int64_t>(1, n_variants));
+    const int64_t max_cells = PlanSceneLimit(study_.base_robots, n_variants) / n_variants;
     plan.push_back(0);
     values = static_cast<int64_t>(study_.sweep.size());
     int64_t stride = 1;
@@ -889,6 +888,12 @@ void StudyCompiler::CheckCells() {
   study_.every_cell_checked = study_.cells_checked == cells;
 }
 }  // namespace
+
+int64_t PlanSceneLimit(int64_t robots, int64_t controllers) {
+  const int64_t n = std::max<int64_t>(1, controllers);
+  const int64_t scenes = std::min(kMaxPlanScenes, kMaxPlanRobots / std::max<int64_t>(1, robots));
+  return std::max(n, scenes / n * n);
+}
 
 std::string StudySizeProblem(const Study& study, int64_t runs) {
   // one record per run and controller: the summary's cells, the parameter columns and the

@@ -65,12 +65,17 @@ struct ControllerVariant {
 enum class CellCheck {
   kEveryCell,  ///< every cell with every controller: what a study checks before it runs
   /// each swept value once (the other keys at their first value) with every controller, at
-  /// most kMaxPlanScenes scenes: a dry run's plan; combinations of values are not compiled
+  /// most PlanSceneLimit scenes: a dry run's plan; combinations of values are not compiled
   kEachValue,
 };
 
-/// The scenes a CellCheck::kEachValue load compiles at most.
+/// The scenes a CellCheck::kEachValue load compiles at most, and the robots of all of them
+/// (so a plan takes seconds, whatever the scene's size).
 constexpr int64_t kMaxPlanScenes = 1000;
+constexpr int64_t kMaxPlanRobots = 200'000;
+/// The scenes a plan compiles at most for a base scene of `robots` robots: kMaxPlanScenes, fewer
+/// for a large scene (20 for 10,000 robots), never less than one per controller.
+int64_t PlanSceneLimit(int64_t robots, int64_t controllers);
 
 /// How LoadStudyFile / LoadStudyString check a study.
 struct StudyLoadOptions {

@@ -707,16 +707,18 @@ void PrintDryRun(const Study& study, const BatchOptions& opt) {
     text += fmt::format(
         "  checked: {} of the {} swept values, in {} of the {} cells with every controller ({} "
         "scene(s) compiled, at most {}), and each parameter at a representative draw\n",
-        study.values_checked, values, study.cells_checked, cells, scenes, kMaxPlanScenes);
-    if (!study.every_cell_checked)
+        study.values_checked, values, study.cells_checked, cells, scenes,
+        PlanSceneLimit(study.base_robots, static_cast<int64_t>(n_controllers)));
+    if (!study.every_cell_checked) {
+      std::vector<std::string> why;
+      if (study.sweep.size() > 1) why.push_back("combinations of values of different keys");
+      if (study.values_checked < values)
+        why.push_back(fmt::format("{} swept values beyond the first {} scenes",
+                                  values - study.values_checked, scenes));
       text += fmt::format(
-          "  not checked: the other {} cells (combinations of swept values{}); `batch` compiles "
-          "every cell before it runs\n",
-          cells - study.cells_checked,
-          study.values_checked < values
-              ? fmt::format(", and {} swept values beyond the first {} scenes",
-                            values - study.values_checked, kMaxPlanScenes)
-              : std::string());
+          "  not checked: the other {} cells ({}); `batch` compiles every cell before it runs\n",
+          cells - study.cells_checked, fmt::join(why, "; "));
+    }
   }
   text +=
       "  not checked: each run's draws (a draw the scene refuses is a row with status invalid)\n";

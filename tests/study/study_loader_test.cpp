@@ -574,6 +574,11 @@ TEST(StudyLoader, APlanCompilesEachSweptValueOnceAndABoundedNumberOfScenes) {
   EXPECT_EQ(CellCount(big), 100000);
   EXPECT_EQ(big.cells_checked * 2, kMaxPlanScenes);
   EXPECT_FALSE(big.every_cell_checked);
+  // fewer scenes of a large scene (200,000 robots in all), never less than one per controller
+  EXPECT_EQ(PlanSceneLimit(3, 2), 1000);
+  EXPECT_EQ(PlanSceneLimit(27, 3), 999);
+  EXPECT_EQ(PlanSceneLimit(10000, 2), 20);
+  EXPECT_EQ(PlanSceneLimit(10000000, 2), 2);
 }
 
 }  // namespace
