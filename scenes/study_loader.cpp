@@ -36,6 +36,10 @@ constexpr int64_t kBytesPerCell = 16;
 constexpr int64_t kMaxCells = 100'000;
 /// Values of one choice distribution.
 constexpr int64_t kMaxChoices = 100'000;
+/// Entries (the value and, in a list or map, every entry inside it) of one value of `set`, of a
+/// controller's `set`, of a sweep or of a choice: each is an override that every scene of the
+/// study parses.
+constexpr size_t kMaxValueEntries = 10'000;
 /// A truncated normal is drawn by rejection: refuse intervals that would need too many tries.
 constexpr double kMinTruncatedMass = 1.0e-3;
 
@@ -44,6 +48,29 @@ const std::vector<std::string> kDistributionWords = {
     "scale_uniform", "scale_normal", "scale_log_normal", "scale_truncated_normal", "scale_choice"};
 
 std::string Num(double value) { return yaml::FormatNumber(value); }
+
+/// The entries of a value, counted up to just beyond `limit`.
+size_t CountEntries(const Node& node, size_t limit) {
+  size_t count = 1;
+  for (const Node& item : node.items) {
+    if (count > limit) return count;
+    count += CountEntries(item, limit - count);
+  }
+  for (const yaml::Entry& entry : node.entries) {
+    if (count > limit) return count;
+    count += CountEntries(entry.value, limit - count);
+  }
+  return count;
+}
+
+/// Refuses a value of more than kMaxValueEntries entries, at the value.
+void CheckValueSize(const Node& node, const std::string& path) {
+  if (CountEntries(node, kMaxValueEntries) > kMaxValueEntries)
+    yaml::Fail(node.where, path,
+               "a value of more than " + std::to_string(kMaxValueEntries) +
+                   " entries (its list entries counted): every scene of the study reads it as an "
+                   "override");
+}
 
 uint64_t Fnv1a(const std::string& text) {
   uint64_t h = 0xcbf29ce484222325ULL;
@@ -258,6 +285,7 @@ void ReadDistribution(const Ref& ref, StudyParameter& p) {
                 std::to_string(kMaxChoices) + " a choice may have");
     bool all_numbers = true;
     for (const Ref& v : values) {
+      CheckValueSize(*v.node, v.path);
       d.choices.push_back(FlowText(*v.node));
       if (const auto numbers = NumbersOf(*v.node, v.path); numbers && v.IsScalar())
         d.numbers.push_back(numbers->front());
@@ -505,6 +533,7 @@ void StudyCompiler::ReadSet(const Ref& ref) {
       if (Overlaps(entries[b].key, e.key))
         yaml::Fail(e.key_where, path,
                    "overlaps with " + entries[b].key + " (one override would replace the other)");
+    CheckValueSize(e.value, path);
     study_.set.push_back(e.key + "=" + FlowText(e.value));
     set_keys_.emplace_back(e.key, e.value.where);
     set_tree_.Add(e.key, e.value);
@@ -694,6 +723,7 @@ void StudyCompiler::ReadControllers(const Ref& ref) {
               yaml::Fail(
                   e.key_where, path,
                   "overlaps with " + entries[b].key + " (one override would replace the other)");
+          CheckValueSize(e.value, path);
           v.set.push_back(e.key + "=" + FlowText(e.value));
           sets.push_back(VariantSet{e.key, e.key_where, e.value.where});
         }
@@ -757,6 +787,7 @@ void StudyCompiler::ReadSweep(const Ref& ref) {
     std::vector<Location> wheres;
     std::set<std::string> seen;
     for (const Ref& item : yaml::ReadList(list, 1)) {
+      CheckValueSize(*item.node, item.path);
       const std::string text = item.IsNull() ? "null" : FlowText(*item.node);
       if (!seen.insert(text).second) item.Fail("the value " + text + " is listed twice");
       if (item.IsNull() && FindPath(base_tree_, e.key))

@@ -172,6 +172,22 @@ TEST_F(BatchReliabilityTest, ASweepOfMillionsOfValuesIsRefusedAtLoad) {
   EXPECT_FALSE(fs::exists(Out("o")));
 }
 
+// So is one swept value that is a list of two million entries (each cell's scene would read
+// it as an override: it used to take tens of GB)
+TEST_F(BatchReliabilityTest, ASweptValueOfMillionsOfEntriesIsRefusedAtLoad) {
+  std::string text = "base: " + Smoke() + "\nruns: 1\nsweep:\n  controller.k_g: [[";
+  for (int k = 0; k < 2000000; ++k) text += k ? ", 1" : "1";
+  const fs::path study = Write("s.yaml", text + "]]\n");
+  const CliResult r = RunCli("batch " + study.string() + " --dry-run --out " + Out("o").string(),
+                             "ulimit -v 4000000; timeout -s KILL 120");
+  EXPECT_EQ(r.status, 2) << r.output.substr(0, 2000);
+  EXPECT_NE(r.output.find("s.yaml:4:20: sweep.controller.k_g.0: a value of more than 10000 "
+                          "entries"),
+            std::string::npos)
+      << r.output.substr(0, 2000);
+  EXPECT_FALSE(fs::exists(Out("o")));
+}
+
 // Memory running out anywhere in a study (here while the study file is parsed, under a 250 MB
 // address space) is a message and status 1, never an abort
 TEST_F(BatchReliabilityTest, OutOfMemoryIsAnErrorWithStatus1NotAnAbort) {

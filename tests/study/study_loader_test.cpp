@@ -526,6 +526,29 @@ TEST(StudyLoader, SweepAndChoiceListsAreBounded) {
                 "has 100001 values, more than the 100000 a choice may have");
 }
 
+// Every value that the scenes read as an override (set, a controller's set, a swept value, a
+// choice) has at most 10000 entries, refused at the value before any scene is compiled
+TEST(StudyLoader, OverrideValuesAreBounded) {
+  std::string list = "[";
+  for (int k = 0; k <= 10000; ++k) {
+    list += k ? "," : "";
+    list += "1";
+  }
+  list += "]";
+  const std::string rule = "a value of more than 10000 entries";
+  ExpectErrorAt(LoadError(Head() + "set:\n  controller.k_g: " + list + "\n"), 4, 19,
+                "set.controller.k_g", rule);
+  ExpectErrorAt(LoadError(Head() + "sweep:\n  controller.k_g: [2.0, " + list + "]\n"), 4, 25,
+                "sweep.controller.k_g.1", rule);
+  ExpectErrorAt(LoadError(Head() + "parameters:\n  controller.k_g: {choice: [" + list + "]}\n"), 4,
+                29, "parameters.controller.k_g.choice.0", rule);
+  ExpectErrorAt(LoadError(Head() +
+                          "controllers:\n  - {name: a, controller: proposed, set: "
+                          "{controller.k_g: " +
+                          list + "}}\n"),
+                4, 59, "controllers.0.set.controller.k_g", rule);
+}
+
 // CellCheck::kEachValue compiles each swept value once (cell 0, then each further value of
 // each key with the others at their first), at most kMaxPlanScenes scenes; kEveryCell every
 // cell; both with every controller, and both report their progress
