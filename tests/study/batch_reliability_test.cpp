@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/common/output_writer.h"
+#include "app/study/batch.h"
 #include "app/study/journal.h"
 #include "tests/cli_util.h"
 
@@ -223,6 +224,14 @@ TEST_F(BatchReliabilityTest, AMeshThatIsADeviceIsAnErrorNotAnAbort) {
     EXPECT_NE(r.output.find("error: "), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(Out("o") / "journal.jsonl"));
   }
+}
+
+// What an allocation failure says (the last resort of `batch`, status 1)
+TEST(BatchExceptionText, AllocationFailuresSaySoInWords) {
+  EXPECT_EQ(rt::ExceptionText(std::bad_alloc()), "out of memory (std::bad_alloc)");
+  EXPECT_NE(rt::ExceptionText(std::length_error("vector::reserve")).find("std::length_error"),
+            std::string::npos);
+  EXPECT_EQ(rt::ExceptionText(std::runtime_error("disk full")), "disk full");
 }
 
 // Every hand edit of a finished study's journal is refused by --resume naming the line
