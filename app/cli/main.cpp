@@ -27,6 +27,7 @@
 #include "app/common/output_writer.h"
 #include "app/common/signal_cleanup.h"
 #include "app/study/batch.h"
+#include "app/study/journal.h"
 #ifdef REGIONTRACK_HAVE_RENDER
 #include "app/output/frame_recorder.h"
 #include "app/output/frame_renderer.h"
@@ -131,7 +132,25 @@ int CheckCommand(const std::string& dir) {
     std::cerr << "error: " << dir << " is not a directory\n";
     return kExitBadInput;
   }
-  const rt::RunDirectoryCheck check = rt::CheckRunDirectory(dir);
+  // a study's journal is read line by line too: every record's seal and fields
+  const rt::RunDirectoryCheck check =
+      rt::CheckRunDirectory(dir, [](const std::filesystem::path& journal) {
+        std::vector<std::string> problems;
+        std::error_code status_error;
+        // a journal that is no regular file is already a problem of the manifest's (never read)
+        if (std::filesystem::symlink_status(journal, status_error).type() !=
+            std::filesystem::file_type::regular)
+          return problems;
+        try {
+          const rt::JournalContents contents = rt::ReadJournal(journal);
+          if (!contents.problem.empty())
+            problems.push_back(journal.string() + ":" + std::to_string(contents.problem_line) +
+                               ": " + contents.problem);
+        } catch (const std::exception& e) {
+          problems.push_back(journal.string() + ": " + e.what());
+        }
+        return problems;
+      });
   const char* state = check.state == rt::RunDirectoryState::kOk        ? "ok"
                       : check.state == rt::RunDirectoryState::kPartial ? "partial"
                                                                        : "mixed";

@@ -813,6 +813,11 @@ std::optional<std::pair<int, std::string>> Prepare(const Study& study, const Bat
   p.journal_path = p.out / "journal.jsonl";
   // a second batch (or run) into the directory is refused before it reads the journal
   p.lock = std::make_unique<DirectoryLock>(p.out);
+  try {
+    RefuseRunDirectory(p.out, "--out");  // a run's directory is not a study's
+  } catch (const OutputDirectoryError& e) {
+    return std::pair{kExitBadInput, std::string(e.what())};
+  }
   std::error_code ec;
   const bool exists = fs::exists(p.journal_path, ec) && fs::file_size(p.journal_path, ec) > 0;
   JournalContents contents;

@@ -1,4 +1,4 @@
-// Issue 8, the run-time half, through `regiontrack batch`: a locked study directory (item 3),
+// The reliability of `regiontrack batch` end to end: a locked study directory,
 // bounded run counts and jobs without per-run memory before running (item 10), journal
 // records verified against the study (item 13), and the manifest of a study directory.
 #include <gtest/gtest.h>
@@ -83,6 +83,50 @@ TEST_F(BatchReliabilityTest, AStudyDirectoryHasAManifestAndChecksOk) {
   const std::string manifest = ReadFile(Out("o") / "manifest.json");
   for (const char* f : {"runs.csv", "summary.json", "timing.csv", "journal.jsonl"})
     EXPECT_NE(manifest.find(f), std::string::npos) << f;
+}
+
+// a study never goes into a run's directory (nor a run into a study's: tests/app/reliability_test)
+TEST_F(BatchReliabilityTest, ABatchIntoARunDirectoryIsRefused) {
+  const std::string out = Out("run").string();
+  ASSERT_EQ(RunCli("run " + Smoke() + " --quiet --duration 0.1 --out " + out).status, 0);
+  const std::string before = ReadFile(Out("run") / "manifest.json");
+  const fs::path study = Write("s.yaml", Study(2, 1));
+  const CliResult r = RunCli("batch " + study.string() + " --quiet --out " + out);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("holds a run"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(Out("run") / "journal.jsonl"));
+  EXPECT_EQ(ReadFile(Out("run") / "manifest.json"), before);
+  EXPECT_EQ(RunCli("check " + out).status, 0);
+}
+
+// `check` reads a study's journal record by record: an edited record is found even when the
+// manifest has been made to agree with the edited file
+TEST_F(BatchReliabilityTest, CheckVerifiesTheJournalsRecordsNotOnlyItsDigest) {
+  const fs::path study = Write("s.yaml", Study(2, 1));
+  const std::string out = Out("o").string();
+  ASSERT_EQ(RunCli("batch " + study.string() + " --quiet --jobs 1 --out " + out).status, 0);
+  const fs::path journal = Out("o") / "journal.jsonl";
+  std::vector<std::string> lines = Lines(journal);
+  ASSERT_EQ(lines.size(), 3u);
+  lines[2] =
+      std::regex_replace(lines[2], std::regex("\"status\":\"[a-z]+\""), "\"status\":\"banana\"");
+  WriteLines(journal, lines);
+  const rt::FileDigest edited = rt::DigestFile(journal);
+  const fs::path manifest = Out("o") / "manifest.json";
+  const std::string listed = ReadFile(manifest);
+  std::smatch entry;  // the journal's size and SHA-256 in the manifest, made to agree
+  ASSERT_TRUE(std::regex_search(listed, entry,
+                                std::regex("(\"name\":\\s*\"journal\\.jsonl\",\\s*\"size\":\\s*)"
+                                           "[0-9]+(,\\s*\"sha256\":\\s*\")[0-9a-f]+")))
+      << listed;
+  const std::string agreeing = entry.prefix().str() + entry[1].str() + std::to_string(edited.size) +
+                               entry[2].str() + edited.sha256 + entry.suffix().str();
+  ASSERT_NE(agreeing, ReadFile(manifest)) << "the manifest's journal entry was not found";
+  std::ofstream(manifest, std::ios::trunc) << agreeing;
+  const CliResult c = RunCli("check " + out);
+  EXPECT_EQ(c.status, 1) << c.output;
+  EXPECT_NE(c.output.find("mixed"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("journal.jsonl:3:"), std::string::npos) << c.output;
 }
 
 // item 10: run counts and jobs are bounded, exit 2, nothing written
