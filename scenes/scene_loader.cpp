@@ -70,7 +70,7 @@ constexpr double kBytesBase = 64.0e6;   // the process without robots
 // 299, 580 and 1144 MB: 2.82 kB a triangle.
 constexpr double kBytesPerMeshFace = 3'000.0;
 
-// ---- world bounds (scenes/README.md, "World bounds") ----
+// ---- world bounds (docs/reference/scenes.md, "World bounds") ----
 // Every number a scene gives has a finite bound on its magnitude, stated once here: large
 // enough for any scene this simulator is for, small enough that squares and products of such
 // numbers (distances, potentials, FCL's and Bullet's arithmetic) stay far from overflow.
@@ -1372,7 +1372,7 @@ void SceneCompiler::ReadMesh(const MapReader& m, const Ref& shape_ref, Obstacle&
   const Ref where = file_ref ? *file_ref : obj_ref ? *obj_ref : m.Require("file");
   if (dim_ != 3) shape_ref.Fail("a mesh is 3D only (use a polygon in 2D)");
 
-  // the memory estimate bounds the triangles before they are stored (scenes/README.md)
+  // the memory estimate bounds the triangles before they are stored (docs/reference/scenes.md)
   const double memory = MemoryBudgetBytes();
   const double used =
       kBytesBase + kBytesPerRobot * static_cast<double>(scene_.robots.size()) + mesh_bytes_;

@@ -4,7 +4,7 @@
 /// Parsing is strict (an unknown key, a wrong type, a missing required key or an out-of-range
 /// value is an error) and every error names where it happened: the file, the 1-based line and
 /// column of the offending YAML node, the dotted key path and the broken rule. The schema, with
-/// units and defaults, is documented in scenes/README.md.
+/// units and defaults, is documented in docs/reference/scenes.md.
 #include <stdexcept>
 #include <string>
 #include <vector>

@@ -5,7 +5,7 @@
 /// scene keys to sample, each with a distribution. Parsing is as strict as the scene loader's
 /// (unknown keys, wrong types and broken rules are errors) and errors are the same
 /// rt::SceneError, "file:line:column: key.path: rule". The schema is documented in
-/// scenes/studies/README.md; the draws of one run are made by scenes/study_sampler.h.
+/// docs/reference/studies.md; the draws of one run are made by scenes/study_sampler.h.
 #include <cstdint>
 #include <functional>
 #include <limits>

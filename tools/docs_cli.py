@@ -40,13 +40,17 @@ Every command uses the same statuses (`app/common/exit_status.h`):
 | `1` | an I/O or internal error (the message names the file and the reason); for `check`, the directory is `partial` or `mixed` |
 | `2` | bad input: a scene or study file, or the command line; the message is `file:line:column: key.path: rule` or `--option: rule`, and nothing is written |
 | `3` | the run stopped early (divergence, a non-finite value, a pair within the safe distance, a robot out of bounds): the outputs are still written, with the reason in `failure_reason` |
+| `129`, `130`, `143` | stopped by SIGHUP, SIGINT or SIGTERM (128 + the signal): the process's temporaries and the frames it wrote are removed, ffmpeg is stopped, earlier outputs are untouched |
 
 ## Environment
 
 | variable | effect |
 |---|---|
-| `REGIONTRACK_MEMORY_LIMIT=BYTES` | the memory budget a scene or study is checked against at load (default: the machine's physical memory) |
-| `REGIONTRACK_MODULE_DIR=DIR` | where the renderer (`regiontrack_osmesa.so`) and MPI (`regiontrack_mpi.so`) modules are looked for; default: next to the binary, then `bin/../lib/regiontrack/` |
+| `REGIONTRACK_MEMORY_LIMIT=BYTES` | the memory budget a scene or study is checked against at load (default: the machine's physical memory); a finite number > 0 |
+| `REGIONTRACK_MODULE_DIR=DIR` | where the renderer (`regiontrack_osmesa.so`) and MPI (`regiontrack_mpi.so`) modules are looked for; default: next to the binary, then `bin/../lib/regiontrack/`; when set, an existing directory |
+
+Every variable is parsed strictly: a value that is not what the table says is an error naming
+the variable and the value (exit 2), never ignored.
 """
 
 

@@ -28,6 +28,7 @@
 #include "app/study/cluster.h"
 #include "app/study/journal.h"
 #include "app/study/statistics.h"
+#include "core/environment.h"
 #include "scenes/scene_loader.h"
 #include "scenes/study_loader.h"
 #include "scenes/study_sampler.h"
@@ -1072,6 +1073,9 @@ int RunBatch(const BatchOptions& options) {
   } catch (const ModuleError& e) {  // regiontrack_mpi.so is missing: an installation problem
     if (talk) std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const EnvironmentError& e) {  // the launcher's rank variables
+    if (talk) std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     if (talk) std::cerr << "error: " << e.what() << "\n";
     return kExitError;
@@ -1106,6 +1110,9 @@ int RunBatchCommand(const BatchOptions& options) {
   // compiling the cells or running) is a message and status 1, never an abort
   try {
     return RunBatch(options);
+  } catch (const EnvironmentError& e) {  // a bad REGIONTRACK_* value is the user's input
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "error: " << ExceptionText(e) << "\n";
   } catch (...) {

@@ -356,7 +356,7 @@ TEST_F(CliTest, ProfilePrintsTheStageTableAndSummaryHasStageSeconds) {
 
 namespace {
 
-// Numbers beyond the world bound (scenes/README.md, "World bounds") are scene errors at load:
+// Numbers beyond the world bound (docs/reference/scenes.md, "World bounds") are scene errors at load:
 // `validate` and `run` exit 2 naming file:line:column. A sphere at 1e300 crashed the run in
 // FCL's broadphase; one of radius 1e160 across the path was invisible to every distance; an
 // obstacle ramp at 1e308 m/s ran to exit 0 (exit 1 with --frames).
