@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Builds the documentation site (mkdocs.yml, pages under docs/) into BUILD_DIR/docs-site with
-# `mkdocs build --strict`, then checks every internal link, anchor and image of the built site
-# (tools/docs_check_links.py: mkdocs itself does not check anchors), and those of README.md, and that the command-line
-# page still matches the binary's help (tools/docs_cli.py --check, when BUILD_DIR has the
-# binary). Writes nothing outside BUILD_DIR. Exit status non-zero on any warning, broken link or
-# anchor, or a stale generated page. Needs Debian's mkdocs and mkdocs-material.
+# `mkdocs build --strict`, then checks:
+# - every internal link, anchor and image of the built site, and those of README.md
+#   (tools/docs_check_links.py: mkdocs itself does not check anchors);
+# - that the command-line page still matches the binary's help (tools/docs_cli.py --check, when
+#   BUILD_DIR has the binary);
+# - that every test the Reliability page names exists (tools/docs_check_tests.py, when BUILD_DIR
+#   has tests).
+# Writes nothing outside BUILD_DIR. Exit status non-zero on any warning, broken link or anchor,
+# stale generated page or unknown test. Needs Debian's mkdocs and mkdocs-material.
 #   tools/docs.sh [BUILD_DIR]          (default: build)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -24,5 +28,10 @@ if [ -x "$build/app/regiontrack" ]; then
   python3 tools/docs_cli.py --binary "$build/app/regiontrack" --check docs/reference/cli.md
 else
   echo "docs.sh: $build/app/regiontrack not built: the command-line page was not compared with it"
+fi
+if [ -f "$build/CTestTestfile.cmake" ]; then
+  python3 tools/docs_check_tests.py "$build"  # every test the Reliability page names exists
+else
+  echo "docs.sh: $build has no tests: the Reliability page's test names were not checked"
 fi
 echo "docs.sh: site in $site"
