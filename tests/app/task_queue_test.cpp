@@ -8,28 +8,51 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <set>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace rt {
 namespace {
 
-std::set<std::string> RunAll(int threads, int tasks) {
-  TaskQueue queue(threads, [](int64_t task) { return std::to_string(task * task); });
-  for (int t = 0; t < tasks; ++t) queue.Submit(t);
-  std::set<std::string> lines;
-  while (queue.in_flight() > 0)
-    if (std::optional<std::string> line = queue.Wait(std::chrono::milliseconds(1000)))
-      lines.insert(*line);
-  return lines;
+/// Runs `tasks` tasks on `threads` workers; counts how often the work ran for each task and
+/// how often each line came back (a task that ran twice, or a line returned twice, shows).
+struct Counts {
+  std::vector<int> executed;  // per task, by the work function
+  std::map<std::string, int> returned;
+};
+Counts RunAll(int threads, int tasks) {
+  Counts counts;
+  counts.executed.assign(tasks, 0);
+  std::mutex mutex;
+  {
+    TaskQueue queue(threads, [&](int64_t task) {
+      const std::lock_guard<std::mutex> lock(mutex);
+      ++counts.executed[static_cast<size_t>(task)];
+      return std::to_string(task * task);
+    });
+    for (int t = 0; t < tasks; ++t) queue.Submit(t);
+    while (queue.in_flight() > 0)
+      if (std::optional<std::string> line = queue.Wait(std::chrono::milliseconds(1000)))
+        ++counts.returned[*line];
+  }  // the workers are joined: nothing runs after this
+  return counts;
 }
 
 TEST(TaskQueue, EveryTaskOnceForEveryThreadCount) {
-  const std::set<std::string> one = RunAll(1, 50);
-  EXPECT_EQ(one.size(), 50u);
-  EXPECT_EQ(RunAll(2, 50), one);
-  EXPECT_EQ(RunAll(4, 50), one);
+  for (const int threads : {1, 2, 4}) {
+    SCOPED_TRACE(threads);
+    const Counts c = RunAll(threads, 50);
+    for (int t = 0; t < 50; ++t) {
+      EXPECT_EQ(c.executed[static_cast<size_t>(t)], 1) << "task " << t;
+      EXPECT_EQ(c.returned.count(std::to_string(t * t)) ? c.returned.at(std::to_string(t * t)) : 0,
+                1)
+          << "task " << t;
+    }
+    EXPECT_EQ(c.returned.size(), 50u);
+  }
 }
 
 TEST(TaskQueue, AnExceptionFromATaskReachesTheOwner) {

@@ -9,8 +9,6 @@ import pytest
 import regiontrack as rt
 from conftest import scene_path
 
-pytestmark = pytest.mark.skipif(not rt.has_external_control,
-                                reason="this build's Simulation has no external-control API")
 WALL_CLOCK = {"wall_seconds", "realtime_factor", "stage_seconds", "run_id"}  # not reproducible (run_id: one per run)
 
 

@@ -499,13 +499,8 @@ TEST_F(BatchCliTest, BadSweepsExit2NamingLineAndKey) {
 }
 
 TEST_F(BatchCliTest, TheHeadlineStudyInSmall) {
-  // saturation2d on 2 cells x 2 draws for 0.5 s: needs robots.max_force and
-  // controller.saturation in the scene schema
+  // saturation2d on 2 cells x 2 draws for 0.5 s
   const std::string paper2d = std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml";
-  if (RunCli("validate " + paper2d +
-             " --set robots.max_force=5.0 --set controller.saturation=freeze_adaptation")
-          .status != 0)
-    GTEST_SKIP() << "this build's scenes have no robots.max_force / controller.saturation yet";
   std::string text =
       ReadFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/studies/saturation2d.yaml");
   text.replace(text.find("base: ../paper2d.yaml"), 21, "base: " + paper2d);
@@ -523,9 +518,11 @@ TEST_F(BatchCliTest, TheHeadlineStudyInSmall) {
   ASSERT_EQ(rows.size(), 12u);
   for (const auto& row : rows) {
     EXPECT_EQ(row.at("robots.max_force"), row.at("cell") == "0" ? "5.0" : "null");
-    if (row.count("peak_tau_applied") && !row.at("peak_tau_applied").empty() &&
-        row.at("cell") == "0") {
-      EXPECT_LE(std::stod(row.at("peak_tau_applied")), 5.0 + 1e-9) << row.at("controller");
+    ASSERT_TRUE(row.count("peak_tau_applied")) << "runs.csv has no peak_tau_applied column";
+    ASSERT_FALSE(row.at("peak_tau_applied").empty()) << row.at("controller");
+    // the clip is exact: what the plant received never exceeds the limit, not by an ulp
+    if (row.at("cell") == "0") {
+      EXPECT_LE(std::stod(row.at("peak_tau_applied")), 5.0) << row.at("controller");
     }
   }
 }

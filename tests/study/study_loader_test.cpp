@@ -448,17 +448,8 @@ TEST(StudyLoaderSweepErrors, ControllerVariantRules) {
       4, 43, "controllers.0.set.controller.k_s", "overlaps with sweep.controller.k_s");
 }
 
-TEST(StudyLoaderSweep, TheHeadlineStudyLoadsOnceTheSceneHasActuatorLimits) {
-  Study s;
-  try {
-    s = LoadStudyFile(kScenes + "/studies/saturation2d.yaml");
-  } catch (const SceneError& e) {
-    if (e.rule.rfind("unknown key", 0) == 0 && e.key_path.find("max_force") != std::string::npos)
-      GTEST_SKIP() << "this build's scenes have no robots.max_force yet: " << e.what();
-    if (e.key_path.find("saturation") != std::string::npos)
-      GTEST_SKIP() << "this build's scenes have no controller.saturation yet: " << e.what();
-    throw;
-  }
+TEST(StudyLoaderSweep, TheHeadlineStudyLoads) {
+  const Study s = LoadStudyFile(kScenes + "/studies/saturation2d.yaml");
   EXPECT_EQ(s.base_robots, 49);
   ASSERT_EQ(s.sweep.size(), 1u);
   EXPECT_EQ(s.sweep[0].key, "robots.max_force");
