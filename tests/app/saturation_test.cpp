@@ -86,6 +86,40 @@ TEST(Saturation, ClippedInputNeverExceedsTheLimitByAnUlp) {
   EXPECT_GT(above_before, 0) << "the plain scaling never overshot: the test shows nothing";
 }
 
+// What Bullet received, read back from Bullet's own velocity update: with no contact, Bullet
+// steps v1 = v0 + F dt / m, and F = sat(tau) - eta v0 - tau_d (the damping and the disturbance
+// are explicit forces), so m (v1 - v0) / dt + eta v0 + tau_d is the actuator's force that reached
+// the plant. It never exceeds the limit (within the rounding of that difference), while the
+// commanded input does.
+TEST(Saturation, TheForceThatReachesBulletNeverExceedsTheLimit) {
+  for (const std::string mode : {"none", "freeze_adaptation"}) {
+    SCOPED_TRACE(mode);
+    const Scene scene = LoadSceneFile(std::string(REGIONTRACK_SOURCE_DIR) + "/scenes/paper2d.yaml",
+                                      {"duration=2", "robots.max_force=" + std::to_string(kLimit),
+                                       "controller.saturation=" + mode});
+    Simulation sim(scene);
+    double max_commanded = 0.0, max_reached = 0.0;
+    long saturated_steps = 0;
+    while (sim.step_index() < scene.steps()) {
+      ASSERT_TRUE(sim.Step()) << sim.stop_reason().value_or("");
+      ASSERT_EQ(sim.metrics().penetrating_pairs, 0);  // no contact: Bullet's step is F dt / m
+      for (int i = 0; i < scene.n_robots(); ++i) {
+        const RobotSpec& robot = scene.robots[static_cast<size_t>(i)];
+        const Vec3 v0 = sim.velocities()[i], v1 = sim.current_velocities()[i];
+        const Vec3 reached =
+            robot.mass * (v1 - v0) / scene.dt + robot.damping * v0 + sim.disturbances()[i];
+        max_reached = std::max(max_reached, reached.norm());
+        max_commanded = std::max(max_commanded, sim.applied_input()[i].norm());
+        saturated_steps += sim.saturated()[i];
+      }
+    }
+    EXPECT_GT(max_commanded, kLimit);
+    EXPECT_GT(saturated_steps, 0);
+    EXPECT_LE(max_reached, kLimit + 1e-9);
+    EXPECT_GT(max_reached, kLimit - 1e-6);  // the limit is reached, so the read-back is the force
+  }
+}
+
 TEST(Saturation, Paper2dAppliedInputNeverExceedsTheLimit) {
   const Measured unlimited = RunPaper2d({});
   EXPECT_FALSE(unlimited.summary.actuator_limited);
