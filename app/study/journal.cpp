@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -104,12 +105,15 @@ struct SummarySchema {
 const SummarySchema& Schema() {
   static const SummarySchema schema = [] {
     SummarySchema s;
-    RunSummary full;
-    full.has_obstacles = true;
-    full.time_all_inside = 1.0;
-    full.time_all_inside_strict = 1.0;
-    full.failure_reason = "";
-    s.all = Json::parse(SummaryJson(full));
+    // every optional key present: a summary with obstacles, both inside times and a reason
+    // (made on the heap: GCC 12's -Wmaybe-uninitialized misreads the optional string of a
+    // RunSummary on the stack under -O1 with the sanitizers)
+    const auto full = std::make_unique<RunSummary>();
+    full->has_obstacles = true;
+    full->time_all_inside = 1.0;
+    full->time_all_inside_strict = 1.0;
+    full->failure_reason = std::string();
+    s.all = Json::parse(SummaryJson(*full));
     const Json plain = Json::parse(SummaryJson(RunSummary{}));
     for (const auto& item : plain.items()) s.required.insert(item.key());
     return s;
