@@ -14,7 +14,10 @@ target_compile_definitions(batch_cli_test PRIVATE REGIONTRACK_BINARY="$<TARGET_F
                                                   REGIONTRACK_MPIRUN="${REGIONTRACK_MPIRUN}")
 add_dependencies(batch_cli_test regiontrack)
 
-# Issue 8, run-time half, through `regiontrack batch`: lock, bounds, verified journal, manifest.
+# Through `regiontrack batch`: lock, bounds, verified journal, manifest.
 regiontrack_add_test(batch_reliability_test SOURCES batch_reliability_test.cpp LIBS regiontrack_study)
 target_compile_definitions(batch_reliability_test PRIVATE REGIONTRACK_BINARY="$<TARGET_FILE:regiontrack>")
 add_dependencies(batch_reliability_test regiontrack)
+# GCC 12 at -O1 with the sanitizers warns falsely inside libstdc++'s std::regex (a moved
+# std::function "may be used uninitialized" in regex_automaton.h); the test's own code is clean
+target_compile_options(batch_reliability_test PRIVATE -Wno-maybe-uninitialized)
