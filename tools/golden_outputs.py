@@ -16,6 +16,7 @@ every double exactly, so any changed bit changes the hash).
   --binary PATH                                   the regiontrack binary (default build/app/regiontrack)
   --work DIR                                      where the runs go (default: a temporary directory,
                                                   removed afterwards)
+  --fast-path-only                                without the plain-Bullet second run of each case
 """
 import argparse
 import hashlib
@@ -85,6 +86,9 @@ def main():
     parser.add_argument("--binary", default=os.path.join(REPO, "build", "app", "regiontrack"),
                         help="the regiontrack binary (default: build/app/regiontrack)")
     parser.add_argument("--work", help="directory for the runs (default: a temporary one)")
+    parser.add_argument("--fast-path-only", action="store_true",
+                        help="skip the second run of each case as plain Bullet (the sanitizer "
+                             "builds' ctest: half the time)")
     args = parser.parse_args()
 
     work = args.work or tempfile.mkdtemp(prefix="regiontrack-golden-")
@@ -93,8 +97,9 @@ def main():
         plain_differs = []  # outputs where plain Bullet and the fast path disagree
         for case in CASES:
             fast = run_case(args.binary, work, *case)
-            plain = run_case(args.binary, work, *case, plain_bullet=True)
-            plain_differs += sorted(k for k in fast if plain.get(k) != fast[k])
+            if not args.fast_path_only:
+                plain = run_case(args.binary, work, *case, plain_bullet=True)
+                plain_differs += sorted(k for k in fast if plain.get(k) != fast[k])
             hashes.update(fast)
     finally:
         if not args.work:

@@ -30,9 +30,15 @@ regiontrack_add_test(lifetime_test SOURCES lifetime_test.cpp LIBS regiontrack_ou
 # Golden outputs: every shipped scene's outputs, both controllers, against the committed SHA-256
 # table (tests/app/golden_outputs.txt; tools/golden_outputs.py --write regenerates it).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
+# Under a sanitizer (ten times slower) each case runs once, with the fast path; the Release
+# suite also runs it as plain Bullet.
+set(golden_options "")
+if(REGIONTRACK_SANITIZE OR REGIONTRACK_SANITIZE_THREAD)
+  set(golden_options --fast-path-only)
+endif()
 add_test(NAME GoldenOutputs.ShippedScenes
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/golden_outputs.py --check
-                 --binary $<TARGET_FILE:regiontrack>)
+                 --binary $<TARGET_FILE:regiontrack> ${golden_options})
 
 # The physics alone (tools/bench_ratio.sh): not a ctest, a yardstick for `regiontrack run`.
 add_executable(bullet_only_benchmark bullet_only_benchmark.cpp)

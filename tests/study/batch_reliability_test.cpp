@@ -223,8 +223,15 @@ TEST_F(BatchReliabilityTest, ASweptValueOfMillionsOfEntriesIsRefusedAtLoad) {
   std::string text = "base: " + Smoke() + "\nruns: 1\nsweep:\n  controller.k_g: [[";
   for (int k = 0; k < 2000000; ++k) text += k ? ", 1" : "1";
   const fs::path study = Write("s.yaml", text + "]]\n");
-  const CliResult r = RunCli("batch " + study.string() + " --dry-run --out " + Out("o").string(),
-                             "ulimit -v 4000000; timeout -s KILL 120");
+  // the address-space limit only guards the machine should the bound regress (without it the
+  // list took 24 GB); a sanitizer's shadow memory cannot run under it, so there the bound alone
+#if defined(REGIONTRACK_TEST_SANITIZED)
+  const std::string limit = "timeout -s KILL 120";
+#else
+  const std::string limit = "ulimit -v 4000000; timeout -s KILL 120";
+#endif
+  const CliResult r =
+      RunCli("batch " + study.string() + " --dry-run --out " + Out("o").string(), limit);
   EXPECT_EQ(r.status, 2) << r.output.substr(0, 2000);
   EXPECT_NE(r.output.find("s.yaml:4:20: sweep.controller.k_g.0: a value of more than 10000 "
                           "entries"),
