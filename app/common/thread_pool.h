@@ -19,7 +19,7 @@
 /// suits loops that post work back to back; a pool that posts one task per simulation step
 /// (about 50 us apart) needs a spin longer than the step, or its worker sleeps between every
 /// two steps and each hand-off pays a futex wake on the caller plus the sleeper's wake-up
-/// (README "Speed, session 4: monitors").
+/// (docs/performance.md).
 #include <atomic>
 #include <chrono>
 #include <condition_variable>

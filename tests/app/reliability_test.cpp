@@ -1,7 +1,7 @@
-// Issue 8, the run-time half, end to end through `regiontrack run` and `check`: one
-// regression test per item (3 concurrent runs, 4 mixed directories, 7 non-finite values,
-// 8 command-line values, 12 a full disk, 14b collision steps with monitor.check_every), and
-// the frames and video outputs through the same writer and lock.
+// The reliability of `regiontrack run` and `check` end to end: concurrent runs, mixed and
+// partial directories, non-finite values, command-line values, a full disk, collision steps
+// with monitor.check_every, signals and temporaries, and the frames and video outputs through
+// the same writer and lock.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -104,7 +104,7 @@ class ReliabilityTest : public rt::test::TempDirTest {
   }
 };
 
-// item 3: a second run into a directory being written is refused, naming the holder's pid
+// a second run into a directory being written is refused, naming the holder's pid
 TEST_F(ReliabilityTest, ASecondRunIntoALockedDirectoryIsRefusedNamingTheHolder) {
   const fs::path out = dir_ / "run";
   {
@@ -119,7 +119,7 @@ TEST_F(ReliabilityTest, ASecondRunIntoALockedDirectoryIsRefusedNamingTheHolder) 
 }
 
 #ifdef REGIONTRACK_HAVE_RENDER
-// item 3 for frames: a frames directory being written is locked like a run directory; the
+// a frames directory being written is locked like a run directory; the
 // refused run writes nothing (no frame, no video, no temporary)
 TEST_F(ReliabilityTest, ASecondRunIntoALockedFramesDirectoryIsRefusedNamingTheHolder) {
   const fs::path frames = dir_ / "frames", out = dir_ / "run", video = dir_ / "v.mp4";
@@ -230,7 +230,7 @@ TEST_F(ReliabilityTest, AVideoIsEncodedToATemporaryAndRenamedIntoPlace) {
 }
 #endif
 
-// item 4: a run directory says which files belong to one run; `check` tells ok / mixed / partial
+// a run directory says which files belong to one run; `check` tells ok / mixed / partial
 TEST_F(ReliabilityTest, CheckTellsACompleteRunFromAMixedOrPartialOne) {
   const fs::path out = dir_ / "run", saved = dir_ / "old_timeseries.csv";
   ASSERT_EQ(RunCli("run " + Scene("smoke.yaml") + " --quiet --out " + out.string()).status, 0);
@@ -269,7 +269,7 @@ TEST_F(ReliabilityTest, CheckTellsACompleteRunFromAMixedOrPartialOne) {
   EXPECT_EQ(RunCli("check " + (dir_ / "nowhere").string()).status, 2);
 }
 
-// item 7: a state that diverges at run time stops the run (exit 3, the reason), no inf cell
+// a state that diverges at run time stops the run (exit 3, the reason), no inf cell
 // written. k_s dt / M = 10000 x 0.001 / 1.5 > 2 makes the sampled sliding-variable loop
 // unstable (docs/controller.md): |s| grows by orders of magnitude per step until the input
 // overflows. The loader cannot see this coming (every value at t = 0 is finite), and the
@@ -299,7 +299,7 @@ TEST_F(ReliabilityTest, NonFiniteValuesStopTheRunWithExit3AndTheReason) {
   EXPECT_EQ(RunCli("check " + out.string()).status, 0) << "a stopped run is a complete set";
 }
 
-// item 8: every command-line value is validated: exit 2, the option and the rule named,
+// every command-line value is validated: exit 2, the option and the rule named,
 // nothing written
 struct BadOption {
   const char* name;
@@ -342,7 +342,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadOption{"video_is_a_directory", "--video DIR", "--video"}),
     [](const auto& info) { return std::string(info.param.name); });
 
-// item 12: a full disk at the end: exit 1, the file named, no temporary and no final file left
+// a full disk at the end: exit 1, the file named, no temporary and no final file left
 TEST_F(ReliabilityTest, AFullDiskAtTheEndLeavesNothingAndNamesTheFile) {
   const fs::path mnt = dir_ / "small";
   fs::create_directories(mnt);
@@ -382,7 +382,7 @@ TEST_F(ReliabilityTest, AFullDiskAtTheEndLeavesNoVideoEither) {
 }
 #endif
 
-// item 14b: with monitor.check_every = k a penetration counts once per checked step
+// with monitor.check_every = k a penetration counts once per checked step
 TEST_F(ReliabilityTest, CollisionStepsCountOncePerCheckedStep) {
   // large robots pressed into a small region: they touch while T-space distances stay above r
   const std::string crowd =

@@ -1068,7 +1068,7 @@ TEST(SceneErrors, OverrideSyntaxAndPath) {
                 "--set duration.x=1");
 }
 
-// --- hardening (issue 8, loader half; issue 9, structured core errors) -----------------------
+// --- hardening: hostile input, structured core errors ----------------------------------------
 
 TEST(SceneHardening, NamesArePlainFileNames) {
   ExpectErrorAt(LoadError(Minimal2d(), {"name=../../../escaped"}), 0, 0, "name", "plain file name",

@@ -1,4 +1,4 @@
-// Tests for scenes/yaml_tree: bounded parsing (issue 8, items 1, 2, 6 and 14a). Each hostile
+// Tests for scenes/yaml_tree: bounded parsing. Each hostile
 // input is refused with a located SceneError, through the scene loader, through --set and
 // through the study loader, and the tree of ordinary YAML is what it was.
 #include "scenes/yaml_tree.h"

@@ -1,6 +1,6 @@
 // The reliability of `regiontrack batch` end to end: a locked study directory,
-// bounded run counts and jobs without per-run memory before running (item 10), journal
-// records verified against the study (item 13), and the manifest of a study directory.
+// bounded run counts and jobs without per-run memory before running, journal
+// records verified against the study, and the manifest of a study directory.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -63,7 +63,7 @@ class BatchReliabilityTest : public rt::test::TempDirTest {
   }
 };
 
-// item 3: two batches into one directory: the second is refused, naming the holder
+// two batches into one directory: the second is refused, naming the holder
 TEST_F(BatchReliabilityTest, ASecondBatchIntoALockedDirectoryIsRefused) {
   const fs::path study = Write("s.yaml", Study(2, 1));
   const rt::DirectoryLock held(Out("o"));
@@ -129,7 +129,7 @@ TEST_F(BatchReliabilityTest, CheckVerifiesTheJournalsRecordsNotOnlyItsDigest) {
   EXPECT_NE(c.output.find("journal.jsonl:3:"), std::string::npos) << c.output;
 }
 
-// item 10: run counts and jobs are bounded, exit 2, nothing written
+// run counts and jobs are bounded, exit 2, nothing written
 TEST_F(BatchReliabilityTest, RunsAndJobsAreBounded) {
   const fs::path study = Write("s.yaml", Study(2, 1));
   for (const char* args : {"--runs 9223372036854775807", "--runs 0", "--runs -5", "--runs 1e3",
@@ -142,7 +142,7 @@ TEST_F(BatchReliabilityTest, RunsAndJobsAreBounded) {
   }
 }
 
-// item 10: a study of 1e7 runs (1e9 is refused at load by its memory estimate) starts simulating at
+// a study of 1e7 runs (1e9 is refused at load by its memory estimate) starts simulating at
 // once in 3 GB of address space: no per-run memory before running (it used to allocate 8 bytes per
 // run)
 TEST_F(BatchReliabilityTest, AHugeStudyAllocatesNothingPerRunBeforeRunning) {
@@ -166,7 +166,7 @@ TEST_F(BatchReliabilityTest, AHugeStudyAllocatesNothingPerRunBeforeRunning) {
   EXPECT_GE(lines.size(), 2u) << "no simulation finished within 10 s: " << r.output;
 }
 
-// item 13: a record of another study spliced in, or a record with an edited run index, is
+// a record of another study spliced in, or a record with an edited run index, is
 // refused naming the journal line
 TEST_F(BatchReliabilityTest, JournalRecordsAreVerifiedAgainstTheStudy) {
   const fs::path a = Write("a.yaml", Study(3, 1)), b = Write("b.yaml", Study(3, 2));

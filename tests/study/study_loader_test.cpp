@@ -278,7 +278,7 @@ TEST(StudyLoader, ShippedStudiesLoad) {
   EXPECT_LE(m.runs, 100);
 }
 
-// --- hardening (issue 8, loader half) -------------------------------------------------------
+// --- hardening: hostile input ------------------------------------------------------------------
 
 TEST(StudyHardening, NamesArePlainFileNames) {
   ExpectErrorAt(LoadError(Head() + "name: ../../escaped\n"), 3, 7, "name", "plain file name");
