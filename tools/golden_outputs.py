@@ -4,10 +4,11 @@
 Runs each scene of scenes/*.yaml with both controllers (and paper2d with each actuator-limit and
 smooth-potential option) through `regiontrack run`, once with Bullet's fast path and once as plain
 Bullet (`--plain-bullet`, which must give the same bytes), then hashes robots.csv, timeseries.csv,
-region.csv (2D), scene.resolved.yaml and summary.json. summary.json is hashed without the fields
-that differ from run to run by design (wall_seconds, realtime_factor, stage_seconds, run_id): its
-other values are parsed and written back in one canonical form (Python's float repr round-trips
-every double exactly, so any changed bit changes the hash).
+region.csv (2D), scene.resolved.yaml (without its `# source:` line, the checkout's path) and
+summary.json. summary.json is hashed without the fields that differ from run to run by design
+(wall_seconds, realtime_factor, stage_seconds, run_id): its other values are parsed and written
+back in one canonical form (Python's float repr round-trips every double exactly, so any changed
+bit changes the hash).
 
   tools/golden_outputs.py --check                 compare with tests/app/golden_outputs.txt (exit 1
                                                   on a difference, naming each changed output)
@@ -47,6 +48,10 @@ VOLATILE = ("wall_seconds", "realtime_factor", "stage_seconds", "run_id")
 def digest(path):
     with open(path, "rb") as f:
         data = f.read()
+    if os.path.basename(path) == "scene.resolved.yaml":
+        # its header names the scene file it was resolved from: where the checkout is
+        data = b"".join(line for line in data.splitlines(keepends=True)
+                        if not line.startswith(b"# source: "))
     if os.path.basename(path) == "summary.json":
         summary = json.loads(data)
         for key in VOLATILE:
